@@ -1,0 +1,1 @@
+"""aw: robust observer-based anti-windup by IQC/LMIs."""
