@@ -28,3 +28,7 @@ class NonFiniteError(AWInputError):
 
 class LMIInfeasibleError(RuntimeError):
     """An LMI problem is infeasible, the solver failed, or its certificate did not verify."""
+
+
+class CertificateError(LMIInfeasibleError):
+    """The solver reported success but the numpy re-check of its certificate failed."""

@@ -1,0 +1,307 @@
+"""Analysis of a given AW gain L (L = 0: no anti-windup) by LMIs, with numpy re-checks.
+
+* ``sector_margin``: the circle criterion (11) — the largest κ for which the loop is certified
+  for the sector [0, κK]; κ > 1 certifies global stability with the saturation.
+* ``allowable_uncertainty``: the largest γ for which (21) holds with L fixed, i.e. stability
+  for every ``Δ_act = I + Δ̃`` with ‖Δ̃‖∞ < γ (eq. 19) — the figure of Table I (multiplier 20),
+  or with the relaxed multiplier of NOTES §3 (free diagonal weight on the sector term).
+* ``h2_bound``: the smallest γ of the H2 part of (14) with L fixed (≥ ‖T_{zp,w1}‖₂, and equal
+  to it in the limit, NOTES §2).
+* ``analyse``: all three plus ``control.h2norm`` and the frequency-domain twins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import cvxpy as cp
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw import conditions
+from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
+from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.lmi import (
+    DEFAULT_STRICTNESS,
+    Certificate,
+    certify,
+    check_negative,
+    check_positive,
+    check_scalar,
+    solve,
+    sym,
+    value,
+    with_escalating_strictness,
+)
+from aw.system import LoopData, mismatch_system, weight_matrix
+
+__all__ = [
+    "Analysis",
+    "Margin",
+    "allowable_uncertainty",
+    "analyse",
+    "h2_bound",
+    "sector_margin",
+]
+
+#: γ² is capped here so that an (almost) unconstrained problem stays bounded.
+GAMMA_SQ_CAP = 1e8
+
+
+@dataclass(frozen=True)
+class Margin:
+    """A certified scalar and its certificate (``None`` when nothing could be certified)."""
+
+    value: float
+    certificate: Certificate | None
+    note: str = ""
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate is not None and self.certificate.verified
+
+
+def _delta(solver: str, strictness: float | None) -> float:
+    d = DEFAULT_STRICTNESS.get(solver.lower(), 1e-6) if strictness is None else float(strictness)
+    if not d > 0:
+        raise AWInputError(f"strictness must be positive, got {strictness}")
+    return d
+
+
+def _circle_attempt(loop: LoopData, Lv: np.ndarray, kappa: float, solver: str, delta: float,
+                    ) -> Certificate | None:
+    """Feasibility of the circle LMI of (14) for the sector [0, κK]; verified or ``None``."""
+    n, m = loop.n, loop.m
+    X = cp.Variable((n, n), symmetric=True, name="X")
+    F = conditions.circle_lmi(loop, X, Lv, cp.bmat, kappa)
+    cons = [sym(F) << -delta * np.eye(n + m), X >> delta * np.eye(n)]
+    try:
+        status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
+    except LMIInfeasibleError:
+        return None
+    Xv = value(X)
+    checks = [check_negative(f"circle LMI of (14), sector [0, {kappa:.6g} K]",
+                             conditions.circle_lmi(loop, Xv, Lv, np.block, kappa), delta),
+              check_positive("X > 0", Xv, delta)]
+    cert = certify("circle criterion (11)", solver, status, elapsed, delta, checks)
+    return cert if cert.verified else None
+
+
+def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
+                  strictness: float | None = None, rtol: float = 1e-5,
+                  kappa_max: float = 1e6) -> Margin:
+    """The largest κ for which the circle criterion (11) certifies the sector [0, κK].
+
+    κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). The
+    LMI is bilinear in (X, κ), so κ* is found by bisection on κ over feasibility problems
+    (relative tolerance ``rtol``), each certificate re-checked in numpy; the returned value
+    is the largest κ that was certified (a lower bound of κ* within ``rtol``), capped at
+    ``kappa_max``. Returns 0 with no certificate when no κ ≥ 1/kappa_max is certified.
+    """
+    Lv = loop.gain(L)
+    delta = _delta(solver, strictness)
+    work = loop.balanced.loop  # same LMI, better-conditioned coordinates
+
+    def feasible(kappa: float) -> Certificate | None:
+        return _circle_attempt(work, Lv, kappa, solver, delta)
+
+    lo, hi = 0.0, None
+    cert_lo = feasible(1.0)
+    if cert_lo is not None:
+        lo = 1.0
+        k = 2.0
+        while k <= kappa_max:
+            c = feasible(k)
+            if c is None:
+                hi = k
+                break
+            lo, cert_lo = k, c
+            k *= 2.0
+        if hi is None:
+            return Margin(lo, cert_lo, note=f"capped at kappa_max = {kappa_max:g}")
+    else:
+        hi = 1.0
+        k = 0.5
+        while k >= 1.0 / kappa_max:
+            c = feasible(k)
+            if c is not None:
+                lo, cert_lo = k, c
+                break
+            hi = k
+            k /= 2.0
+        if cert_lo is None:
+            return Margin(0.0, None, note="no sector certified")
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        c = feasible(mid)
+        if c is None:
+            hi = mid
+        else:
+            lo, cert_lo = mid, c
+    return Margin(lo, cert_lo)
+
+
+def allowable_uncertainty(loop: LoopData, L: ArrayLike | None = None, *,
+                          multiplier: str = "paper", solver: str = "clarabel",
+                          strictness: float | None = None) -> Margin:
+    """Largest γ with (21) feasible for the fixed L: ‖Δ̃_act‖∞ < γ is then certified.
+
+    ``multiplier="paper"`` uses (20) as printed (unit S-procedure weights; Table I) and
+    solves the first LMI of (22) with L fixed, minimising γ_Δ (γ = 1/√γ_Δ) — the same
+    inequality the robust design imposes. ``"relaxed"`` lets the sector term carry a free
+    diagonal weight W ≻ 0 (the norm-bound weight normalised to 1; valid for decentralised
+    saturation, NOTES §3), solved in the Lyapunov variable P, maximising γ². Returns value 0
+    with no certificate when no γ > 0 is certified.
+    """
+    if multiplier not in ("paper", "relaxed"):
+        raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
+    Lv = loop.gain(L)
+    delta = _delta(solver, strictness)
+    work = loop.balanced.loop  # same LMI, better-conditioned coordinates
+    try:
+        return with_escalating_strictness(
+            lambda d: _allowable_attempt(work, Lv, multiplier, solver, d), delta)
+    except CertificateError as exc:
+        return Margin(0.0, None, note=str(exc))
+
+
+def _allowable_attempt(loop: LoopData, Lv: np.ndarray, multiplier: str, solver: str,
+                       delta: float) -> Margin:
+    n, m = loop.n, loop.m
+    name = f"robust stability (21), multiplier {multiplier}"
+    if multiplier == "paper":
+        X = cp.Variable((n, n), symmetric=True, name="X")
+        g_delta = cp.Variable(name="gamma_Delta")
+        F = conditions.robust_lmi(loop, X, Lv, g_delta, cp.bmat)
+        cons = [sym(F) << -delta * np.eye(n + 3 * m), X >> delta * np.eye(n),
+                g_delta >= 1.0 / GAMMA_SQ_CAP]
+        try:
+            status, elapsed = solve(name, cp.Minimize(g_delta), cons, solver)
+        except LMIInfeasibleError as exc:
+            return Margin(0.0, None, note=str(exc))
+        Xv, gdv = value(X), float(value(g_delta))
+        checks = [check_negative("robust LMI of (22), L fixed", conditions.robust_lmi(
+                      loop, Xv, Lv, gdv, np.block), delta),
+                  check_positive("X > 0", Xv, delta),
+                  check_scalar("gamma_Delta > 0", gdv, 0.0)]
+        gamma = 1.0 / np.sqrt(gdv) if gdv > 0 else 0.0
+    else:
+        P = cp.Variable((n, n), symmetric=True, name="P")
+        s = cp.Variable(name="gamma_sq")
+        w = cp.Variable(m, name="w")
+        F = conditions.robust_analysis_lmi(loop, P, Lv, s, cp.diag(w), cp.bmat)
+        cons = [sym(F) << -delta * np.eye(n + 2 * m), P >> 0, s >= 0, s <= GAMMA_SQ_CAP,
+                w >= delta]
+        try:
+            status, elapsed = solve(name, cp.Maximize(s), cons, solver)
+        except LMIInfeasibleError as exc:
+            return Margin(0.0, None, note=str(exc))
+        Pv, sv, Wv = value(P), float(value(s)), np.diag(value(w))
+        checks = [check_negative("robust LMI (21), relaxed multiplier",
+                                 conditions.robust_analysis_lmi(loop, Pv, Lv, sv, Wv, np.block),
+                                 delta),
+                  check_positive("P > 0", Pv, 0.0), check_positive("W > 0", Wv, delta)]
+        gamma = float(np.sqrt(max(sv, 0.0)))
+    cert = certify(name, solver, status, elapsed, delta, checks).require()
+    return Margin(float(gamma), cert)
+
+
+def h2_bound(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+             Rc: ArrayLike | None = None, *, solver: str = "clarabel",
+             strictness: float | None = None) -> Margin:
+    """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound."""
+    Lv = loop.gain(L)
+    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
+    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    delta = _delta(solver, strictness)
+    work = loop.balanced.loop  # same LMIs, better-conditioned coordinates
+    return with_escalating_strictness(
+        lambda d: _h2_attempt(work, Lv, Qc_m, Rc_m, solver, d), delta)
+
+
+def _h2_attempt(loop: LoopData, Lv: np.ndarray, Qc_m: np.ndarray, Rc_m: np.ndarray,
+                solver: str, delta: float) -> Margin:
+    n, m = loop.n, loop.m
+    Y = cp.Variable((n, n), symmetric=True, name="Y")
+    Z = cp.Variable((m, m), symmetric=True, name="Z")
+    gamma = cp.Variable(name="gamma")
+    F2 = conditions.h2_gramian_lmi(loop, Y, gamma, Qc_m, cp.bmat)
+    F3 = conditions.h2_input_lmi(loop, Y, Lv, Z, Rc_m, cp.bmat)
+    cons = [sym(F2) << -delta * np.eye(F2.shape[0]), sym(F3) >> delta * np.eye(F3.shape[0]),
+            Y >> delta * np.eye(n), cp.trace(Z) <= gamma - delta]
+    status, elapsed = solve("H2 bound (14)", cp.Minimize(gamma), cons, solver)
+    Yv, Zv, gv = value(Y), value(Z), float(value(gamma))
+    checks = [
+        check_negative("H2 Gramian LMI of (14)",
+                       conditions.h2_gramian_lmi(loop, Yv, gv, Qc_m, np.block), delta),
+        check_positive("H2 input LMI of (14)",
+                       conditions.h2_input_lmi(loop, Yv, Lv, Zv, Rc_m, np.block), delta),
+        check_positive("Y > 0", Yv, delta),
+        check_scalar("gamma - trace(Z) > 0", gv - np.trace(Zv), delta),
+    ]
+    cert = certify("H2 bound (14)", solver, status, elapsed, delta, checks).require()
+    return Margin(gv, cert)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything the study reports about one AW gain.
+
+    ``gamma_margin`` is Table I's "allowable norm bounded actuator uncertainty" (multiplier
+    20); ``*_frequency`` are the KYP twins computed without a solver.
+    """
+
+    L: np.ndarray
+    sector_margin: Margin
+    circle_certified: bool
+    gamma_margin: Margin
+    gamma_margin_relaxed: Margin | None
+    h2_bound: Margin
+    h2_norm: float
+    sector_margin_frequency: float
+    gamma_margin_frequency: float
+
+    def as_dict(self) -> dict:
+        out = {
+            "L": self.L.tolist(),
+            "circle_certified": self.circle_certified,
+            "sector_margin": self.sector_margin.value,
+            "sector_margin_frequency": self.sector_margin_frequency,
+            "gamma_margin": self.gamma_margin.value,
+            "gamma_margin_frequency": self.gamma_margin_frequency,
+            "h2_bound": self.h2_bound.value,
+            "h2_norm": self.h2_norm,
+            "verified": bool(self.sector_margin.verified and self.h2_bound.verified
+                             and (self.gamma_margin.verified or self.gamma_margin.value == 0.0)),
+            "certificates": {
+                "sector_margin": self.sector_margin.certificate.as_dict()
+                if self.sector_margin.certificate else None,
+                "gamma_margin": self.gamma_margin.certificate.as_dict()
+                if self.gamma_margin.certificate else None,
+                "h2_bound": self.h2_bound.certificate.as_dict()
+                if self.h2_bound.certificate else None,
+            },
+        }
+        if self.gamma_margin_relaxed is not None:
+            out["gamma_margin_relaxed"] = self.gamma_margin_relaxed.value
+        return out
+
+
+def analyse(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+            Rc: ArrayLike | None = None, *, relaxed: bool = False, solver: str = "clarabel",
+            strictness: float | None = None) -> Analysis:
+    """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound."""
+    Lv = loop.gain(L)
+    sm = sector_margin(loop, Lv, solver=solver, strictness=strictness)
+    gm = allowable_uncertainty(loop, Lv, solver=solver, strictness=strictness)
+    gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", solver=solver,
+                                strictness=strictness) if relaxed else None)
+    hb = h2_bound(loop, Lv, Qc, Rc, solver=solver, strictness=strictness)
+    h2n = float(control.norm(mismatch_system(loop, Lv, Qc, Rc), p=2))
+    return Analysis(
+        L=Lv, sector_margin=sm, circle_certified=bool(sm.verified and sm.value > 1.0),
+        gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
+        sector_margin_frequency=sector_margin_frequency(loop, Lv).value,
+        gamma_margin_frequency=allowable_uncertainty_frequency(loop, Lv).value,
+    )
