@@ -62,11 +62,12 @@ class LMICheck:
     def passed(self) -> bool:
         if not np.isfinite(self.value):
             return False
-        return self.value < -self.margin if self.sense == "<0" else self.value > self.margin
+        ok = self.value < -self.margin if self.sense == "<0" else self.value > self.margin
+        return bool(ok)
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "sense": self.sense, "value": self.value,
-                "margin": self.margin, "passed": self.passed}
+        return {"name": self.name, "sense": self.sense, "value": float(self.value),
+                "margin": float(self.margin), "passed": bool(self.passed)}
 
 
 @dataclass(frozen=True)

@@ -233,8 +233,11 @@ def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: st
     n = A.shape[0]
     if A.shape != (n, n):
         raise DimensionError(f"{name} A must be square; it is {A.shape[0]}×{A.shape[1]}")
-    B = as_matrix(mats[1], f"{name} B", (n, None)) if n else np.zeros((0, np.shape(mats[1])[-1]))
-    C = as_matrix(mats[2], f"{name} C", (None, n)) if n else np.zeros((np.shape(mats[2])[0], 0))
+    if n == 0:  # a static gain: B and C are empty, D gives the sizes
+        D = as_matrix(mats[3], f"{name} D")
+        return A.reshape(0, 0), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D
+    B = as_matrix(mats[1], f"{name} B", (n, None))
+    C = as_matrix(mats[2], f"{name} C", (None, n))
     D = as_matrix(mats[3], f"{name} D", (C.shape[0], B.shape[1]))
     return A, B, C, D
 

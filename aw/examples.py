@@ -1,0 +1,47 @@
+"""Small example loops for the chapters and tests (not the engine bench: see ``aw.bench``).
+
+``distillation_loop`` is the ill-conditioned 2×2 plant of Skogestad, Morari and Doyle (1988),
+the LV distillation-column model that has served as a windup benchmark since, with an
+inverse-based PI controller with integral action (the loop transfer is 0.7/s · I, so the
+unsaturated loop decouples perfectly) and input limits of ±15 units. Inputs are scaled by
+that range: the saturation is ±1 in the coordinates the LMIs see.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from aw.system import LoopData, assemble_loop
+
+__all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system"]
+
+#: Steady-state gain of the LV distillation model, G(s) = G0 / (75 s + 1).
+DISTILLATION_GAIN = np.array([[87.8, -86.4], [108.2, -109.6]])
+#: Input range (absolute limit of each input), used to scale the inputs.
+INPUT_LIMIT = 15.0
+#: Time constant of the plant (min).
+TIME_CONSTANT = 75.0
+#: Loop gain 0.7/s of the inverse-based controller.
+LOOP_GAIN = 0.7
+
+
+def distillation_system() -> tuple[control.StateSpace, control.StateSpace, tuple]:
+    """Plant, controller and saturation limits in scaled inputs (u_scaled = u / 15).
+
+    Plant ``G(s) = G0 S / (75 s + 1)`` (S = 15 I); controller
+    ``K(s) = 0.7 (75 s + 1)/s · (G0 S)⁻¹``, i.e. a PI controller with two integrators.
+    """
+    G0s = DISTILLATION_GAIN * INPUT_LIMIT
+    plant = control.ss(-np.eye(2) / TIME_CONSTANT, G0s / TIME_CONSTANT, np.eye(2),
+                       np.zeros((2, 2)))
+    inv = np.linalg.inv(G0s)
+    controller = control.ss(np.zeros((2, 2)), np.eye(2), LOOP_GAIN * inv,
+                            LOOP_GAIN * TIME_CONSTANT * inv)
+    return plant, controller, (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+
+
+def distillation_loop() -> LoopData:
+    """The closed loop of eq. (9) for ``distillation_system``."""
+    plant, controller, sat = distillation_system()
+    return assemble_loop(plant, controller, saturation=sat)
