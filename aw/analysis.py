@@ -170,39 +170,27 @@ def _allowable_attempt(loop: LoopData, Lv: np.ndarray, multiplier: str, solver: 
                        delta: float) -> Margin:
     n, m = loop.n, loop.m
     name = f"robust stability (21), multiplier {multiplier}"
-    if multiplier == "paper":
-        X = cp.Variable((n, n), symmetric=True, name="X")
-        g_delta = cp.Variable(name="gamma_Delta")
-        F = conditions.robust_lmi(loop, X, Lv, g_delta, cp.bmat)
-        cons = [sym(F) << -delta * np.eye(n + 3 * m), X >> delta * np.eye(n),
-                g_delta >= 1.0 / GAMMA_SQ_CAP]
-        try:
-            status, elapsed = solve(name, cp.Minimize(g_delta), cons, solver)
-        except LMIInfeasibleError as exc:
-            return Margin(0.0, None, note=str(exc))
-        Xv, gdv = value(X), float(value(g_delta))
-        checks = [check_negative("robust LMI of (22), L fixed", conditions.robust_lmi(
-                      loop, Xv, Lv, gdv, np.block), delta),
-                  check_positive("X > 0", Xv, delta),
-                  check_scalar("gamma_Delta > 0", gdv, 0.0)]
-        gamma = 1.0 / np.sqrt(gdv) if gdv > 0 else 0.0
-    else:
-        P = cp.Variable((n, n), symmetric=True, name="P")
-        s = cp.Variable(name="gamma_sq")
-        w = cp.Variable(m, name="w")
-        F = conditions.robust_analysis_lmi(loop, P, Lv, s, cp.diag(w), cp.bmat)
-        cons = [sym(F) << -delta * np.eye(n + 2 * m), P >> 0, s >= 0, s <= GAMMA_SQ_CAP,
-                w >= delta]
-        try:
-            status, elapsed = solve(name, cp.Maximize(s), cons, solver)
-        except LMIInfeasibleError as exc:
-            return Margin(0.0, None, note=str(exc))
-        Pv, sv, Wv = value(P), float(value(s)), np.diag(value(w))
-        checks = [check_negative("robust LMI (21), relaxed multiplier",
-                                 conditions.robust_analysis_lmi(loop, Pv, Lv, sv, Wv, np.block),
-                                 delta),
-                  check_positive("P > 0", Pv, 0.0), check_positive("W > 0", Wv, delta)]
-        gamma = float(np.sqrt(max(sv, 0.0)))
+    X = cp.Variable((n, n), symmetric=True, name="X")
+    g_delta = cp.Variable(name="gamma_Delta")
+    v = None if multiplier == "paper" else cp.Variable(m, name="v")
+    F = conditions.robust_lmi(loop, X, Lv, g_delta, cp.bmat, None if v is None else cp.diag(v))
+    cons = [sym(F) << -delta * np.eye(n + 3 * m), X >> delta * np.eye(n),
+            g_delta >= 1.0 / GAMMA_SQ_CAP]
+    if v is not None:
+        cons.append(v >= delta)
+    try:
+        status, elapsed = solve(name, cp.Minimize(g_delta), cons, solver)
+    except LMIInfeasibleError as exc:
+        return Margin(0.0, None, note=str(exc))
+    Xv, gdv = value(X), float(value(g_delta))
+    Vv = None if v is None else np.diag(value(v))
+    checks = [check_negative(f"robust LMI of (22), L fixed, {multiplier} multiplier",
+                             conditions.robust_lmi(loop, Xv, Lv, gdv, np.block, Vv), delta),
+              check_positive("X > 0", Xv, delta),
+              check_scalar("gamma_Delta > 0", gdv, 0.0)]
+    if Vv is not None:
+        checks.append(check_positive("V = W^-1 > 0", Vv, delta))
+    gamma = 1.0 / np.sqrt(gdv) if gdv > 0 else 0.0
     cert = certify(name, solver, status, elapsed, delta, checks).require()
     return Margin(float(gamma), cert)
 

@@ -52,44 +52,28 @@ def h2_input_lmi(loop: LoopData, Y, L, Z, Rc: np.ndarray, bmat: Bmat):
     return bmat([[Y, G], [G.T, Z]])
 
 
-def robust_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat):
+def robust_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat, V=None):
     """First LMI of eq. (22), from (21) with the multiplier (20)::
 
-        [[X Aᵀ + A X,  −B,  B + X Cᵀ K,  X Cᵀ   ],
-         [    *     ,  −I,      K     ,   0     ],
-         [    *     ,   *,     −2I    ,   0     ],
-         [    *     ,   *,      *     , −γ_Δ I  ]] ≺ 0,   γ_Δ = 1/γ².
+        [[X Aᵀ + A X,  −B,  B V + X Cᵀ K,  X Cᵀ   ],
+         [    *     ,  −I,       K      ,   0     ],
+         [    *     ,   *,     −2V      ,   0     ],
+         [    *     ,   *,       *      , −γ_Δ I  ]] ≺ 0,   γ_Δ = 1/γ².
+
+    ``V = I`` (default) is the paper's (22). A free diagonal ``V ≻ 0`` is the relaxed
+    multiplier of NOTES §3: the sector term (18) weighted by ``W = V⁻¹`` (the congruence
+    ``diag(X, I, V, I)`` of the P-form keeps it linear in (X, V, γ_Δ) for fixed L).
     """
     B = closed_loop_B(loop, L)
     K = loop.sector
     m = loop.m
+    V = _eye(m) if V is None else V
     XC = X @ loop.C.T
     Zm = np.zeros((m, m))
-    b13 = B + XC @ K
+    b13 = B @ V + XC @ K
     return bmat([
         [X @ loop.A.T + loop.A @ X, -B, b13, XC],
         [-B.T, -_eye(m), K, Zm],
-        [b13.T, K, -2.0 * _eye(m), Zm],
+        [b13.T, K, -2.0 * V, Zm],
         [XC.T, Zm, Zm, -gamma_delta * _eye(m)],
-    ])
-
-
-def robust_analysis_lmi(loop: LoopData, P, L, gamma_sq, W, bmat: Bmat):
-    """The robust-stability condition (21) with L fixed, in the Lyapunov variable P::
-
-        [[Aᵀ P + P A + γ² Cᵀ C,  −P B,  P B + Cᵀ K W],
-         [         *          ,  −I  ,    K W      ],
-         [         *          ,   *  ,   −2 W      ]] ≺ 0.
-
-    ``W = I`` is the paper's multiplier (20); a free diagonal ``W ≻ 0`` is the relaxed
-    multiplier of NOTES §3 (the norm-bound weight normalised to 1). Linear in (P, γ², W).
-    """
-    B = closed_loop_B(loop, L)
-    KW = loop.sector @ W
-    PB = P @ B
-    b13 = PB + loop.C.T @ KW
-    return bmat([
-        [loop.A.T @ P + P @ loop.A + gamma_sq * (loop.C.T @ loop.C), -PB, b13],
-        [-PB.T, -_eye(loop.m), KW],
-        [b13.T, KW.T, -2.0 * W],
     ])

@@ -1,0 +1,50 @@
+# Jupyter Book 1 (Sphinx) configuration. The book is built offline by `make book`.
+title: "Robust observer-based anti-windup: a reproducible study"
+author: The aw developers
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [".venv/*", "_build/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]
+
+execute:
+  # Every chapter is executed on every build: Jupyter Book's cache keys on notebook
+  # content only and could show figures from older `aw` code.
+  execute_notebooks: force
+  timeout: 900
+  allow_errors: false
+  stderr_output: show
+  exclude_patterns: []
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - dollarmath
+    - colon_fence
+    - deflist
+    - substitution
+
+bibtex_bibfiles:
+  - book/references.bib
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    nb_merge_streams: true
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_show_copyright: false
+    mathjax_path: https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+    myst_heading_anchors: 3
+  extra_extensions: []
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  home_page_in_navbar: true
+
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  thebe: false
+
+latex:
+  latex_documents:
+    targetname: book.tex

@@ -1,0 +1,8 @@
+format: jb-book
+root: book/index
+chapters:
+  - file: book/01_introduction
+  - file: book/02_iqc_framework
+  - file: book/03_nominal_design
+  - file: book/04_robust_design
+  - file: book/references
