@@ -3,7 +3,7 @@ title: "Robust observer-based anti-windup: a reproducible study"
 author: The aw developers
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [".venv/*", "_build/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]
+exclude_patterns: [".venv/*", "_build/*", ".pytest_cache/*", ".ruff_cache/*", ".git/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]
 
 execute:
   # Every chapter is executed on every build: Jupyter Book's cache keys on notebook

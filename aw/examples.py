@@ -1,5 +1,10 @@
 """Small example loops for the chapters and tests (not the engine bench: see ``aw.bench``).
 
+``servo_system`` is a 2×2 plant of two coupled, lightly damped second-order modes with an
+LQG servo controller (Kalman observer plus integrators of the tracking error, 6 states):
+a controller with more states than inputs, so the weights Qc of eq. (13) have something to
+choose between, and with integral action strong enough that saturation causes windup.
+
 ``distillation_loop`` is the ill-conditioned 2×2 plant of Skogestad, Morari and Doyle (1988),
 the LV distillation-column model that has served as a windup benchmark since, with an
 inverse-based PI controller with integral action (the loop transfer is 0.7/s · I, so the
@@ -14,7 +19,8 @@ import numpy as np
 
 from aw.system import LoopData, assemble_loop
 
-__all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system"]
+__all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system", "servo_loop",
+           "servo_system"]
 
 #: Steady-state gain of the LV distillation model, G(s) = G0 / (75 s + 1).
 DISTILLATION_GAIN = np.array([[87.8, -86.4], [108.2, -109.6]])
@@ -44,4 +50,36 @@ def distillation_system() -> tuple[control.StateSpace, control.StateSpace, tuple
 def distillation_loop() -> LoopData:
     """The closed loop of eq. (9) for ``distillation_system``."""
     plant, controller, sat = distillation_system()
+    return assemble_loop(plant, controller, saturation=sat)
+
+
+def servo_system() -> tuple[control.StateSpace, control.StateSpace, tuple]:
+    """Plant, LQG servo controller and saturation limits ±1 of the servo example.
+
+    Plant modes ωn = 1 rad/s, ζ = 0.6 and ωn = √2 rad/s, ζ = 0.71, DC gain
+    ``[[1, 0.4], [0.25, 1]]``. Controller: LQR on the plant augmented with the integrals of
+    the tracking error (state weights diag(1, 0.1, 1, 0.1, 50, 50), input weight 0.05 I) and
+    a Kalman observer (unit process noise, measurement noise 0.1 I), written as a controller
+    on ``e = r − y`` (the observer sees ``−e``, the plant output relative to the reference).
+    """
+    Ap = np.array([[0.0, 1.0, 0.0, 0.0], [-1.0, -1.2, 0.0, 0.0],
+                   [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -2.0, -2.0]])
+    Bp = np.array([[0.0, 0.0], [1.0, 0.4], [0.0, 0.0], [0.5, 2.0]])
+    Cp = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    plant = control.ss(Ap, Bp, Cp, np.zeros((2, 2)))
+    Aa = np.block([[Ap, np.zeros((4, 2))], [-Cp, np.zeros((2, 2))]])
+    Ba = np.vstack([Bp, np.zeros((2, 2))])
+    K, _, _ = control.lqr(Aa, Ba, np.diag([1.0, 0.1, 1.0, 0.1, 50.0, 50.0]), 0.05 * np.eye(2))
+    Kx, Kz = K[:, :4], K[:, 4:]
+    Lk, _, _ = control.lqe(Ap, np.eye(4), Cp, np.eye(4), 0.1 * np.eye(2))
+    Ac = np.block([[Ap - Bp @ Kx - Lk @ Cp, -Bp @ Kz], [np.zeros((2, 4)), np.zeros((2, 2))]])
+    Bc = np.vstack([-Lk, np.eye(2)])
+    Cc = np.hstack([-Kx, -Kz])
+    controller = control.ss(Ac, Bc, Cc, np.zeros((2, 2)))
+    return plant, controller, (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+
+
+def servo_loop() -> LoopData:
+    """The closed loop of eq. (9) for ``servo_system``."""
+    plant, controller, sat = servo_system()
     return assemble_loop(plant, controller, saturation=sat)
