@@ -273,6 +273,11 @@ class Analysis:
         }
         if self.gamma_margin_relaxed is not None:
             out["gamma_margin_relaxed"] = self.gamma_margin_relaxed.value
+        # JSON has no infinity: an unbounded sector margin (sup λmax(KG + G*K) ≤ 0) is null
+        for key in ("sector_margin", "sector_margin_frequency"):
+            if not np.isfinite(out[key]):
+                out[key] = None
+                out[f"{key}_unbounded"] = True
         return out
 
 

@@ -99,7 +99,7 @@ def _cmd_margin(args: argparse.Namespace) -> int:
     if Rc is None and isinstance(data.get("Rc_diag"), list):
         Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
     analysis = analyse(loop, L, Qc, Rc, relaxed=args.relaxed, solver=args.solver)
-    print(json.dumps(analysis.as_dict(), indent=2))
+    print(json.dumps(analysis.as_dict(), indent=2, allow_nan=False))
     return 0
 
 

@@ -97,8 +97,8 @@ def read_system(path: str | Path) -> LoopData:
         if not isinstance(v, list) or not all(
                 isinstance(x, int | float) and not isinstance(x, bool) for x in v):
             raise AWInputError(f"saturation {k} must be a list of numbers")
-        if any(isinstance(x, float) and math.isnan(x) for x in v):
-            raise AWInputError(f"saturation {k} contains NaN")
+        if any(isinstance(x, float) and not math.isfinite(x) for x in v):
+            raise AWInputError(f"saturation {k} contains a non-finite number")
     return assemble_loop(plant, ctrl, saturation=(sat["lower"], sat["upper"]))
 
 

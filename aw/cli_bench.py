@@ -1,0 +1,85 @@
+"""Command-line commands of the simulation and bench issues: ``simulate`` (and ``table1``).
+
+``python -m aw simulate SYSTEM.json [--gain DESIGN.json] --step R1,R2,… --duration T
+[--csv FILE] [--rrd FILE]`` simulates the linear loop of a SYSTEM.json from rest for a step
+reference, with L from DESIGN.json (L = 0 without ``--gain``), and prints a JSON summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import control
+import numpy as np
+
+from aw.errors import AWInputError
+from aw.io import read_design_gain, read_system, write_csv
+from aw.system import LoopData
+from aw.traces import SimulationResult
+
+
+def _step(text: str, p: int) -> np.ndarray:
+    try:
+        vals = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise AWInputError(f"--step must be comma-separated numbers, got '{text}'") from None
+    if vals.size != p:
+        raise AWInputError(f"--step needs {p} values (one per plant output), got {vals.size}")
+    if not np.all(np.isfinite(vals)):
+        raise AWInputError("--step has a non-finite value")
+    return vals
+
+
+def _plant_controller(loop: LoopData) -> tuple[control.StateSpace, control.StateSpace]:
+    plant = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    controller = control.ss(loop.Ac, loop.Bc, loop.Cc, loop.Dc)
+    return plant, controller
+
+
+def summary(result: SimulationResult) -> dict:
+    """IAE per output, final values, and saturation activity of a simulation."""
+    e = np.abs(result.r - result.y)
+    iae = np.trapezoid(e, result.t, axis=0)
+    saturated = np.any(np.abs(result.u_c - result.u_p) > 1e-12, axis=0)
+    return {"samples": int(result.t.size), "iae": iae.tolist(),
+            "y_final": result.y[-1].tolist(), "u_p_final": result.u_p[-1].tolist(),
+            "saturated": saturated.tolist()}
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from aw.simulate import simulate_loop
+
+    loop = read_system(args.system)
+    L = read_design_gain(args.gain, loop)[0] if args.gain else None
+    step = _step(args.step, loop.p)
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise AWInputError(f"--duration must be a positive number of seconds, got "
+                           f"{args.duration}")
+    plant, controller = _plant_controller(loop)
+    assert loop.saturation is not None
+    result = simulate_loop(plant, controller, (loop.saturation.lower, loop.saturation.upper),
+                           reference=step, duration=args.duration, L=L)
+    if args.csv:
+        write_csv(result, args.csv)
+    if args.rrd:
+        from aw.recording import write_recording
+        name = "AW" if args.gain else "no_AW"
+        write_recording(args.rrd, recording_id=f"aw-simulate-{name}", figure="simulate",
+                        results={name: result})
+    print(json.dumps(summary(result)))
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the commands of this module to the ``python -m aw`` parser."""
+    s = sub.add_parser("simulate", help="simulate the linear loop of a SYSTEM.json for a "
+                       "step reference")
+    s.add_argument("system", help="SYSTEM.json")
+    s.add_argument("--gain", help="DESIGN.json holding \"L\" (default L = 0)")
+    s.add_argument("--step", required=True, help="step reference R1,R2,… (one per output)")
+    s.add_argument("--duration", required=True, type=float, help="simulated time T in s")
+    s.add_argument("--csv", help="write traces t,r…,y…,uc…,up… to this CSV file")
+    s.add_argument("--rrd", help="write the traces as a rerun recording to this .rrd file")
+    s.set_defaults(func=_cmd_simulate)
