@@ -21,22 +21,38 @@ Every number comes from ``data/bench_parameters.json``, where each is marked as 
 paper ("source") or assumed ("assumption", with a reason); the static torque map
 ``T_E,Stat(n, α)`` is the grid ``data/torque_map.csv``.
 
-The H∞ controller and the study-facing helpers (``bench_system``, ``reference_profile``, ...)
-live in ``aw.hinf``; they are re-exported here.
+Public API:
+
+- model: ``PhysicalBench`` (physical units), ``ScaledBench`` (scaled deviation coordinates,
+  an ``aw.nonlinear.NonlinearPlant``), ``TorqueMap``/``torque_map()``, ``operating_point()``;
+- design model: ``linear_bench()`` (analytic Jacobians + Padé dead time, Hurwitz check);
+- controller: ``bench_controller()`` (H∞ with exact integral action; the generic machinery is
+  in ``aw.hinf``), ``bench_system()`` (SYSTEM.json dict), ``bench_report()``;
+- uncertainty: ``actuator_uncertainty()`` (Δ_act, eq. 31), ``delta_tilde_norm()``,
+  ``lowpass_deviation_peak()``;
+- references: ``reference_profile(name)``, ``reference_profile_names()``.
+
+Importing this module does not import python-control (the simulator's hot path needs only
+numpy); the design functions import it on first use.
 """
 
 from __future__ import annotations
 
+import bisect
 import csv
 import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aw.errors import AWInputError, UnstablePlantError
+
+if TYPE_CHECKING:
+    import control
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 PARAMETERS_PATH = REPO_ROOT / "data" / "bench_parameters.json"
@@ -83,8 +99,8 @@ class BenchParameters:
     u_range, y_range : input and output scaling ranges (pedal %, dyno Nm; T_S Nm, n rpm).
     """
 
-    theta_E: float
-    theta_D: float
+    theta_E: float  # noqa: N815 (paper symbol θ_E)
+    theta_D: float  # noqa: N815 (paper symbol θ_D)
     c: float
     d: float
     pedal_wn: float
@@ -474,6 +490,8 @@ class ScaledBench:
         self._k = (p.c, p.d, 1.0 / p.theta_D, 1.0 / p.theta_E, p.pedal_wn ** 2,
                    2.0 * p.pedal_zeta * p.pedal_wn, p.dyno_wn ** 2,
                    2.0 * p.dyno_zeta * p.dyno_wn)
+        self._urf = (float(p.u_range[0]), float(p.u_range[1]))
+        self._yrf = (float(p.y_range[0]), float(p.y_range[1]))
 
     @property
     def x0(self) -> np.ndarray:
@@ -534,9 +552,9 @@ class ScaledBench:
             (TE - ts) * iE / xr[2],
             wE / (4.0 * math.pi) * (tstat - TE) / xr[3],
             ad / xr[4],
-            (pw2 * (uo[0] + self._ur[0] * u[0] - a) - p2zw * ad) / xr[5],
+            (pw2 * (uo[0] + self._urf[0] * u[0] - a) - p2zw * ad) / xr[5],
             TDd / xr[6],
-            (dw2 * (uo[1] + self._ur[1] * u[1] - TD) - d2zw * TDd) / xr[7],
+            (dw2 * (uo[1] + self._urf[1] * u[1] - TD) - d2zw * TDd) / xr[7],
         ])
 
     def output(self, x: np.ndarray) -> np.ndarray:
@@ -547,8 +565,8 @@ class ScaledBench:
         wD = xo[1] + xr[1] * x[1]
         wE = xo[2] + xr[2] * x[2]
         return np.array([
-            (c * dphi + d * (wE - wD) - yo[0]) / self._yr[0],
-            (wE * RPM_PER_RAD_S - yo[1]) / self._yr[1],
+            (c * dphi + d * (wE - wD) - yo[0]) / self._yrf[0],
+            (wE * RPM_PER_RAD_S - yo[1]) / self._yrf[1],
         ])
 
     def jacobians(self, x: np.ndarray | None = None,
@@ -636,3 +654,318 @@ def linear_bench() -> LinearBench:
     poles = poles[np.argsort(-poles.real)]
     return LinearBench(A=A, B=B, C=C, A8=A8, B8=B8, C8=C8, pade_order=p.pade_order,
                        poles=poles, slowest_pole=complex(poles[0]))
+
+
+# ---------------------------------------------------------------------------------------
+# H∞ controller with integral action (Section VII.A: "order 20 with integral action")
+# ---------------------------------------------------------------------------------------
+
+
+def hinf_weights() -> tuple[control.StateSpace, control.StateSpace, np.ndarray]:
+    """(W1, W2, Wd) of the bench's mixed-sensitivity design, from the JSON ``hinf`` section.
+
+    W1 = diag(W1_T, W1_n), W1_i(s) = (s/M + ω_b)/(s + ω_b A): |S_ii| ≲ γ/|W1_i|, i.e.
+    bandwidth ≈ ω_b, peak ≲ M, and an integrator-like pole at −ω_b A (made exact later).
+    W2 = diag(W2_α, W2_TD), W2_j(s) = (K∞ s + K0 ω_c)/(s + ω_c): gain K0 at DC, K∞ above ω_c
+    (penalises fast control action, K S rolls off). Wd: static input-disturbance weight.
+    """
+    import control
+
+    h = load_parameters()["hinf"]
+
+    def w1(v: dict) -> control.StateSpace:
+        return control.ss(control.tf([1.0 / v["M"], v["wb"]], [1.0, v["wb"] * v["A"]]))
+
+    def w2(v: dict) -> control.StateSpace:
+        return control.ss(control.tf([v["Kinf"], v["K0"] * v["wc"]], [1.0, v["wc"]]))
+
+    W1 = control.append(w1(h["W1_torque"]["value"]), w1(h["W1_speed"]["value"]))
+    W2 = control.append(w2(h["W2_pedal"]["value"]), w2(h["W2_dyno"]["value"]))
+    Wd = float(h["Wd"]["value"]) * np.eye(2)
+    return W1, W2, Wd
+
+
+@dataclass(frozen=True)
+class BenchController:
+    """The bench's H∞ controller (u_c = K(s) e, e = r − y, scaled coordinates) and its checks.
+
+    ``K``: states [2 exact integrators; balanced stable part]. ``report``: the numbers of
+    ``bench_report`` that concern the controller (see there). ``gamma``/``gamma_opt``: the
+    H∞ levels of the design; ``design_seconds``: wall time of the design.
+    """
+
+    K: control.StateSpace
+    gamma: float
+    gamma_opt: float
+    n_residualised: int
+    replaced_poles: np.ndarray
+    report: dict
+    design_seconds: float
+
+
+@lru_cache(maxsize=1)
+def bench_controller() -> BenchController:
+    """Design the bench's H∞ controller with integral action (cached, deterministic).
+
+    Mixed sensitivity (``aw.hinf.mixed_sensitivity``) on the linear design model
+    ``linear_bench()`` (scaled coordinates, Padé pedal delay) with the weights of
+    ``hinf_weights()``; then the two near-integrator poles −ω_b A of W1 are replaced by exact
+    integrators, modes faster than ``residualise_above`` are residualised, and the stable part
+    is balanced (``aw.hinf.exact_integrators``). Checks (raising on failure): the unsaturated
+    closed loop is Hurwitz with max |eig| below ``max_closed_loop_pole``.
+    """
+    import time
+
+    import control
+
+    from aw import hinf
+
+    t0 = time.perf_counter()
+    lb = linear_bench()
+    h = load_parameters()["hinf"]
+    W1, W2, Wd = hinf_weights()
+    G = control.ss(lb.A, lb.B, lb.C, np.zeros((2, 2)))
+    des = hinf.mixed_sensitivity(G, W1, W2, Wd, gamma_factor=float(h["gamma_factor"]["value"]))
+    slow = 10.0 * max(h["W1_torque"]["value"]["wb"] * h["W1_torque"]["value"]["A"],
+                      h["W1_speed"]["value"]["wb"] * h["W1_speed"]["value"]["A"])
+    post = hinf.exact_integrators(des.K, n_integrators=2, slow=slow,
+                                  fast=float(h["residualise_above"]["value"]))
+    K = post.K
+    Acl = hinf.closed_loop_matrix(lb.A, lb.B, lb.C, K)
+    eig_cl = check_hurwitz(Acl, "unsaturated closed loop (plant + H-infinity controller)")
+    max_cl = float(np.max(np.abs(eig_cl)))
+    if max_cl > float(h["max_closed_loop_pole"]["value"]):
+        raise AWInputError(f"closed loop has a pole of modulus {max_cl:.3g} rad/s, above "
+                           f"{h['max_closed_loop_pole']['value']} (fixed-step simulation)")
+    T = hinf.tracking_loop(lb.A, lb.B, lb.C, K)
+    # steady-state error to unit steps: I - T(0) = S(0)
+    T0 = np.asarray(T.C) @ np.linalg.solve(-np.asarray(T.A), np.asarray(T.B))
+    S0 = np.eye(2) - T0
+    eig_k = np.linalg.eigvals(np.asarray(K.A))
+    report = {
+        "controller_order": int(K.nstates),
+        "controller_integrators": post.n_integrators,
+        "controller_max_abs_pole_rad_s": float(np.max(np.abs(eig_k))),
+        "controller_min_abs_nonzero_pole_rad_s": float(np.min(np.abs(
+            np.linalg.eigvals(np.asarray(post.stable_part.A))))),
+        "controller_stable_part_A_cond": float(np.linalg.cond(np.asarray(post.stable_part.A))),
+        "controller_max_abs_entry": float(max(np.max(np.abs(np.asarray(M)))
+                                              for M in (K.A, K.B, K.C, K.D))),
+        "controller_residualised_modes": post.n_residualised,
+        "closed_loop_order": int(Acl.shape[0]),
+        "closed_loop_A_cond": float(np.linalg.cond(Acl)),
+        "closed_loop_max_abs_eig_rad_s": max_cl,
+        "closed_loop_max_real_eig": float(np.max(eig_cl.real)),
+        "closed_loop_hurwitz": bool(np.max(eig_cl.real) < 0),
+        "bandwidth_torque_rad_s": hinf.bandwidth_3db(T, 0),
+        "bandwidth_speed_rad_s": hinf.bandwidth_3db(T, 1),
+        "steady_state_error_max": float(np.max(np.abs(S0))),
+        "gamma": des.gamma,
+        "gamma_opt": des.gamma_opt,
+    }
+    return BenchController(K=K, gamma=des.gamma, gamma_opt=des.gamma_opt,
+                           n_residualised=post.n_residualised,
+                           replaced_poles=post.replaced_poles, report=report,
+                           design_seconds=time.perf_counter() - t0)
+
+
+def _lists(M) -> list[list[float]]:
+    return [[float(v) for v in row] for row in np.atleast_2d(np.asarray(M, dtype=float))]
+
+
+@lru_cache(maxsize=1)
+def _bench_system_json() -> str:
+    lb = linear_bench()
+    K = bench_controller().K
+    sat = ScaledBench().saturation
+    system = {
+        "plant": {"A": _lists(lb.A), "B": _lists(lb.B), "C": _lists(lb.C),
+                  "D": _lists(np.zeros((2, 2)))},
+        "controller": {"A": _lists(K.A), "B": _lists(K.B), "C": _lists(K.C),
+                       "D": _lists(K.D)},
+        "saturation": {"lower": [float(v) for v in sat.lower],
+                       "upper": [float(v) for v in sat.upper]},
+    }
+    return json.dumps(system)
+
+
+def bench_system() -> dict:
+    """The bench as a SYSTEM.json dict (scaled deviation coordinates, lists of lists of floats).
+
+    ``{"plant": {A, B, C, D}, "controller": {A, B, C, D}, "saturation": {lower, upper}}``:
+    plant = ``linear_bench()`` (8 bench states + Padé states of the pedal delay, D = 0,
+    inputs [pedal, dyno], outputs [T_S, n_E]); controller = ``bench_controller().K`` acting on
+    e = r − y; saturation = eq. (30) around the operating point (asymmetric, contains 0).
+    The design is cached; every call returns a fresh copy.
+    """
+    return json.loads(_bench_system_json())
+
+
+def bench_report() -> dict:
+    """Every number the study quotes about the bench (operating point, plant, controller).
+
+    Keys: the trim values of ``OperatingPoint.report`` (prefixed ``op_``), the plant's
+    ``slowest_pole_rad_s`` and ``plant_order``, the saturation limits, and the controller
+    metrics of ``bench_controller().report`` (order, largest |pole|, conditioning of the
+    balanced stable part's A and of the closed-loop A, −3 dB bandwidths of the two tracking
+    channels, Hurwitz flag, steady-state error to steps), plus ``design_seconds``.
+    """
+    lb = linear_bench()
+    bc = bench_controller()
+    sat = ScaledBench().saturation
+    out = {f"op_{k}": v for k, v in operating_point().report().items()}
+    out.update(plant_order=int(lb.A.shape[0]), pade_order=lb.pade_order,
+               slowest_pole_rad_s=float(lb.slowest_pole.real),
+               plant_A_cond=float(np.linalg.cond(lb.A)),
+               saturation_lower=[float(v) for v in sat.lower],
+               saturation_upper=[float(v) for v in sat.upper])
+    out.update(bc.report)
+    out["design_seconds"] = bc.design_seconds
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Actuator uncertainty, eq. (31)
+# ---------------------------------------------------------------------------------------
+
+
+def actuator_uncertainty() -> control.StateSpace:
+    """Δ_act of eq. (31): diag(ω_α²/(s² + 2ζ_α ω_α s + ω_α²), ω_TD²/(s² + 2ζ_TD ω_TD s + ω_TD²))
+    as a 2×2 ``control.StateSpace`` (ω_α = 500 rad/s, ω_TD = 1000 rad/s, ζ = 0.4)."""
+    import control
+
+    u = load_parameters()["uncertainty"]
+
+    def lp(wn: float, z: float) -> control.StateSpace:
+        return control.ss(control.tf([wn * wn], [1.0, 2.0 * z * wn, wn * wn]))
+
+    return control.append(lp(u["wn_alpha"]["value"], u["zeta_alpha"]["value"]),
+                          lp(u["wn_TD"]["value"], u["zeta_TD"]["value"]))
+
+
+def lowpass_deviation_peak(zeta: float) -> float:
+    """sup_ω |H(jω) − 1| of H(s) = ω_n²/(s² + 2ζω_n s + ω_n²) (independent of ω_n).
+
+    Derivation: H − 1 = −s (s + 2ζω_n)/(s² + 2ζω_n s + ω_n²). With x = ω/ω_n, u = x²,
+    a = 4ζ²: |H − 1|² = f(u) = (u² + a u)/(u² + (a − 2) u + 1). f(0) = 0, f(∞) = 1, and
+    f'(u) = 0 reduces (the cubic terms cancel) to u² − u − a/2 = 0, so the only stationary
+    point in u > 0 is u* = (1 + √(1 + 8ζ²))/2. Using u*² = u* + a/2 there,
+    f(u*) = ((1 + a) u* + a/2)/((a − 1) u* + 1 + a/2) = 1 + (2u* − 1)/((a − 1) u* + 1 + a/2),
+    which exceeds 1 (2u* − 1 = √(1 + 8ζ²) > 0 and the denominator is |den(ju*)|²-like,
+    > 0), so the peak is √f(u*) at ω* = ω_n √u*. For ζ = 0.4: u* = 1.25498, peak 1.65505.
+    """
+    if zeta <= 0:
+        raise AWInputError(f"lowpass_deviation_peak: zeta must be > 0, got {zeta}")
+    a = 4.0 * zeta * zeta
+    u = (1.0 + math.sqrt(1.0 + 2.0 * a)) / 2.0
+    return math.sqrt(1.0 + (2.0 * u - 1.0) / ((a - 1.0) * u + 1.0 + a / 2.0))
+
+
+def delta_tilde_norm(n_grid: int = 20_001, w_min: float = 1e-1,
+                     w_max: float = 1e6) -> tuple[float, float]:
+    """‖Δ̃_act‖∞ = ‖Δ_act − I‖∞ of eq. (15)/(31): (fine-grid value, analytic value).
+
+    Grid: the largest singular value of Δ_act(jω) − I on ``n_grid`` log-spaced frequencies
+    in [w_min, w_max] rad/s, refined by a golden-section search around the grid maximum.
+    Analytic: max over the two channels of ``lowpass_deviation_peak(ζ)`` (diagonal Δ_act).
+    """
+    D = actuator_uncertainty()
+    A, B, C = (np.asarray(M, dtype=float) for M in (D.A, D.B, D.C))
+    Dm = np.asarray(D.D, dtype=float) - np.eye(2)
+    eye = np.eye(A.shape[0])
+
+    def sigma(w: np.ndarray) -> np.ndarray:
+        # Δ_act(jω) − I = C (jωI − A)⁻¹ B + D − I, batched over ω; σ_max per frequency
+        w = np.atleast_1d(w)
+        X = np.linalg.solve(1j * w[:, None, None] * eye[None] - A[None], B[None])
+        H = C[None] @ X + Dm[None]
+        return np.linalg.svd(H, compute_uv=False)[:, 0]
+
+    w = np.logspace(math.log10(w_min), math.log10(w_max), n_grid)
+    s = sigma(w)
+    k = int(np.argmax(s))
+    lo, hi = math.log(w[max(k - 1, 0)]), math.log(w[min(k + 1, n_grid - 1)])
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(80):
+        m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        if sigma(np.exp([m1]))[0] >= sigma(np.exp([m2]))[0]:
+            hi = m2
+        else:
+            lo = m1
+    grid_value = max(float(s[k]), float(sigma(np.exp([(lo + hi) / 2.0]))[0]))
+    u = load_parameters()["uncertainty"]
+    analytic = max(lowpass_deviation_peak(u["zeta_alpha"]["value"]),
+                   lowpass_deviation_peak(u["zeta_TD"]["value"]))
+    return grid_value, analytic
+
+
+# ---------------------------------------------------------------------------------------
+# Reference profiles for Figures 7 and 8
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ReferenceProfile:
+    """A piecewise-linear reference r(t) = [T_S,ref (Nm), n_ref (rpm)] (JSON ``references``).
+
+    Breakpoints may repeat a time: that is a step (right-continuous). Calling the profile
+    returns the scaled reference (2,) (or (N, 2) for an array of times); ``physical(t)`` the
+    same in Nm and rpm. Before the first / after the last breakpoint the value is held.
+    """
+
+    name: str
+    times: tuple[float, ...]
+    shaft_torque: tuple[float, ...]
+    speed: tuple[float, ...]
+    duration: float
+    description: str = ""
+
+    def _at(self, t: float) -> tuple[float, float]:
+        times = self.times
+        k = bisect.bisect_right(times, t) - 1
+        if k < 0:
+            return self.shaft_torque[0], self.speed[0]
+        if k >= len(times) - 1:
+            return self.shaft_torque[-1], self.speed[-1]
+        f = (t - times[k]) / (times[k + 1] - times[k])  # > 0 span: bisect_right skips steps
+        return (self.shaft_torque[k] + f * (self.shaft_torque[k + 1] - self.shaft_torque[k]),
+                self.speed[k] + f * (self.speed[k + 1] - self.speed[k]))
+
+    def physical(self, t: float | np.ndarray) -> np.ndarray:
+        """[T_S,ref (Nm), n_ref (rpm)] at time t [s]: (2,), or (N, 2) for an array of times."""
+        if np.ndim(t) == 0:
+            return np.array(self._at(float(t)))
+        return np.array([self._at(float(v)) for v in np.asarray(t, dtype=float).ravel()])
+
+    def scaled(self, t: float | np.ndarray) -> np.ndarray:
+        """(r_phys − y0)/y_range, the reference in the controller's coordinates."""
+        p, op = bench_parameters(), operating_point()
+        if np.ndim(t) == 0:
+            T, n = self._at(float(t))
+            return np.array([(T - op.y[0]) / p.y_range[0], (n - op.y[1]) / p.y_range[1]])
+        return (self.physical(t) - op.y) / np.array(p.y_range)
+
+    def __call__(self, t: float | np.ndarray) -> np.ndarray:
+        return self.scaled(t)
+
+
+def reference_profile_names() -> tuple[str, ...]:
+    """Names of the profiles in the JSON (``fig7``, ``fig8``)."""
+    return tuple(load_parameters()["references"]["profiles"].keys())
+
+
+def reference_profile(name: str) -> ReferenceProfile:
+    """The named reference profile (see ``reference_profile_names``); ``.duration`` in s."""
+    profiles = load_parameters()["references"]["profiles"]
+    if name not in profiles:
+        raise AWInputError(f"unknown reference profile {name!r}; known: {sorted(profiles)}")
+    v = profiles[name]["value"]
+    times = tuple(float(x) for x in v["t"])
+    if any(b < a for a, b in zip(times, times[1:], strict=False)) or \
+            not (len(times) == len(v["T_S"]) == len(v["n"])):
+        raise AWInputError(f"reference profile {name!r}: breakpoints malformed")
+    return ReferenceProfile(name=name, times=times,
+                            shaft_torque=tuple(float(x) for x in v["T_S"]),
+                            speed=tuple(float(x) for x in v["n"]),
+                            duration=float(v["duration"]),
+                            description=profiles[name].get("assumption", ""))

@@ -1,0 +1,292 @@
+"""Mixed-sensitivity H∞ design with exact integral action, and a well-conditioned realisation.
+
+Used for the engine test bench's "unconstrained H∞-controller of order 20 with integral
+action" (Section VII.A); the bench-specific weights live in ``aw.bench``. Conventions as in
+NOTES §1: the controller acts on e = r − y and returns u_c (no sign flip): u_c = K(s) e.
+
+Design (``mixed_sensitivity``): the generalised plant
+
+    w = [r; d],  z = [W1 e; W2 u],  v = e = r − G (u + Wd d)
+
+bounds W1 S (tracking), W2 K S (control effort) and, through the input-disturbance channel
+``d`` (weight Wd), also W1 S G Wd and W2 T_i Wd; the latter keeps the controller from
+cancelling the slow stable plant pole (an S/KS design alone leaves the closed loop with the
+plant's rigid-body pole at about −0.11 rad/s). W1 is integrator-like, W1(s) = (s/M + ω_b) /
+(s + ω_b A) with A ≪ 1, so the central controller carries W1's poles at −ω_b A; those are
+replaced by exact integrators afterwards (``exact_integrators``), which leaves K(jω) unchanged
+for ω ≫ ω_b A and makes the steady-state error to steps exactly 0.
+
+Numerics (NOTES §7): the optimal γ is found by bisection on SLICOT SB10FD (``slycot.sb10fd``;
+python-control's ``hinfsyn`` wraps the sibling routine SB10AD) with the admissibility test of
+SB10AD (the central controller stabilises the generalised plant); ``control.hinfsyn`` gives
+the same γ_opt (checked in the tests) but its γ iteration takes seconds. The controller is
+then computed at the suboptimal level γ = factor · γ_opt, because controllers at γ ≈ γ_opt
+have poles near −1e4…−1e8 and huge entries. The stable part is put into a balanced
+realisation (``control.balred``, square-root method, full order) and modes faster than a
+threshold are residualised (DC gain kept: K_f(s) ≈ D_f − C_f A_f⁻¹ B_f); the integrator
+block is kept exact and in its own coordinates, scaled by the SVD of its residue R = C_i B_i
+(B_i = Σ^½ Vᵀ, C_i = U Σ^½) so that B and C have comparable size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg
+
+from aw.errors import AWInputError, UnstablePlantError
+
+
+@dataclass(frozen=True)
+class HinfDesign:
+    """Result of ``mixed_sensitivity``.
+
+    Attributes
+    ----------
+    K : the raw central controller of SB10FD (u = K e), before post-processing.
+    gamma_opt : the (near-)optimal γ of SB10AD.
+    gamma : the γ at which K was computed (γ_factor · γ_opt).
+    rcond : SB10FD reciprocal condition estimates.
+    P : the generalised plant (inputs [r, d, u], outputs [z1, z2, e]).
+    """
+
+    K: control.StateSpace
+    gamma_opt: float
+    gamma: float
+    rcond: np.ndarray
+    P: control.StateSpace
+
+
+def _as_ss(w: control.StateSpace | control.TransferFunction | np.ndarray, n: int
+           ) -> control.StateSpace:
+    if isinstance(w, control.TransferFunction | control.StateSpace):
+        return control.ss(w)
+    return control.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)),
+                      np.asarray(w, dtype=float).reshape(n, n))
+
+
+def generalised_plant(G: control.StateSpace, W1: control.StateSpace, W2: control.StateSpace,
+                      Wd: np.ndarray) -> control.StateSpace:
+    """The generalised plant of the module docstring (states [x_G, x_W1, x_W2]).
+
+    Inputs ``[r (p), d (m), u (m)]``, outputs ``[W1 e (p), W2 u (m), e (p)]``; D(G) must be 0.
+    """
+    G = control.ss(G)
+    p, m = G.noutputs, G.ninputs
+    if np.any(np.asarray(G.D) != 0):
+        raise AWInputError("generalised_plant: the plant must be strictly proper (D = 0)")
+    W1, W2 = _as_ss(W1, p), _as_ss(W2, m)
+    if (W1.ninputs, W2.ninputs) != (p, m):
+        raise AWInputError("generalised_plant: W1 must be p×p and W2 m×m")
+    Ag, Bg, Cg = (np.asarray(M) for M in (G.A, G.B, G.C))
+    A1, B1, C1, D1 = (np.asarray(M) for M in (W1.A, W1.B, W1.C, W1.D))
+    A2, B2, C2, D2 = (np.asarray(M) for M in (W2.A, W2.B, W2.C, W2.D))
+    Wd = np.asarray(Wd, dtype=float).reshape(m, m)
+    ng, n1, n2 = Ag.shape[0], A1.shape[0], A2.shape[0]
+    n = ng + n1 + n2
+    q1, q2 = W1.noutputs, W2.noutputs
+    A = np.zeros((n, n))
+    A[:ng, :ng] = Ag
+    A[ng:ng + n1, :ng] = -B1 @ Cg
+    A[ng:ng + n1, ng:ng + n1] = A1
+    A[ng + n1:, ng + n1:] = A2
+    B = np.zeros((n, p + 2 * m))
+    B[ng:ng + n1, :p] = B1
+    B[:ng, p:p + m] = Bg @ Wd
+    B[:ng, p + m:] = Bg
+    B[ng + n1:, p + m:] = B2
+    C = np.zeros((q1 + q2 + p, n))
+    C[:q1, :ng] = -D1 @ Cg
+    C[:q1, ng:ng + n1] = C1
+    C[q1:q1 + q2, ng + n1:] = C2
+    C[q1 + q2:, :ng] = -Cg
+    D = np.zeros((q1 + q2 + p, p + 2 * m))
+    D[:q1, :p] = D1
+    D[q1:q1 + q2, p + m:] = D2
+    D[q1 + q2:, :p] = np.eye(p)
+    return control.ss(A, B, C, D)
+
+
+def _sb10fd(P: control.StateSpace, nmeas: int, ncon: int, gamma: float):
+    import slycot
+
+    n, nin, nout = P.nstates, P.ninputs, P.noutputs
+    return slycot.sb10fd(n, nin, nout, ncon, nmeas, gamma, np.asarray(P.A),
+                         np.asarray(P.B), np.asarray(P.C), np.asarray(P.D))
+
+
+def _admissible(P: control.StateSpace, nmeas: int, ncon: int, gamma: float) -> bool:
+    """SB10FD finds a central controller at ``gamma`` and it stabilises P (D22 = 0)."""
+    from slycot.exceptions import SlycotError
+
+    try:
+        Ak, Bk, Ck, Dk, _ = _sb10fd(P, nmeas, ncon, gamma)
+    except (SlycotError, ValueError, np.linalg.LinAlgError):
+        return False
+    A, B, C = np.asarray(P.A), np.asarray(P.B), np.asarray(P.C)
+    B2, C2 = B[:, -ncon:], C[-nmeas:, :]
+    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    eig = np.linalg.eigvals(Acl)
+    return bool(np.all(np.isfinite(eig)) and np.max(eig.real) < 0)
+
+
+def optimal_gamma(P: control.StateSpace, nmeas: int, ncon: int, rtol: float = 1e-5,
+                  gamma_max: float = 1e6) -> float:
+    """γ_opt by bisection: the smallest γ at which SB10FD's central controller stabilises P.
+
+    This is SB10AD's criterion (``control.hinfsyn``: "decrease γ until the closed loop leaves
+    stability") at a fraction of its cost (SB10FD takes milliseconds, SB10AD seconds here).
+    Returns the upper end of the final bracket (admissible), relative width ``rtol``.
+    """
+    hi = 1.0
+    while not _admissible(P, nmeas, ncon, hi):
+        hi *= 2.0
+        if hi > gamma_max:
+            raise AWInputError(f"optimal_gamma: no admissible controller up to γ = {gamma_max}")
+    lo = 0.0
+    if hi == 1.0:
+        lo = 0.5
+        while _admissible(P, nmeas, ncon, lo) and lo > 1e-9:
+            hi, lo = lo, lo / 2.0
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _admissible(P, nmeas, ncon, mid) else (mid, hi)
+    return float(hi)
+
+
+def mixed_sensitivity(G: control.StateSpace, W1: control.StateSpace, W2: control.StateSpace,
+                      Wd: np.ndarray, gamma_factor: float = 1.1) -> HinfDesign:
+    """H∞ design on ``generalised_plant``: γ_opt by ``optimal_gamma`` (the criterion of
+    ``control.hinfsyn``), K by SB10FD at γ = gamma_factor · γ_opt (suboptimal, well
+    conditioned; see the module docstring)."""
+    if gamma_factor < 1.0:
+        raise AWInputError(f"gamma_factor must be >= 1, got {gamma_factor}")
+    P = generalised_plant(G, W1, W2, Wd)
+    p, m = G.noutputs, G.ninputs
+    gamma_opt = optimal_gamma(P, p, m)
+    gamma = float(gamma_factor * gamma_opt)
+    if not _admissible(P, p, m, gamma):
+        raise AWInputError(f"mixed_sensitivity: no stabilising controller at γ = {gamma:.4g}")
+    Ak, Bk, Ck, Dk, rcond = _sb10fd(P, p, m, gamma)
+    K = control.ss(Ak, Bk, Ck, Dk)
+    return HinfDesign(K=K, gamma_opt=float(gamma_opt), gamma=gamma,
+                      rcond=np.asarray(rcond), P=P)
+
+
+def split_modes(A: np.ndarray, B: np.ndarray, C: np.ndarray, select
+                ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Block-diagonalise (A, B, C) into the modes where ``select(λ)`` holds and the rest.
+
+    Ordered real Schur form, then a Sylvester equation removes the coupling block. Returns
+    ``((A1, B1, C1), (A2, B2, C2))`` with K = C1 (sI − A1)⁻¹ B1 + C2 (sI − A2)⁻¹ B2.
+    """
+    T, Z, k = scipy.linalg.schur(A, output="real",
+                                 sort=lambda re, im: bool(select(complex(re, im))))
+    n = A.shape[0]
+    X = scipy.linalg.solve_sylvester(T[:k, :k], -T[k:, k:], -T[:k, k:])
+    W = Z @ np.block([[np.eye(k), X], [np.zeros((n - k, k)), np.eye(n - k)]])
+    Winv = np.block([[np.eye(k), -X], [np.zeros((n - k, k)), np.eye(n - k)]]) @ Z.T
+    Bt, Ct = Winv @ B, C @ W
+    return (T[:k, :k], Bt[:k], Ct[:, :k]), (T[k:, k:], Bt[k:], Ct[:, k:])
+
+
+@dataclass(frozen=True)
+class PostProcessed:
+    """The controller after ``exact_integrators``: states [integrators (n_int); balanced].
+
+    ``K`` the controller; ``n_integrators``; ``replaced_poles`` the near-integrator poles of
+    the raw design that became exact zeros; ``n_residualised`` how many fast modes were
+    residualised; ``stable_part`` the balanced stable part (A nonsingular).
+    """
+
+    K: control.StateSpace
+    n_integrators: int
+    replaced_poles: np.ndarray
+    n_residualised: int
+    stable_part: control.StateSpace
+
+
+def exact_integrators(K: control.StateSpace, n_integrators: int, slow: float,
+                      fast: float = 1e4) -> PostProcessed:
+    """Replace the ``n_integrators`` poles with |λ| < ``slow`` by exact integrators, residualise
+    modes with |λ| > ``fast`` (DC matched), balance the remaining stable part.
+
+    Raises ``AWInputError`` if the number of slow poles is not ``n_integrators`` and
+    ``UnstablePlantError`` if the remaining part has a pole with Re ≥ 0 (an unstable central
+    controller is not expected for this stable plant and is not supported here).
+    """
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
+    eig = np.linalg.eigvals(A)
+    n_slow = int(np.sum(np.abs(eig) < slow))
+    if n_slow != n_integrators:
+        raise AWInputError(
+            f"exact_integrators: expected {n_integrators} poles with |λ| < {slow}, found "
+            f"{n_slow}: {np.sort_complex(eig[np.abs(eig) < 10 * slow])}")
+    (A1, B1, C1), (A2, B2, C2) = split_modes(A, B, C, lambda lam: abs(lam) < slow)
+    replaced = np.linalg.eigvals(A1)
+    # integrator block: C1 (sI - 0)^-1 B1 = R / s with R = C1 B1; split R by its SVD
+    U, s, Vt = np.linalg.svd(C1 @ B1)
+    Ci, Bi = U * np.sqrt(s), np.sqrt(s)[:, None] * Vt
+    D = D.copy()
+    n_res = 0
+    if np.any(np.abs(np.linalg.eigvals(A2)) > fast):
+        (Af, Bf, Cf), (A2, B2, C2) = split_modes(A2, B2, C2, lambda lam: abs(lam) > fast)
+        D = D - Cf @ np.linalg.solve(Af, Bf)
+        n_res = Af.shape[0]
+    eig2 = np.linalg.eigvals(A2)
+    if np.any(eig2.real >= 0):
+        raise UnstablePlantError(
+            "exact_integrators: the controller's non-integrator part is not Hurwitz: "
+            + ", ".join(f"{complex(e):.4g}" for e in eig2[eig2.real >= 0]))
+    Ks = control.balred(control.ss(A2, B2, C2, np.zeros_like(D)), orders=A2.shape[0])
+    nb = Ks.nstates
+    Ab = np.zeros((n_integrators + nb, n_integrators + nb))
+    Ab[n_integrators:, n_integrators:] = Ks.A
+    Kn = control.ss(Ab, np.vstack([Bi, Ks.B]), np.hstack([Ci, Ks.C]), D)
+    return PostProcessed(K=Kn, n_integrators=n_integrators, replaced_poles=replaced,
+                         n_residualised=n_res,
+                         stable_part=control.ss(Ks.A, Ks.B, Ks.C, np.zeros_like(D)))
+
+
+def closed_loop_matrix(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray,
+                       K: control.StateSpace) -> np.ndarray:
+    """A = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]] of the unsaturated loop (NOTES §1, eq. 9)."""
+    Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
+    return np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
+
+
+def tracking_loop(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, K: control.StateSpace
+                  ) -> control.StateSpace:
+    """T(s) = G K (I + G K)⁻¹ from r to y, on the states [x_p; x_c] (no saturation)."""
+    Bc, Dc = np.asarray(K.B), np.asarray(K.D)
+    A = closed_loop_matrix(Ap, Bp, Cp, K)
+    B = np.vstack([Bp @ Dc, Bc])
+    C = np.hstack([Cp, np.zeros((Cp.shape[0], K.nstates))])
+    return control.ss(A, B, C, np.zeros((Cp.shape[0], Cp.shape[0])))
+
+
+def bandwidth_3db(T: control.StateSpace, channel: int, w_min: float = 1e-3,
+                  w_max: float = 1e5) -> float:
+    """First frequency [rad/s] where |T_ii(jω)| falls below |T_ii(0)|/√2 (bisection-refined).
+
+    Returns ``inf`` if it never does on [w_min, w_max].
+    """
+    def mag(w: float) -> float:
+        return float(abs(np.asarray(T(1j * w))[channel, channel]))
+
+    ref = mag(0.0) / np.sqrt(2.0)
+    grid = np.logspace(np.log10(w_min), np.log10(w_max), 1400)
+    resp = np.abs(np.asarray(T(1j * grid))[channel, channel, :])
+    below = np.nonzero(resp < ref)[0]
+    if below.size == 0:
+        return float("inf")
+    k = int(below[0])
+    if k == 0:
+        return float(grid[0])
+    lo, hi = float(grid[k - 1]), float(grid[k])
+    for _ in range(60):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if mag(mid) >= ref else (lo, mid)
+    return float(np.sqrt(lo * hi))

@@ -1,0 +1,370 @@
+"""Tests of the engine test bench (aw.bench, aw.hinf): model, trim, linearisation, controller."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+
+from aw import bench, hinf
+from aw.errors import AWInputError, UnstablePlantError
+from aw.nonlinear import NonlinearPlant
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _fd_jacobians(plant: bench.ScaledBench, x: np.ndarray, u: np.ndarray, h: float = 1e-6):
+    n, m = plant.n_states, plant.n_inputs
+    A = np.zeros((n, n))
+    B = np.zeros((n, m))
+    C = np.zeros((plant.n_outputs, n))
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = h
+        A[:, k] = (plant.derivative(x + e, u) - plant.derivative(x - e, u)) / (2 * h)
+        C[:, k] = (plant.output(x + e) - plant.output(x - e)) / (2 * h)
+    for k in range(m):
+        e = np.zeros(m)
+        e[k] = h
+        B[:, k] = (plant.derivative(x, u + e) - plant.derivative(x, u - e)) / (2 * h)
+    return A, B, C
+
+
+def _simulate_fig(profile: bench.ReferenceProfile, dt: float = 5e-4) -> dict[str, np.ndarray]:
+    """Nonlinear bench, true pedal dead time, saturation, linear controller (no AW)."""
+    plant = bench.ScaledBench()
+    sat = plant.saturation
+    K = bench.bench_controller().K
+    Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
+    nc = Ac.shape[0]
+    # exact ZOH step of the controller (it has a lightly damped copy of the shaft mode)
+    F = scipy.linalg.expm(np.block([[Ac, Bc], [np.zeros((2, nc + 2))]]) * dt)
+    Ad, Bd = F[:nc, :nc], F[:nc, nc:]
+    n_delay = round(plant.input_delays[0] / dt)
+    buf = [0.0] * n_delay
+    x, xc = plant.x0.copy(), np.zeros(K.nstates)
+    steps = round(profile.duration / dt)
+    out = {"t": np.zeros(steps), "y": np.zeros((steps, 2)), "uc": np.zeros((steps, 2))}
+    for k in range(steps):
+        t = k * dt
+        y = plant.output(x)
+        e = profile(t) - y
+        uc = Cc @ xc + Dc @ e
+        up = np.clip(uc, sat.lower, sat.upper)
+        buf.append(up[0])
+        u = np.array([buf.pop(0), up[1]])
+        k1 = plant.derivative(x, u)
+        k2 = plant.derivative(x + dt * k1, u)
+        x = x + 0.5 * dt * (k1 + k2)
+        xc = Ad @ xc + Bd @ e
+        out["t"][k], out["y"][k], out["uc"][k] = t, y, uc
+    return out
+
+
+# ----------------------------------------------------------------------------- parameters
+
+
+def test_parameters_json_every_entry_documented() -> None:
+    data = bench.load_parameters()
+    count = 0
+    for section, entries in data.items():
+        if not isinstance(entries, dict):
+            continue
+        items = entries.get("profiles", entries) if section == "references" else entries
+        for key, entry in items.items():
+            if not isinstance(entry, dict):
+                continue
+            count += 1
+            assert "value" in entry and "unit" in entry, f"{section}.{key}"
+            assert "source" in entry or ("assumption" in entry and "reason" in entry), \
+                f"{section}.{key} has neither a source nor an assumption with a reason"
+    assert count >= 30
+
+
+# ----------------------------------------------------------------------------- torque map
+
+
+def test_torque_map_csv_shape_and_monotone_in_pedal() -> None:
+    tmap = bench.load_torque_map(bench.TORQUE_MAP_PATH)
+    assert tmap.shape == (21, 11)
+    assert tmap.speeds[0] == 700 and tmap.speeds[-1] == 4700
+    assert tmap.pedals[0] == 0 and tmap.pedals[-1] == 100
+    assert np.all(np.diff(tmap.table, axis=1) > 0), "T_E,Stat must increase with the pedal"
+    assert np.all(tmap.table[:, 0] < 0), "zero pedal gives the (negative) friction torque"
+    assert np.all(np.diff(tmap.table[:, 0]) < 0), "friction grows with speed"
+    assert tmap.table[:, -1].max() == pytest.approx(280.0)
+    # the committed CSV is the documented rule
+    _, _, table = bench.generate_torque_map()
+    np.testing.assert_allclose(tmap.table, table, atol=1e-5)
+
+
+def test_torque_map_bilinear_interpolation() -> None:
+    tmap = bench.torque_map()
+    i, j = 6, 4
+    assert tmap(tmap.speeds[i], tmap.pedals[j]) == pytest.approx(tmap.table[i, j], abs=1e-12)
+    n = 0.25 * tmap.speeds[i] + 0.75 * tmap.speeds[i + 1]
+    a = 0.5 * (tmap.pedals[j] + tmap.pedals[j + 1])
+    cell = tmap.table[i:i + 2, j:j + 2]
+    want = 0.25 * cell[0].mean() + 0.75 * cell[1].mean()
+    assert tmap(n, a) == pytest.approx(want, abs=1e-12)
+    value, dn, da = tmap.gradient(n, a)
+    assert value == pytest.approx(want, abs=1e-12)
+    assert dn == pytest.approx((cell[1].mean() - cell[0].mean()) / 200.0, rel=1e-12)
+    # clamped outside the grid
+    assert tmap(100.0, 150.0) == pytest.approx(tmap.table[0, -1])
+    with pytest.raises(AWInputError):
+        bench.TorqueMap(np.array([0.0, 1.0, 3.0]), np.array([0.0, 1.0]), np.zeros((3, 2)))
+
+
+# ----------------------------------------------------------------------------- trim, scaling
+
+
+def test_operating_point_trim() -> None:
+    op = bench.operating_point()
+    plant = bench.PhysicalBench()
+    f = plant.derivative(op.x, op.u)
+    scale = np.array(bench.bench_parameters().x_range)
+    assert np.max(np.abs(f / scale)) < 1e-12
+    assert op.y[0] == pytest.approx(100.0) and op.y[1] == pytest.approx(2000.0)
+    assert 0.0 < op.alpha0 < 100.0 and op.T_D0 == pytest.approx(100.0)
+    assert bench.torque_map()(2000.0, op.alpha0) == pytest.approx(100.0, abs=1e-9)
+    rep = op.report()
+    assert rep["alpha0_pct"] == pytest.approx(op.alpha0) and rep["residual"] < 1e-9
+
+
+def test_scaled_plant_at_x0_has_zero_derivative_and_output() -> None:
+    plant = bench.ScaledBench()
+    assert isinstance(plant, NonlinearPlant)
+    assert plant.x0.shape == (8,)
+    np.testing.assert_array_equal(plant.derivative(plant.x0, np.zeros(2)), np.zeros(8))
+    np.testing.assert_allclose(plant.output(plant.x0), np.zeros(2), atol=1e-12)
+    # and not zero elsewhere (the check can fail)
+    assert np.max(np.abs(plant.derivative(plant.x0, np.array([0.1, 0.0])))) > 1.0
+
+
+def test_scaled_plant_matches_physical_model() -> None:
+    plant = bench.ScaledBench()
+    rng = np.random.default_rng(1)
+    x, u = 0.2 * rng.standard_normal(8), 0.2 * rng.standard_normal(2)
+    xp, up = plant.to_physical_state(x), plant.to_physical_input(u)
+    f_phys = plant.physical.derivative(xp, up)
+    np.testing.assert_allclose(plant.derivative(x, u) * np.array(plant.p.x_range), f_phys,
+                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(plant.to_physical_output(plant.output(x)),
+                               plant.physical.output(xp), rtol=1e-12)
+
+
+def test_saturation_limits_contain_zero_and_are_asymmetric() -> None:
+    plant = bench.ScaledBench()
+    sat = plant.saturation
+    assert np.all(sat.lower < 0) and np.all(sat.upper > 0)
+    assert not np.allclose(-sat.lower, sat.upper)
+    op = bench.operating_point()
+    np.testing.assert_allclose(sat.lower, [-op.alpha0 / 100, (-295 - op.T_D0) / 295])
+    np.testing.assert_allclose(sat.upper, [(100 - op.alpha0) / 100, (295 - op.T_D0) / 295])
+    np.testing.assert_allclose(plant.to_physical_input(sat.lower), [0.0, -295.0], atol=1e-12)
+    np.testing.assert_allclose(plant.to_physical_input(sat.upper), [100.0, 295.0], atol=1e-12)
+    assert plant.input_delays == (pytest.approx(0.04), 0.0)
+
+
+# ----------------------------------------------------------------------------- linearisation
+
+
+@pytest.mark.parametrize("where", ["trim", "off_trim"])
+def test_jacobians_match_finite_differences(where: str) -> None:
+    plant = bench.ScaledBench()
+    if where == "trim":
+        x, u = plant.x0, np.zeros(2)
+    else:  # inside a map cell, away from the grid lines; T_E off its static value
+        x = np.array([0.1, 0.8, 0.63, -0.2, 0.13, 0.3, 0.05, -0.4])
+        u = np.array([0.07, -0.2])
+        xp = plant.to_physical_state(x)
+        n_rpm = xp[2] * bench.RPM_PER_RAD_S
+        assert abs((n_rpm - 700) / 200 - round((n_rpm - 700) / 200)) > 0.05
+    A, B, C = plant.jacobians(x, u)
+    Af, Bf, Cf = _fd_jacobians(plant, x, u)
+    np.testing.assert_allclose(A, Af, rtol=1e-6, atol=1e-6 * np.max(np.abs(A)))
+    np.testing.assert_allclose(B, Bf, rtol=1e-6, atol=1e-6 * np.max(np.abs(B)))
+    np.testing.assert_allclose(C, Cf, rtol=1e-6, atol=1e-9)
+
+
+def test_linear_bench_hurwitz_and_slowest_pole() -> None:
+    lb = bench.linear_bench()
+    p = bench.bench_parameters()
+    assert lb.A.shape == (8 + p.pade_order,) * 2
+    assert lb.B.shape == (8 + p.pade_order, 2) and lb.C.shape == (2, 8 + p.pade_order)
+    assert np.max(lb.poles.real) < 0
+    assert lb.slowest_pole.real == pytest.approx(np.max(np.linalg.eigvals(lb.A).real))
+    # rigid-body mode: real, slow, set by dT_E,Stat/domega_E < 0 (NOTES 6)
+    assert abs(lb.slowest_pole.imag) < 1e-12 and -1.0 < lb.slowest_pole.real < -0.01
+    # delay-free part equals the Jacobian, the Pade part has the DC gain 1
+    np.testing.assert_allclose(lb.A[:8, :8], bench.ScaledBench().jacobians()[0])
+    G = control.ss(lb.A, lb.B, lb.C, 0)
+    G8 = control.ss(lb.A8, lb.B8, lb.C8, 0)
+    np.testing.assert_allclose(control.dcgain(G), control.dcgain(G8), rtol=1e-9, atol=1e-9)
+    # steady state: T_S = T_D, so the scaled DC gain dyno -> shaft torque is 1 (same range)
+    assert control.dcgain(G)[0, 1] == pytest.approx(1.0, rel=1e-9)
+    assert abs(control.dcgain(G)[0, 0]) < 1e-9
+
+
+def test_check_hurwitz_raises_naming_eigenvalues() -> None:
+    with pytest.raises(UnstablePlantError, match="0.5"):
+        bench.check_hurwitz(np.diag([-1.0, 0.5]))
+    bench.check_hurwitz(np.diag([-1.0, -0.5]))
+
+
+def test_pade_realisation() -> None:
+    A, B, C, D = bench.pade_realisation(0.04, 3)
+    sys = control.ss(A, B, C, D)
+    w = 10.0
+    np.testing.assert_allclose(abs(sys(1j * w)), 1.0, rtol=1e-9)  # all-pass
+    assert np.angle(sys(1j * w)) == pytest.approx(-0.04 * w, abs=1e-6)
+
+
+# ----------------------------------------------------------------------------- controller
+
+
+def test_controller_stabilises_linear_loop() -> None:
+    lb = bench.linear_bench()
+    bc = bench.bench_controller()
+    Acl = hinf.closed_loop_matrix(lb.A, lb.B, lb.C, bc.K)
+    eig = np.linalg.eigvals(Acl)
+    assert np.max(eig.real) < -0.1
+    assert np.max(np.abs(eig)) < 1e4
+    assert bc.report["closed_loop_hurwitz"] is True
+    assert 10 <= bc.report["controller_order"] <= 25
+    # the unsaturated loop also tolerates the actuator dynamics of eq. (31)
+    G = control.ss(lb.A, lb.B, lb.C, 0) * bench.actuator_uncertainty()
+    cl = control.feedback(G * bc.K, np.eye(2))
+    assert np.max(np.linalg.eigvals(cl.A).real) < 0
+
+
+def test_integral_action() -> None:
+    lb = bench.linear_bench()
+    K = bench.bench_controller().K
+    Ak = np.asarray(K.A)
+    assert np.count_nonzero(np.abs(np.linalg.eigvals(Ak)) == 0.0) == 2
+    np.testing.assert_array_equal(Ak[:2, :], 0.0)  # exact integrator block
+    T = hinf.tracking_loop(lb.A, lb.B, lb.C, K)
+    S0 = np.eye(2) - np.asarray(T.C) @ np.linalg.solve(-np.asarray(T.A), np.asarray(T.B))
+    assert np.max(np.abs(S0)) < 1e-9
+    assert bench.bench_controller().report["steady_state_error_max"] < 1e-9
+    # the replaced poles were W1's near-integrator poles -wb A
+    h = bench.load_parameters()["hinf"]
+    want = sorted(-v["value"]["wb"] * v["value"]["A"] for v in (h["W1_torque"], h["W1_speed"]))
+    np.testing.assert_allclose(sorted(bench.bench_controller().replaced_poles.real), want,
+                               rtol=1e-3)
+
+
+def test_realisation_conditioning() -> None:
+    r = bench.bench_report()
+    assert r["controller_max_abs_pole_rad_s"] < 1e4
+    assert r["controller_stable_part_A_cond"] < 1e3
+    assert r["closed_loop_A_cond"] < 1e5
+    assert r["controller_max_abs_entry"] < 1e4
+    assert r["closed_loop_max_abs_eig_rad_s"] < 1e4
+
+
+def test_bandwidths() -> None:
+    lb = bench.linear_bench()
+    K = bench.bench_controller().K
+    T = hinf.tracking_loop(lb.A, lb.B, lb.C, K)
+    r = bench.bench_report()
+    for ch, key in ((0, "bandwidth_torque_rad_s"), (1, "bandwidth_speed_rad_s")):
+        bw = r[key]
+        assert abs(np.asarray(T(1j * bw))[ch, ch]) == pytest.approx(1 / math.sqrt(2), rel=1e-6)
+        assert abs(np.asarray(T(0.5j * bw))[ch, ch]) > 1 / math.sqrt(2)
+    assert 1.0 < r["bandwidth_speed_rad_s"] < r["bandwidth_torque_rad_s"] < 100.0
+
+
+def test_optimal_gamma_agrees_with_hinfsyn() -> None:
+    lb = bench.linear_bench()
+    W1, W2, Wd = bench.hinf_weights()
+    P = hinf.generalised_plant(control.ss(lb.A, lb.B, lb.C, 0), W1, W2, Wd)
+    _, _, gam, _ = control.hinfsyn(P, 2, 2)
+    assert hinf.optimal_gamma(P, 2, 2) == pytest.approx(gam, rel=1e-3)
+    assert bench.bench_controller().gamma_opt == pytest.approx(gam, rel=1e-3)
+
+
+def test_bench_system_shape_and_determinism() -> None:
+    s1 = bench.bench_system()
+    assert set(s1) == {"plant", "controller", "saturation"}
+    assert set(s1["plant"]) == set(s1["controller"]) == {"A", "B", "C", "D"}
+    assert set(s1["saturation"]) == {"lower", "upper"}
+    for block in ("plant", "controller"):
+        for name, M in s1[block].items():
+            assert isinstance(M, list) and all(isinstance(row, list) for row in M), name
+            assert all(isinstance(v, float) for row in M for v in row), name
+    n = len(s1["plant"]["A"])
+    nc = len(s1["controller"]["A"])
+    assert np.shape(s1["plant"]["B"]) == (n, 2) and np.shape(s1["plant"]["C"]) == (2, n)
+    assert np.shape(s1["controller"]["B"]) == (nc, 2)
+    assert np.shape(s1["controller"]["C"]) == (2, nc)
+    assert np.shape(s1["controller"]["D"]) == (2, 2)
+    np.testing.assert_array_equal(s1["plant"]["D"], np.zeros((2, 2)))
+    json.dumps(s1)
+    s1["plant"]["A"][0][0] = 123.0  # a fresh copy each call
+    s2 = bench.bench_system()
+    assert s2["plant"]["A"][0][0] != 123.0
+    # deterministic: a fresh design reproduces the same numbers
+    bench.bench_controller.cache_clear()
+    bench._bench_system_json.cache_clear()
+    s3 = bench.bench_system()
+    np.testing.assert_array_equal(s3["controller"]["A"], s2["controller"]["A"])
+    np.testing.assert_array_equal(s3["controller"]["C"], s2["controller"]["C"])
+
+
+# ----------------------------------------------------------------------------- uncertainty
+
+
+def test_delta_tilde_norm_grid_vs_analytic() -> None:
+    grid, analytic = bench.delta_tilde_norm()
+    assert abs(grid - analytic) <= 1e-6 * analytic
+    assert analytic == pytest.approx(1.655, abs=5e-4)
+    D = bench.actuator_uncertainty()
+    assert (D.ninputs, D.noutputs, D.nstates) == (2, 2, 4)
+    np.testing.assert_allclose(control.dcgain(D), np.eye(2))
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.4, 0.7, 1.5])
+def test_lowpass_deviation_peak_brute_force(zeta: float) -> None:
+    x = np.logspace(-3, 4, 400_001)
+    s = 1j * x
+    brute = np.max(np.abs(1.0 / (s * s + 2 * zeta * s + 1.0) - 1.0))
+    assert bench.lowpass_deviation_peak(zeta) == pytest.approx(brute, rel=1e-7)
+
+
+# ----------------------------------------------------------------------------- references
+
+
+def test_reference_profiles() -> None:
+    assert {"fig7", "fig8"} <= set(bench.reference_profile_names())
+    prof = bench.reference_profile("fig7")
+    assert prof.duration > 8.0
+    np.testing.assert_allclose(prof(0.0), [0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(prof.physical(prof.duration), [100.0, 2000.0])
+    # a step is right-continuous; ramps are linear
+    t_step = prof.times[int(np.argmax(np.diff(prof.shaft_torque)))]
+    assert prof.physical(t_step)[0] > prof.physical(t_step - 1e-9)[0] + 100.0
+    assert prof.physical(1.25)[1] == pytest.approx(2150.0)
+    ts = np.linspace(0, prof.duration, 7)
+    np.testing.assert_allclose(prof(ts), np.array([prof(t) for t in ts]))
+    with pytest.raises(AWInputError):
+        bench.reference_profile("nope")
+
+
+def test_fig7_profile_saturates_pedal_with_linear_controller() -> None:
+    prof = bench.reference_profile("fig7")
+    sim = _simulate_fig(prof)
+    plant = bench.ScaledBench()
+    dt = sim["t"][1] - sim["t"][0]
+    alpha_cmd = plant.to_physical_input(sim["uc"])[:, 0]
+    y = plant.to_physical_output(sim["y"])
+    assert np.sum(alpha_cmd >= 100.0) * dt >= 1.0, "pedal command above 100 % for >= 1 s"
+    assert y[:, 1].min() > 1000.0, "the engine must not stall"
+    r_end = prof.physical(prof.duration)
+    assert abs(y[-1, 0] - r_end[0]) < 2.0 and abs(y[-1, 1] - r_end[1]) < 20.0
