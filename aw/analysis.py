@@ -34,6 +34,7 @@ from aw.lmi import (
     value,
     with_escalating_strictness,
 )
+from aw.synthesis import H2Part
 from aw.system import LoopData, mismatch_system, weight_matrix
 
 __all__ = [
@@ -69,77 +70,70 @@ def _delta(solver: str, strictness: float | None) -> float:
     return d
 
 
-def _circle_attempt(loop: LoopData, Lv: np.ndarray, kappa: float, solver: str, delta: float,
-                    ) -> Certificate | None:
-    """Feasibility of the circle LMI of (14) for the sector [0, κK]; verified or ``None``."""
+def _circle_problem(loop: LoopData, Lv: np.ndarray, delta: float, t_fixed: float | None):
     n, m = loop.n, loop.m
     X = cp.Variable((n, n), symmetric=True, name="X")
-    F = conditions.circle_lmi(loop, X, Lv, cp.bmat, kappa)
-    cons = [sym(F) << -delta * np.eye(n + m), X >> delta * np.eye(n)]
-    try:
-        status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
-    except LMIInfeasibleError:
-        return None
-    Xv = value(X)
-    checks = [check_negative(f"circle LMI of (14), sector [0, {kappa:.6g} K]",
-                             conditions.circle_lmi(loop, Xv, Lv, np.block, kappa), delta),
-              check_positive("X > 0", Xv, delta)]
-    cert = certify("circle criterion (11)", solver, status, elapsed, delta, checks)
-    return cert if cert.verified else None
+    t = cp.Variable(name="t") if t_fixed is None else t_fixed
+    F = conditions.circle_lmi(loop, X, Lv, cp.bmat, t)
+    return X, t, [sym(F) << -delta * np.eye(n + m)]
+
+
+def _circle_certificate(loop, Lv, Xv, tv, delta, solver, status, elapsed) -> Certificate:
+    checks = [check_negative(f"circle LMI of (14), sector [0, K/{tv:.6g}]",
+                             conditions.circle_lmi(loop, Xv, Lv, np.block, tv), delta),
+              check_positive("X > 0", Xv, 0.0)]
+    return certify("circle criterion (11)", solver, status, elapsed, delta, checks)
 
 
 def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
-                  strictness: float | None = None, rtol: float = 1e-5,
-                  kappa_max: float = 1e6) -> Margin:
+                  strictness: float | None = None, rtol: float = 1e-5) -> Margin:
     """The largest κ for which the circle criterion (11) certifies the sector [0, κK].
 
-    κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). The
-    LMI is bilinear in (X, κ), so κ* is found by bisection on κ over feasibility problems
-    (relative tolerance ``rtol``), each certificate re-checked in numpy; the returned value
-    is the largest κ that was certified (a lower bound of κ* within ``rtol``), capped at
-    ``kappa_max``. Returns 0 with no certificate when no κ ≥ 1/kappa_max is certified.
+    κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). One
+    SDP, minimising t = 1/κ in ``aw.conditions.circle_lmi``. When the infimum is not
+    attained — κ* = 1 reached only at ω = 0, as for an integrating controller without AW —
+    interior-point solvers may stop with a numerical error; κ* is then found by bisection on
+    t over feasibility problems (relative tolerance ``rtol``), each re-checked in numpy, and
+    the largest certified κ is returned (a lower bound of κ* within ``rtol``).
     """
     Lv = loop.gain(L)
     delta = _delta(solver, strictness)
     work = loop.balanced.loop  # same LMI, better-conditioned coordinates
+    X, t, cons = _circle_problem(work, Lv, delta, None)
+    try:
+        status, elapsed = solve("circle criterion (11)", cp.Minimize(t), cons + [t >= delta],
+                                solver)
+        Xv, tv = value(X), float(value(t))
+        cert = _circle_certificate(work, Lv, Xv, tv, delta, solver, status, elapsed)
+        if cert.verified:
+            return Margin(1.0 / tv, cert)
+    except LMIInfeasibleError:
+        pass
 
-    def feasible(kappa: float) -> Certificate | None:
-        return _circle_attempt(work, Lv, kappa, solver, delta)
+    def feasible(tv: float) -> Certificate | None:
+        X, _, cons = _circle_problem(work, Lv, delta, tv)
+        try:
+            status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
+        except LMIInfeasibleError:
+            return None
+        cert = _circle_certificate(work, Lv, value(X), tv, delta, solver, status, elapsed)
+        return cert if cert.verified else None
 
-    lo, hi = 0.0, None
-    cert_lo = feasible(1.0)
-    if cert_lo is not None:
-        lo = 1.0
-        k = 2.0
-        while k <= kappa_max:
-            c = feasible(k)
-            if c is None:
-                hi = k
-                break
-            lo, cert_lo = k, c
-            k *= 2.0
-        if hi is None:
-            return Margin(lo, cert_lo, note=f"capped at kappa_max = {kappa_max:g}")
-    else:
-        hi = 1.0
-        k = 0.5
-        while k >= 1.0 / kappa_max:
-            c = feasible(k)
-            if c is not None:
-                lo, cert_lo = k, c
-                break
-            hi = k
-            k /= 2.0
-        if cert_lo is None:
-            return Margin(0.0, None, note="no sector certified")
+    hi, cert_hi = 1.0, feasible(1.0)
+    while cert_hi is None and hi < 2.0**40:
+        hi *= 2.0
+        cert_hi = feasible(hi)
+    if cert_hi is None:
+        return Margin(0.0, None, note="no sector [0, κK] certified for κ ≥ 2^-40")
+    lo = 0.0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
-        c = feasible(mid)
-        if c is None:
-            hi = mid
+        cert = feasible(mid)
+        if cert is None:
+            lo = mid
         else:
-            lo, cert_lo = mid, c
-    return Margin(lo, cert_lo)
+            hi, cert_hi = mid, cert
+    return Margin(1.0 / hi, cert_hi, note="found by bisection (infimum not attained)")
 
 
 def allowable_uncertainty(loop: LoopData, L: ArrayLike | None = None, *,
@@ -197,39 +191,26 @@ def _allowable_attempt(loop: LoopData, Lv: np.ndarray, multiplier: str, solver: 
 
 def h2_bound(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
              Rc: ArrayLike | None = None, *, solver: str = "clarabel",
-             strictness: float | None = None) -> Margin:
-    """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound."""
+             strictness: float | None = None, h2_form: str = "gramian") -> Margin:
+    """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
+
+    ``h2_form`` as in ``aw.synthesis.H2Part`` (the paper's form or the Gramian form).
+    """
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     delta = _delta(solver, strictness)
     work = loop.balanced.loop  # same LMIs, better-conditioned coordinates
     return with_escalating_strictness(
-        lambda d: _h2_attempt(work, Lv, Qc_m, Rc_m, solver, d), delta)
+        lambda d: _h2_attempt(work, Lv, Qc_m, Rc_m, solver, d, h2_form), delta)
 
 
 def _h2_attempt(loop: LoopData, Lv: np.ndarray, Qc_m: np.ndarray, Rc_m: np.ndarray,
-                solver: str, delta: float) -> Margin:
-    n, m = loop.n, loop.m
-    Y = cp.Variable((n, n), symmetric=True, name="Y")
-    Z = cp.Variable((m, m), symmetric=True, name="Z")
-    gamma = cp.Variable(name="gamma")
-    F2 = conditions.h2_gramian_lmi(loop, Y, gamma, Qc_m, cp.bmat)
-    F3 = conditions.h2_input_lmi(loop, Y, Lv, Z, Rc_m, cp.bmat)
-    cons = [sym(F2) << -delta * np.eye(F2.shape[0]), sym(F3) >> delta * np.eye(F3.shape[0]),
-            Y >> delta * np.eye(n), cp.trace(Z) <= gamma - delta]
-    status, elapsed = solve("H2 bound (14)", cp.Minimize(gamma), cons, solver)
-    Yv, Zv, gv = value(Y), value(Z), float(value(gamma))
-    checks = [
-        check_negative("H2 Gramian LMI of (14)",
-                       conditions.h2_gramian_lmi(loop, Yv, gv, Qc_m, np.block), delta),
-        check_positive("H2 input LMI of (14)",
-                       conditions.h2_input_lmi(loop, Yv, Lv, Zv, Rc_m, np.block), delta),
-        check_positive("Y > 0", Yv, delta),
-        check_scalar("gamma - trace(Z) > 0", gv - np.trace(Zv), delta),
-    ]
-    cert = certify("H2 bound (14)", solver, status, elapsed, delta, checks).require()
-    return Margin(gv, cert)
+                solver: str, delta: float, h2_form: str) -> Margin:
+    h2 = H2Part(loop, Lv, Qc_m, Rc_m, delta, h2_form)
+    status, elapsed = solve("H2 bound (14)", cp.Minimize(h2.objective), h2.constraints(), solver)
+    cert = certify("H2 bound (14)", solver, status, elapsed, delta, h2.checks(Lv)).require()
+    return Margin(h2.gamma(), cert)
 
 
 @dataclass(frozen=True)

@@ -21,17 +21,20 @@ def _eye(k: int) -> np.ndarray:
     return np.eye(k)
 
 
-def circle_lmi(loop: LoopData, X, L, bmat: Bmat, kappa: float = 1.0):
+def circle_lmi(loop: LoopData, X, L, bmat: Bmat, t=1.0):
     """First LMI of eq. (14), the circle criterion (11) after the congruence diag(X, I),
-    for the sector [0, κK] (κ = 1 is the paper's)::
+    for the sector [0, K/t] (t = 1 is the paper's)::
 
-        [[X Aᵀ + A X,  B + κ X Cᵀ K],
-         [    *     ,     −2 I    ]] ≺ 0,   X = Q⁻¹ ≻ 0.
+        [[X Aᵀ + A X,  B + X Cᵀ K],
+         [    *     ,   −2 t I   ]] ≺ 0,   X = Q⁻¹ ≻ 0.
+
+    (For the sector [0, κK] the congruence diag(√κ I, I/√κ) and X → X/κ give this form with
+    t = 1/κ, so the LMI is linear in (X, L) and in (X, t).)
     """
     B = closed_loop_B(loop, L)
     K = loop.sector
-    off = B + kappa * (X @ loop.C.T @ K)
-    return bmat([[X @ loop.A.T + loop.A @ X, off], [off.T, -2.0 * _eye(loop.m)]])
+    off = B + X @ loop.C.T @ K
+    return bmat([[X @ loop.A.T + loop.A @ X, off], [off.T, -2.0 * t * _eye(loop.m)]])
 
 
 def h2_gramian_lmi(loop: LoopData, Y, gamma, Qc: np.ndarray, bmat: Bmat):
@@ -50,6 +53,33 @@ def h2_input_lmi(loop: LoopData, Y, L, Z, Rc: np.ndarray, bmat: Bmat):
     """Third LMI of eq. (14) / (22): ``[[Y, (−Bw − BL L) Rc], [*, Z]] ≻ 0``."""
     G = -closed_loop_B(loop, L) @ Rc
     return bmat([[Y, G], [G.T, Z]])
+
+
+def h2_controllability_lmi(loop: LoopData, W, L, Rc: np.ndarray, bmat: Bmat):
+    """The H2 bound in controllability-Gramian form (equivalent to the H2 part of (14))::
+
+        [[A W + W Aᵀ,  B(L) Rc],
+         [    *     ,   −I   ]] ≺ 0,     trace(Qc Cp_c W Cp_cᵀ Qcᵀ) ≤ γ².
+
+    The first says ``A W + W Aᵀ + B Rc Rcᵀ Bᵀ ≺ 0``, so W exceeds the controllability
+    Gramian Wc of T_{zp,w1} (eq. 13) and ``‖T‖₂² = tr(Qc Cp_c Wc Cp_cᵀ Qcᵀ) < γ²``. Linear in
+    (W, L) jointly, like the paper's form, with one cone of size n + m instead of three
+    (n + n_c, n + m and n); for fixed L both forms tend to the same infimum ‖T‖₂.
+    """
+    G = closed_loop_B(loop, L) @ Rc
+    return bmat([[loop.A @ W + W @ loop.A.T, G], [G.T, -_eye(loop.m)]])
+
+
+def h2_controllability_trace(loop: LoopData, W, Qc: np.ndarray):
+    """``trace(Qc Cp_c W Cp_cᵀ Qcᵀ)``, the bound on ‖T_{zp,w1}‖₂² of the Gramian form."""
+    M = Qc @ loop.Cp_c
+    return (M @ W @ M.T).trace() if isinstance(W, np.ndarray) else _cp_trace(M @ W @ M.T)
+
+
+def _cp_trace(E):
+    import cvxpy as cp
+
+    return cp.trace(E)
 
 
 def robust_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat, V=None):

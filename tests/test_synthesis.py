@@ -146,7 +146,7 @@ def test_nominal_equals_unconstrained_optimum_when_circle_inactive():
         assert circle_peak(loop, Ls) < 2.0 * 0.9   # L* meets (11) with room: constraint inactive
         for Rc in (None, [1.0, 10.0], np.array([[1.0, 0.5], [0.5, 1.0]])):
             d = nominal_design(loop, Qc, Rc)
-            np.testing.assert_allclose(d.L, Ls, rtol=0, atol=1e-4 * np.abs(Ls).max())
+            np.testing.assert_allclose(d.L, Ls, rtol=0, atol=1e-3 * np.abs(Ls).max())  # cost quadratic in L: L to ~sqrt(tol)
             assert d.h2_bound == pytest.approx(h2_lyapunov(loop, Ls, Qc, Rc), rel=1e-4)
 
 
@@ -202,7 +202,9 @@ def test_nominal_infeasible_loop_raises():
 
 # ----------------------------------------------------------------------------- robust (22)
 
-ALPHAS = [(1.0, 0.01), (1.0, 1.0), (0.01, 1.0)]   # α2/α1 growing
+# α2/α1 growing; the default Gramian form weights γ_p², which is large on the distillation
+# loop, so the sweep spans a wide range of α2/α1 to show a real trade-off.
+ALPHAS = [(1.0, 1e-4), (1.0, 0.01), (1.0, 1.0), (0.01, 1.0)]
 
 
 @pytest.fixture(scope="module")
