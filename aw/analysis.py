@@ -42,6 +42,7 @@ __all__ = [
     "Margin",
     "allowable_uncertainty",
     "analyse",
+    "circle_certificate",
     "h2_bound",
     "sector_margin",
 ]
@@ -83,6 +84,22 @@ def _circle_certificate(loop, Lv, Xv, tv, delta, solver, status, elapsed) -> Cer
                              conditions.circle_lmi(loop, Xv, Lv, np.block, tv), delta),
               check_positive("X > 0", Xv, 0.0)]
     return certify("circle criterion (11)", solver, status, elapsed, delta, checks)
+
+
+def circle_certificate(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
+                       strictness: float | None = None) -> Certificate | None:
+    """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
+    fixed: the re-checked certificate, or ``None`` when none was found."""
+    Lv = loop.gain(L)
+    delta = _delta(solver, strictness)
+    work = loop.balanced.loop
+    X, _, cons = _circle_problem(work, Lv, delta, 1.0)
+    try:
+        status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
+    except LMIInfeasibleError:
+        return None
+    cert = _circle_certificate(work, Lv, value(X), 1.0, delta, solver, status, elapsed)
+    return cert if cert.verified else None
 
 
 def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
@@ -273,8 +290,12 @@ def analyse(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = N
                                 strictness=strictness) if relaxed else None)
     hb = h2_bound(loop, Lv, Qc, Rc, solver=solver, strictness=strictness)
     h2n = float(control.norm(mismatch_system(loop, Lv, Qc, Rc), p=2))
+    # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
+    circle_ok = bool(sm.verified and sm.value > 1.0) or (
+        sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, solver=solver,
+                                                     strictness=strictness) is not None)
     return Analysis(
-        L=Lv, sector_margin=sm, circle_certified=bool(sm.verified and sm.value > 1.0),
+        L=Lv, sector_margin=sm, circle_certified=circle_ok,
         gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
         sector_margin_frequency=sector_margin_frequency(loop, Lv).value,
         gamma_margin_frequency=allowable_uncertainty_frequency(loop, Lv).value,

@@ -1,4 +1,4 @@
-"""Command-line commands of the simulation and bench issues: ``simulate`` (and ``table1``).
+"""Command-line commands of the simulation and bench issues: ``simulate`` and ``table1``.
 
 ``python -m aw simulate SYSTEM.json [--gain DESIGN.json] --step R1,R2,… --duration T
 [--csv FILE] [--rrd FILE]`` simulates the linear loop of a SYSTEM.json from rest for a step
@@ -72,6 +72,24 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_table1(args: argparse.Namespace) -> int:
+    from aw.study import table1
+
+    tab = table1()
+    if args.json:
+        print(json.dumps(tab, allow_nan=False))
+        return 0
+    print("Table I: allowable norm-bounded actuator uncertainty gamma (multiplier (20))")
+    print(f"{'design':<18} {'ours':>9} {'paper':>7} {'relaxed':>9} {'H2 bound':>10}  circle")
+    for row in tab["rows"]:
+        relaxed = row["gamma_margin_relaxed"]
+        print(f"{row['design']:<18} {row['gamma_margin']:>9.4f} {row['paper_gamma']:>7.2f} "
+              f"{relaxed if relaxed is not None else float('nan'):>9.4f} "
+              f"{row['h2_bound']:>10.4g}  {'certified' if row['circle_certified'] else 'no'}")
+    print(f"||Delta_act - I||_inf of (31): {tab['actuator_uncertainty_hinf']:.4f}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the commands of this module to the ``python -m aw`` parser."""
     s = sub.add_parser("simulate", help="simulate the linear loop of a SYSTEM.json for a "
@@ -83,3 +101,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--csv", help="write traces t,r…,y…,uc…,up… to this CSV file")
     s.add_argument("--rrd", help="write the traces as a rerun recording to this .rrd file")
     s.set_defaults(func=_cmd_simulate)
+    t = sub.add_parser("table1", help="Table I of the paper for our engine bench (ours and the "
+                       "paper's values)")
+    t.add_argument("--json", action="store_true", help="print JSON (system, rows, ‖Δ̃‖∞)")
+    t.set_defaults(func=_cmd_table1)

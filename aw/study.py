@@ -1,0 +1,206 @@
+"""The engine-bench study of Section VII: the three designs, their simulations and Table I.
+
+One computation, one place: the chapter "Engine test bench" and ``python -m aw table1``
+both call these (cached) functions.
+
+Designs (all on the linearised, scaled bench loop of ``aw.bench.bench_system``):
+
+* ``AW`` — eq. (14) with Qc = I, Rc = I;
+* ``AW_QcRc`` — eq. (14) with the weights of the rules of Section IV, made operational as
+  ``section_iv_weights``: Rc weights each actuator by how long it saturates, Qc each
+  controller state by how far the saturated run's state departs from the unsaturated run's;
+* ``AW_QcRc_DeltaAct`` — eq. (22) with the same weights and the α rule of
+  ``robust_alpha``: the most performance-weighted α on a fixed grid whose certified γ covers
+  the actuator dynamics (31), ‖Δ̃_act‖∞; if no α on the grid does, the most robust one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import control
+import numpy as np
+
+from aw import bench
+from aw.analysis import Analysis, analyse
+from aw.simulate import simulate_loop
+from aw.synthesis import Design, nominal_design, robust_design
+from aw.system import LoopData, assemble_loop
+from aw.traces import SimulationResult
+
+__all__ = [
+    "DESIGNS",
+    "PAPER_TABLE_I",
+    "ALPHA_GRID",
+    "bench_designs",
+    "bench_loop",
+    "iae",
+    "peak_to_peak",
+    "robust_alpha",
+    "section_iv_weights",
+    "simulate_bench",
+    "table1",
+]
+
+#: Names of the three designs of Table I, in the paper's order.
+DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
+#: Table I of the paper: allowable norm-bounded actuator uncertainty γ (the paper's values).
+PAPER_TABLE_I = {"AW": 1.82, "AW_QcRc": 1.58, "AW_QcRc_DeltaAct": 2.21}
+#: α2 values (α1 = 1) tried by ``robust_alpha``, from performance-weighted to robust.
+ALPHA_GRID = (1.0, 1e-1, 1e-2, 1e-3, 1e-4)
+#: weights of the Section-IV rule span [1, WEIGHT_SPAN].
+WEIGHT_SPAN = 10.0
+LABELS = {"y": ["shaft torque", "engine speed"], "u": ["pedal", "dynamometer"]}
+
+
+@lru_cache(maxsize=1)
+def bench_loop() -> LoopData:
+    """The loop of eq. (9) for the linearised bench (scaled deviation coordinates)."""
+    sysd = bench.bench_system()
+    p, c, s = sysd["plant"], sysd["controller"], sysd["saturation"]
+    return assemble_loop((p["A"], p["B"], p["C"], p["D"]), (c["A"], c["B"], c["C"], c["D"]),
+                         saturation=(s["lower"], s["upper"]))
+
+
+def _controller() -> control.StateSpace:
+    loop = bench_loop()
+    return control.ss(loop.Ac, loop.Bc, loop.Cc, loop.Dc)
+
+
+def simulate_bench(L: np.ndarray | None, *, profile: str = "fig7", actuator: bool = False,
+                   saturated: bool = True, estimator: control.StateSpace | None = None,
+                   ) -> SimulationResult:
+    """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed loop.
+
+    ``L``: AW gain (``None``: no AW); ``actuator``: insert Δ_act of eq. (31) (Fig. 4);
+    ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
+    UIO of Section VI in place of the measured plant input.
+    """
+    plant = bench.ScaledBench()
+    ref = bench.reference_profile(profile)
+    sat = (plant.saturation.lower, plant.saturation.upper) if saturated else None
+    return simulate_loop(plant, _controller(), sat, reference=ref, duration=ref.duration, L=L,
+                         actuator=bench.actuator_uncertainty() if actuator else None,
+                         delay=np.array(plant.input_delays), estimator=estimator,
+                         output_dt=0.002, labels=LABELS)
+
+
+def iae(result: SimulationResult) -> np.ndarray:
+    """Integrated absolute tracking error ∫|r − y| dt per output (scaled units · s)."""
+    return np.trapezoid(np.abs(result.r - result.y), result.t, axis=0)
+
+
+def peak_to_peak(result: SimulationResult, output: int, last: float) -> float:
+    """max − min of output ``output`` over the last ``last`` seconds (scaled units)."""
+    sel = result.t >= result.t[-1] - last
+    seg = result.y[sel, output]
+    return float(seg.max() - seg.min())
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Qc, Rc chosen by the Section-IV rule, with the quantities they were computed from."""
+
+    Qc: np.ndarray
+    Rc: np.ndarray
+    state_mismatch_rms: np.ndarray
+    saturation_fraction: np.ndarray
+
+
+def _spread(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    top = v.max()
+    return np.ones_like(v) if top <= 0 else 1.0 + (WEIGHT_SPAN - 1.0) * v / top
+
+
+@lru_cache(maxsize=1)
+def section_iv_weights() -> Weights:
+    """Weights by the rules of Section IV, computed from simulations of the AW design.
+
+    "High values in Rc are chosen for the critical actuators": r_j = 1 + 9 s_j / max s, with
+    s_j the fraction of time actuator j saturates with AW (Qc = Rc = I) on the Figure-7
+    profile. "The values in Qc weight the controller-state errors considered more critical;
+    to find them, the difference between the linear unsaturated and the nonlinear saturated
+    controller states is considered": q_i = 1 + 9 e_i / max e, with e_i the RMS difference of
+    controller state i between the unconstrained run and the saturated run with AW.
+    """
+    L = bench_designs_base()["AW"].L
+    sat_run = simulate_bench(L)
+    free_run = simulate_bench(None, saturated=False)
+    mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
+    act_in = sat_run.u_act if sat_run.u_act is not None else sat_run.u_c
+    fraction = np.mean(np.abs(act_in - sat_run.u_p) > 1e-9, axis=0)
+    return Weights(np.diag(_spread(mismatch)), np.diag(_spread(fraction)), mismatch, fraction)
+
+
+@lru_cache(maxsize=1)
+def bench_designs_base() -> dict[str, Design]:
+    """The unweighted nominal design AW (needed by the weighting rule)."""
+    return {"AW": nominal_design(bench_loop())}
+
+
+@dataclass(frozen=True)
+class AlphaChoice:
+    """The α of the robust design and every design the rule tried."""
+
+    alpha: tuple[float, float]
+    covers_actuator: bool
+    tried: tuple[tuple[float, float, float], ...]  # (α2, γ certified, γ_p)
+
+
+@lru_cache(maxsize=1)
+def robust_alpha() -> tuple[AlphaChoice, Design]:
+    """α1 = 1 and the largest α2 of ``ALPHA_GRID`` whose robust design certifies
+    γ > ‖Δ̃_act‖∞ of eq. (31); if none does, the last (most robust) grid point."""
+    w = section_iv_weights()
+    target = bench.delta_tilde_norm()[1]
+    tried = []
+    chosen = None
+    for a2 in ALPHA_GRID:
+        d = robust_design(bench_loop(), w.Qc, w.Rc, alpha=(1.0, a2))
+        tried.append((a2, float(d.gamma_certified), d.h2_bound))
+        chosen = d
+        if d.gamma_certified > target:
+            return AlphaChoice((1.0, a2), True, tuple(tried)), d
+    assert chosen is not None
+    return AlphaChoice((1.0, ALPHA_GRID[-1]), False, tuple(tried)), chosen
+
+
+@lru_cache(maxsize=1)
+def bench_designs() -> dict[str, Design]:
+    """The three designs of Table I (see the module docstring)."""
+    w = section_iv_weights()
+    return {"AW": bench_designs_base()["AW"],
+            "AW_QcRc": nominal_design(bench_loop(), w.Qc, w.Rc),
+            "AW_QcRc_DeltaAct": robust_alpha()[1]}
+
+
+@lru_cache(maxsize=1)
+def bench_analyses() -> dict[str, Analysis]:
+    """``aw.analysis.analyse`` of each design (Table I's γ is ``gamma_margin``)."""
+    return {name: analyse(bench_loop(), d.L, d.Qc, d.Rc, relaxed=True)
+            for name, d in bench_designs().items()}
+
+
+def table1() -> dict:
+    """Table I: allowable ‖Δ̃_act‖∞ of each design (ours and the paper's), in the JSON shape
+    of ``python -m aw table1 --json``."""
+    designs = bench_designs()
+    analyses = bench_analyses()
+    rows = []
+    for name in DESIGNS:
+        a = analyses[name]
+        rows.append({"design": name, "L": designs[name].L.tolist(),
+                     "gamma_margin": a.gamma_margin.value,
+                     "gamma_margin_frequency": a.gamma_margin_frequency,
+                     "gamma_margin_relaxed": a.gamma_margin_relaxed.value
+                     if a.gamma_margin_relaxed else None,
+                     "h2_bound": designs[name].h2_bound,
+                     "sector_margin": a.sector_margin.value,
+                     "circle_certified": a.circle_certified,
+                     "verified": bool(designs[name].verified and a.circle_certified),
+                     "paper_gamma": PAPER_TABLE_I[name]})
+    return {"system": bench.bench_system(), "rows": rows,
+            "actuator_uncertainty_hinf": bench.delta_tilde_norm()[1],
+            "robust_alpha": list(robust_alpha()[0].alpha)}
