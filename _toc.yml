@@ -5,4 +5,5 @@ chapters:
   - file: book/02_iqc_framework
   - file: book/03_nominal_design
   - file: book/04_robust_design
+  - file: book/05_engine_bench
   - file: book/references

@@ -56,6 +56,7 @@ __all__ = [
     "default_panels",
     "default_blueprint",
     "write_recording",
+    "recordings_dir",
     "verify_recording",
     "recording_stats",
     "read_recording",
@@ -580,3 +581,24 @@ def _check_finite(what: str, data: np.ndarray) -> None:
             f"{what} has {int(bad.sum())} non-finite sample(s), first at index {index}: "
             f"{data[index]!r}"
         )
+
+
+def recordings_dir(create: bool = True) -> Path:
+    """The folder the book's chapters write their recordings to.
+
+    Named by the key ``recordings_dir`` of the repository's ``_config.yml`` (relative to that
+    file; default ``book/_recordings``). The chapters link each recording from there with a
+    download link, so the build copies it into the HTML output.
+    """
+    root = Path(__file__).resolve().parent.parent
+    name = "book/_recordings"
+    config = root / "_config.yml"
+    if config.is_file():
+        import yaml
+
+        data = yaml.safe_load(config.read_text()) or {}
+        name = str(data.get("recordings_dir", name))
+    folder = (root / name).resolve()
+    if create:
+        folder.mkdir(parents=True, exist_ok=True)
+    return folder
