@@ -93,17 +93,34 @@ def robust_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat, V=None):
     ``V = I`` (default) is the paper's (22). A free diagonal ``V ≻ 0`` is the relaxed
     multiplier of NOTES §3: the sector term (18) weighted by ``W = V⁻¹`` (the congruence
     ``diag(X, I, V, I)`` of the P-form keeps it linear in (X, V, γ_Δ) for fixed L).
+    This is ``robust_lmi_blocks`` with ``B1 = −B(L)``, ``B2 = B(L)`` (eq. 16).
     """
     B = closed_loop_B(loop, L)
-    K = loop.sector
-    m = loop.m
+    return robust_lmi_blocks(loop.A, -B, B, loop.C, loop.sector, X, gamma_delta, bmat, V)
+
+
+def robust_lmi_blocks(A: np.ndarray, B1, B2, C: np.ndarray, K: np.ndarray, X, gamma_delta,
+                      bmat: Bmat, V=None):
+    """The robust condition (21) for any loop ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C x`` with
+    ``w1 = Δ̃ z1`` and ``w2 = dz(z1 + w1)`` (multiplier 20), in X-form::
+
+        [[X Aᵀ + A X,  B1,  B2 V + X Cᵀ K,  X Cᵀ  ],
+         [    *     ,  −I,       K       ,   0    ],
+         [    *     ,   *,     −2V       ,   0    ],
+         [    *     ,   *,       *       , −γ_Δ I ]] ≺ 0.
+
+    From the P-form ``[[AᵀP + PA + γ²CᵀC, PB1, PB2 + CᵀKW], [*, −I, KW], [*, *, −2W]] ≺ 0``
+    by the congruence ``diag(X, I, V)`` (X = P⁻¹, V = W⁻¹) and a Schur complement on
+    ``γ² X Cᵀ C X``. Used for the plain loop (16) and for the loop extended by the UIO.
+    """
+    m = K.shape[0]
     V = _eye(m) if V is None else V
-    XC = X @ loop.C.T
+    XC = X @ C.T
     Zm = np.zeros((m, m))
-    b13 = B @ V + XC @ K
+    b13 = B2 @ V + XC @ K
     return bmat([
-        [X @ loop.A.T + loop.A @ X, -B, b13, XC],
-        [-B.T, -_eye(m), K, Zm],
+        [X @ A.T + A @ X, B1, b13, XC],
+        [B1.T, -_eye(m), K, Zm],
         [b13.T, K, -2.0 * V, Zm],
         [XC.T, Zm, Zm, -gamma_delta * _eye(m)],
     ])

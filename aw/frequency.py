@@ -35,6 +35,7 @@ __all__ = [
     "frequency_grid",
     "frequency_response",
     "robust_condition",
+    "robust_condition_blocks",
     "sector_margin_frequency",
 ]
 
@@ -81,9 +82,15 @@ def circle_condition(loop: LoopData, L: ArrayLike | None, omegas: ArrayLike) -> 
 def robust_condition(loop: LoopData, L: ArrayLike | None, omegas: ArrayLike) -> np.ndarray:
     """Largest γ(ω) with ``N(ω) + γ² G₂* G₂ ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``)."""
     B = loop.B(L)
-    m = loop.m
-    K = loop.sector
-    G2 = frequency_response(loop.A, np.hstack([-B, B]), loop.C, omegas)
+    return robust_condition_blocks(loop.A, -B, B, loop.C, loop.sector, omegas)
+
+
+def robust_condition_blocks(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C: np.ndarray,
+                            K: np.ndarray, omegas: ArrayLike) -> np.ndarray:
+    """``robust_condition`` for any loop ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C x`` (the twin
+    of ``aw.conditions.robust_lmi_blocks``)."""
+    m = K.shape[0]
+    G2 = frequency_response(A, np.hstack([B1, B2]), C, omegas)
     Mww = np.block([[-np.eye(m), K], [K, -2.0 * np.eye(m)]])
     Mwz = np.vstack([np.zeros((m, m)), K])
     out = np.empty(G2.shape[0])
