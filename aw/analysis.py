@@ -23,13 +23,13 @@ from aw import conditions
 from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import (
-    DEFAULT_STRICTNESS,
     Certificate,
     certify,
     check_negative,
     check_positive,
     check_scalar,
     solve,
+    strictness_for,
     sym,
     value,
     with_escalating_strictness,
@@ -64,13 +64,6 @@ class Margin:
         return self.certificate is not None and self.certificate.verified
 
 
-def _delta(solver: str, strictness: float | None) -> float:
-    d = DEFAULT_STRICTNESS.get(solver.lower(), 1e-6) if strictness is None else float(strictness)
-    if not d > 0:
-        raise AWInputError(f"strictness must be positive, got {strictness}")
-    return d
-
-
 def _circle_problem(loop: LoopData, Lv: np.ndarray, delta: float, t_fixed: float | None):
     n, m = loop.n, loop.m
     X = cp.Variable((n, n), symmetric=True, name="X")
@@ -91,7 +84,7 @@ def circle_certificate(loop: LoopData, L: ArrayLike | None = None, *, solver: st
     """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
     fixed: the re-checked certificate, or ``None`` when none was found."""
     Lv = loop.gain(L)
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     work = loop.balanced.loop
     X, _, cons = _circle_problem(work, Lv, delta, 1.0)
     try:
@@ -114,7 +107,7 @@ def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "
     the largest certified κ is returned (a lower bound of κ* within ``rtol``).
     """
     Lv = loop.gain(L)
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     work = loop.balanced.loop  # same LMI, better-conditioned coordinates
     X, t, cons = _circle_problem(work, Lv, delta, None)
     try:
@@ -168,7 +161,7 @@ def allowable_uncertainty(loop: LoopData, L: ArrayLike | None = None, *,
     if multiplier not in ("paper", "relaxed"):
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     Lv = loop.gain(L)
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     work = loop.balanced.loop  # same LMI, better-conditioned coordinates
     try:
         return with_escalating_strictness(
@@ -216,7 +209,7 @@ def h2_bound(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = 
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     work = loop.balanced.loop  # same LMIs, better-conditioned coordinates
     return with_escalating_strictness(
         lambda d: _h2_attempt(work, Lv, Qc_m, Rc_m, solver, d, h2_form), delta)

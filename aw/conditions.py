@@ -31,10 +31,15 @@ def circle_lmi(loop: LoopData, X, L, bmat: Bmat, t=1.0):
     (For the sector [0, κK] the congruence diag(√κ I, I/√κ) and X → X/κ give this form with
     t = 1/κ, so the LMI is linear in (X, L) and in (X, t).)
     """
-    B = closed_loop_B(loop, L)
-    K = loop.sector
-    off = B + X @ loop.C.T @ K
-    return bmat([[X @ loop.A.T + loop.A @ X, off], [off.T, -2.0 * t * _eye(loop.m)]])
+    return circle_lmi_blocks(loop.A, closed_loop_B(loop, L), loop.C, loop.sector, X, bmat, t)
+
+
+def circle_lmi_blocks(A: np.ndarray, B, C: np.ndarray, K: np.ndarray, X, bmat: Bmat, t=1.0):
+    """The circle LMI for any loop ``ẋ = A x + B w``, ``z = C x``, ``w = dz(z)`` in the
+    sector [0, K/t]: ``[[X Aᵀ + A X, B + X Cᵀ K], [*, −2 t I]] ≺ 0`` (used for the plain
+    loop (9) and for the loop extended by the UIO)."""
+    off = B + X @ C.T @ K
+    return bmat([[X @ A.T + A @ X, off], [off.T, -2.0 * t * _eye(K.shape[0])]])
 
 
 def h2_gramian_lmi(loop: LoopData, Y, gamma, Qc: np.ndarray, bmat: Bmat):

@@ -33,6 +33,7 @@ __all__ = [
     "allowable_uncertainty_frequency",
     "circle_condition",
     "frequency_grid",
+    "frequency_grid_for",
     "frequency_response",
     "robust_condition",
     "robust_condition_blocks",
@@ -50,7 +51,12 @@ class FrequencyResult:
 
 def frequency_grid(loop: LoopData, points: int = 1500) -> np.ndarray:
     """Log-spaced frequencies from 1e-3·min|λ(A)| to 1e3·max|λ(A)| (rad/s), plus ω = 0."""
-    mags = np.abs(np.linalg.eigvals(loop.A))
+    return frequency_grid_for(loop.A, points)
+
+
+def frequency_grid_for(A: np.ndarray, points: int = 1500) -> np.ndarray:
+    """``frequency_grid`` for a state matrix A."""
+    mags = np.abs(np.linalg.eigvals(A))
     lo = max(mags.min(), 1e-8) * 1e-3
     hi = max(mags.max(), lo * 10) * 1e3
     return np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), points)])

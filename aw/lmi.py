@@ -31,6 +31,7 @@ __all__ = [
     "check_scalar",
     "certify",
     "solve",
+    "strictness_for",
     "value",
     "sym",
 ]
@@ -117,6 +118,15 @@ def sym(F):
 def _margin(F: np.ndarray, strictness: float) -> float:
     norm = np.linalg.norm(F, 2) if F.size else 0.0
     return max(strictness / 10.0, 100.0 * F.shape[0] * np.finfo(float).eps * norm)
+
+
+def strictness_for(solver: str, strictness: float | None = None) -> float:
+    """The strictness δ to use: ``strictness`` if given (must be > 0), else the solver's
+    default of ``DEFAULT_STRICTNESS``."""
+    d = DEFAULT_STRICTNESS.get(solver.lower(), 1e-6) if strictness is None else float(strictness)
+    if not d > 0:
+        raise AWInputError(f"strictness must be positive, got {strictness}")
+    return d
 
 
 def check_negative(name: str, F: np.ndarray, strictness: float) -> LMICheck:

@@ -66,31 +66,35 @@ from dataclasses import dataclass
 import control
 import cvxpy as cp
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from aw import conditions
 from aw.analysis import GAMMA_SQ_CAP, Margin
 from aw.errors import AWInputError, CertificateError, LMIInfeasibleError, UnstablePlantError
-from aw.frequency import FrequencyResult, _extremum, frequency_response, robust_condition_blocks
+from aw.frequency import (
+    FrequencyResult,
+    _extremum,
+    frequency_grid_for,
+    frequency_response,
+    robust_condition_blocks,
+)
 from aw.lmi import (
-    DEFAULT_STRICTNESS,
     Certificate,
     certify,
     check_negative,
     check_positive,
     check_scalar,
     solve,
+    strictness_for,
     sym,
     value,
     with_escalating_strictness,
 )
-from aw.system import LoopData, as_matrix
+from aw.system import LoopData, as_matrix, balancing_transformation
 
 __all__ = [
     "UIO",
     "ExtendedLoop",
-    "circle_lmi_blocks",
     "design_uio",
     "extended_loop",
     "extended_loop_circle_frequency",
@@ -383,25 +387,6 @@ class ExtendedLoop:
         return float(np.linalg.cond(self.T))
 
 
-def _balancing(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray) -> tuple[np.ndarray, str]:
-    """Square-root balancing transformation of (A, Bb, Cb), or a diagonal one."""
-    try:
-        Wc = scipy.linalg.solve_continuous_lyapunov(A, -Bb @ Bb.T)
-        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -Cb.T @ Cb)
-        Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
-        Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
-        _, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
-        if hsv.min() <= 1e-12 * hsv.max():
-            raise np.linalg.LinAlgError("nearly singular Hankel singular values")
-        T = Lc @ Vt.T @ np.diag(hsv ** -0.5)
-        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
-            raise np.linalg.LinAlgError("ill-conditioned balancing transformation")
-        return T, "square-root balancing"
-    except (np.linalg.LinAlgError, ValueError):
-        _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-        return np.diag(scale), "diagonal balancing of A"
-
-
 def extended_loop(loop: LoopData, L: ArrayLike, uio: UIO, *, balance: bool = True,
                   ) -> ExtendedLoop:
     """``extended_loop_matrices`` in balanced coordinates (``balance=False``: T = I)."""
@@ -409,18 +394,11 @@ def extended_loop(loop: LoopData, L: ArrayLike, uio: UIO, *, balance: bool = Tru
     n = A.shape[0]
     if balance:
         E = np.vstack([np.zeros((loop.n_plant, n - loop.n_plant)), np.eye(n - loop.n_plant)])
-        T, method = _balancing(A, np.hstack([B2, E]), np.vstack([C, E.T]))
+        T, method = balancing_transformation(A, np.hstack([B2, E]), np.vstack([C, E.T]))
     else:
         T, method = np.eye(n), "none"
     Ti = np.linalg.inv(T)
     return ExtendedLoop(Ti @ A @ T, Ti @ B1, Ti @ B2, C @ T, loop.sector, T, method)
-
-
-def _delta(solver: str, strictness: float | None) -> float:
-    d = DEFAULT_STRICTNESS.get(solver.lower(), 1e-6) if strictness is None else float(strictness)
-    if not d > 0:
-        raise AWInputError(f"strictness must be positive, got {strictness}")
-    return d
 
 
 def _margin_attempt(ext: ExtendedLoop, solver: str, delta: float) -> Margin:
@@ -459,22 +437,11 @@ def extended_loop_margin(loop: LoopData, L: ArrayLike, uio: UIO, *, solver: str 
     extended loop is unstable.
     """
     ext = extended_loop(loop, L, uio)
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     try:
         return with_escalating_strictness(lambda d: _margin_attempt(ext, solver, d), delta)
     except CertificateError as exc:
         return Margin(0.0, None, note=str(exc))
-
-
-def circle_lmi_blocks(A: np.ndarray, B2, C: np.ndarray, K: np.ndarray, X, bmat: Bmat):
-    """The circle criterion (11) in X-form for ``ẋ = A x + B2 w2``, ``z1 = C x``,
-    ``w2 = dz(z1)`` in the sector [0, K] (as ``aw.conditions.circle_lmi`` with t = 1)::
-
-        [[X Aᵀ + A X,  B2 + X Cᵀ K],
-         [    *     ,    −2 I     ]] ≺ 0,   X ≻ 0.
-    """
-    off = B2 + X @ C.T @ K
-    return bmat([[X @ A.T + A @ X, off], [off.T, -2.0 * np.eye(K.shape[0])]])
 
 
 def extended_loop_stable_nominal(loop: LoopData, L: ArrayLike, uio: UIO, *,
@@ -487,21 +454,21 @@ def extended_loop_stable_nominal(loop: LoopData, L: ArrayLike, uio: UIO, *,
     stability of the saturated loop with the UIO is not certified by (11)).
     """
     ext = extended_loop(loop, L, uio)
-    delta = _delta(solver, strictness)
+    delta = strictness_for(solver, strictness)
     n, m = ext.n, ext.m
     name = "circle criterion (11) of the loop with the UIO (Fig. 5), L fixed"
 
     def attempt(d: float) -> Certificate | None:
         X = cp.Variable((n, n), symmetric=True, name="X")
-        F = circle_lmi_blocks(ext.A, ext.B2, ext.C, ext.K, X, cp.bmat)
+        F = conditions.circle_lmi_blocks(ext.A, ext.B2, ext.C, ext.K, X, cp.bmat)
         cons = [sym(F) << -d * np.eye(n + m), X >> d * np.eye(n)]
         try:
             status, elapsed = solve(name, cp.Minimize(0), cons, solver)
         except LMIInfeasibleError:
             return None
         Xv = value(X)
-        checks = [check_negative("circle LMI (11) of the extended loop",
-                                 circle_lmi_blocks(ext.A, ext.B2, ext.C, ext.K, Xv, np.block), d),
+        F_np = conditions.circle_lmi_blocks(ext.A, ext.B2, ext.C, ext.K, Xv, np.block)
+        checks = [check_negative("circle LMI (11) of the extended loop", F_np, d),
                   check_positive("X > 0", Xv, d)]
         return certify(name, solver, status, elapsed, d, checks).require()
 
@@ -509,14 +476,6 @@ def extended_loop_stable_nominal(loop: LoopData, L: ArrayLike, uio: UIO, *,
         return with_escalating_strictness(attempt, delta)
     except CertificateError:
         return None
-
-
-def _grid(A: np.ndarray, points: int) -> np.ndarray:
-    """As ``aw.frequency.frequency_grid``: log-spaced over the eigenvalue moduli, plus 0."""
-    mags = np.abs(np.linalg.eigvals(A))
-    lo = max(mags.min(), 1e-8) * 1e-3
-    hi = max(mags.max(), lo * 10) * 1e3
-    return np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), points)])
 
 
 def extended_loop_margin_frequency(loop: LoopData, L: ArrayLike, uio: UIO, *,
@@ -530,7 +489,7 @@ def extended_loop_margin_frequency(loop: LoopData, L: ArrayLike, uio: UIO, *,
     lower bound of it (up to the strictness and grid resolution).
     """
     A, B1, B2, C = extended_loop_matrices(loop, L, uio)
-    grid = _grid(A, points) if grid is None else np.asarray(grid, dtype=float)
+    grid = frequency_grid_for(A, points) if grid is None else np.asarray(grid, dtype=float)
     return _extremum(lambda w: robust_condition_blocks(A, B1, B2, C, loop.sector, w), grid,
                      maximise=False)
 
@@ -548,5 +507,5 @@ def extended_loop_circle_frequency(loop: LoopData, L: ArrayLike, uio: UIO, *,
         S = K @ G + np.conj(np.transpose(G, (0, 2, 1))) @ K
         return np.array([np.linalg.eigvalsh(s).max() for s in S])
 
-    peak = _extremum(lam, _grid(A, points), maximise=True)
+    peak = _extremum(lam, frequency_grid_for(A, points), maximise=True)
     return FrequencyResult(np.inf if peak.value <= 0 else 2.0 / peak.value, peak.omega)

@@ -23,20 +23,26 @@ All states are stacked as ``z = [x_p; x_c; x_act; x_est]``. While no saturation 
 changes between free / at-upper / at-lower, the loop is linear, ``ż = A_μ z + W w(t)``,
 with ``A_μ`` the closed loop in saturation *mode* μ (free channels pass ``u_act``, saturated
 channels hold their limit). Each fixed step of length ``h`` is an exponential (ETD2RK,
-Cox–Matthews) step on that split:
+Cox–Matthews) step on that split, μ being the mode at the start of the step:
 
-* predictor ``a = Φ z_n + Γ₁ w_n``, corrector ``z_{n+1} = a + Γ₂ (w(a, t_{n+1}) − w_n)``,
-  with ``Φ = e^{A_μ h}``, ``Γ₁ = h φ₁(h A_μ) W``, ``Γ₂ = h φ₂(h A_μ) W`` computed once per
-  mode (``expm`` of one block matrix, cached; at most 3^m modes);
+* ``Φ = e^{A_μ h}``, ``Γ₁ = h φ₁(h A_μ) W``, ``Γ₂ = h φ₂(h A_μ) W`` (first-order hold) are
+  computed once per mode (``expm`` of one block matrix, Van Loan; cached, at most 3^m);
 * ``w`` holds what is not in ``A_μ``: the reference r, the mismatch between the true
-  ``sat(u_act)`` and the mode's affine model of it (zero unless a channel switches inside
-  the step, which costs an O(h²) local error per switch), the delayed plant inputs, and for
-  a nonlinear plant the residual of its Jacobian linearisation at ``x0``.
+  ``sat(u_act)`` and the mode's affine model of it, the delayed plant inputs and, for a
+  nonlinear plant, the residual of its Jacobian linearisation at ``x0``;
+* predictor ``a = Φ z_n + Γ₁ w_n + Γ₂ Δw_known`` with the change over the step of the
+  inputs known in advance: r(t_n) → r(t_{n+1}⁻) and the delayed inputs from the ring
+  buffer (when every dead time is ≥ h);
+* corrector ``z_{n+1} = a + Γ₂ (w(a, t_{n+1}) − w_n − Δw_known)``; it vanishes (and is
+  skipped) for a linear plant unless a channel switches mode inside the step, which costs
+  an O(h²) local error per switch.
 
 So the linear blocks, however stiff (the 500/1000 rad/s actuator of eq. 31, a fast
-controller pole), are integrated exactly; the scheme is exact for a linear plant, a step
+controller pole), are integrated exactly: the scheme is exact for a linear plant, a step
 reference and no delay between saturation switches, and second order otherwise
-(first-order hold of r(t), of the delayed input and of the nonlinear residual).
+(first-order hold of r(t), of the delayed input and of the nonlinear residual). A callable
+reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
+step grid is taken exactly; a jump between grid points is smeared over one step.
 
 The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated linearly when
 ``τ_i`` is not a multiple of ``h``; a dead time shorter than ``h`` uses the predictor's
@@ -44,13 +50,16 @@ The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated line
 
 Default step
 ------------
-With ``dt=None``: ``h = 0.5 / ρ`` with ρ the largest eigenvalue modulus of the linear
-blocks (plant or its Jacobian at ``x0``, ``A_c``, ``A_c − L C_c``, actuator, estimator,
-and the closed loop with all channels free and all saturated), capped at
+With ``dt=None``: ``h = 1 / ρ`` (``DT_FACTOR / ρ``) with ρ the largest eigenvalue modulus
+of the linear blocks (plant or its Jacobian at ``x0``, ``A_c``, ``A_c − L C_c``, actuator,
+estimator) and of the closed loop with all channels free and all saturated; capped at
 ``duration / 1000`` and floored at ``duration / 200 000`` (a very stiff pole is integrated
-exactly, so the floor only costs accuracy in the switching and forcing terms); then rounded
-down so that ``duration`` (or ``output_dt``) is an integer multiple of ``h``. Pass ``dt``
-for a fast time-varying reference.
+exactly, so the floor only costs accuracy in the switching and forcing terms); rounded to
+the largest of {1, 2, 2.5, 5}·10^k not above 1.1 times that (round sample times); then
+reduced if needed so that ``duration`` (or ``output_dt``) is an integer multiple of ``h``.
+For the actuator of eq. (31) this gives h = 1 ms. Pass ``dt`` for a fast time-varying reference. In
+the tests (saturating 2×2 loop with eq. 31, L ≠ 0, UIO, dead times) h·ρ = 1 agrees with
+LSODA at rtol 1e-10 to ≈ 1e-6 of each signal's range, h·ρ = 4 to ≈ 1e-4.
 """
 
 from __future__ import annotations
@@ -69,10 +78,10 @@ from aw.errors import AWInputError, DimensionError, NonFiniteError
 from aw.nonlinear import NonlinearPlant
 from aw.traces import SimulationResult
 
-__all__ = ["simulate_loop", "default_time_step"]
+__all__ = ["simulate_loop"]
 
 #: h = DT_FACTOR / (fastest eigenvalue modulus) when ``dt`` is not given.
-DT_FACTOR = 0.5
+DT_FACTOR = 1.0
 #: at least this many steps over the duration when ``dt`` is not given.
 MIN_STEPS = 1000
 #: at most this many steps over the duration when ``dt`` is not given.
@@ -106,6 +115,13 @@ def _vector(name: str, value: ArrayLike, n: int, *, allow_inf: bool = False) -> 
         what = "NaN" if allow_inf else "NaN or infinite"
         raise NonFiniteError(f"{name} contains {what} entries")
     return a
+
+
+def _limit(name: str, value: ArrayLike, m: int) -> np.ndarray:
+    """A vector of m saturation limits; a scalar is broadcast, ±inf allowed."""
+    if np.ndim(value) == 0:
+        value = np.full(m, value, dtype=float)
+    return _vector(name, value, m, allow_inf=True)
 
 
 def _positive(name: str, value: float) -> float:
@@ -169,13 +185,15 @@ class _Loop:
     tau: np.ndarray  # (m_d,) their dead times
     nonlinear: NonlinearPlant | None
     z0: np.ndarray
+    blocks: list[np.ndarray]  # state matrices of the blocks, for the default step
 
     @property
     def n(self) -> int:
         return self.n_p + self.n_c + self.n_a + self.n_e
 
     def W(self) -> np.ndarray:
-        """Input matrix of the forcing vector w (see ``_Integrator``)."""
+        """Input matrix of w = [r; u_p mismatch; delayed inputs] or, for a nonlinear plant,
+        [r; u_p mismatch; δy; ν_x] (see ``_integrate``)."""
         cols = [self.Br, self.Gp]
         if self.nonlinear is None:
             cols.append(self.Gd)
@@ -312,10 +330,8 @@ def _build_loop(
             lo_raw, hi_raw = saturation
         except (TypeError, ValueError) as exc:
             raise AWInputError("saturation must be a pair (lower, upper) or None") from exc
-        lower = _vector("saturation lower limit", np.broadcast_to(lo_raw, (m,)) if np.ndim(lo_raw)
-                        == 0 else lo_raw, m, allow_inf=True)
-        upper = _vector("saturation upper limit", np.broadcast_to(hi_raw, (m,)) if np.ndim(hi_raw)
-                        == 0 else hi_raw, m, allow_inf=True)
+        lower = _limit("saturation lower limit", lo_raw, m)
+        upper = _limit("saturation upper limit", hi_raw, m)
         if np.any(lower > 0) or np.any(upper < 0):
             bad = np.flatnonzero((lower > 0) | (upper < 0))
             raise AWInputError(
@@ -390,29 +406,34 @@ def _build_loop(
         Cv=Cv, Dv=Dv, Cp=Cp, Ap=Ap, Bp=Bp, Cc=Cc, Dc=Dc, Ca=Ca, Da=Da, Ce=Ce, De=De,
         lower=lower, upper=upper, delayed=delayed, tau=tau_all[delayed],
         nonlinear=nonlinear, z0=z0,
+        blocks=[Ap, Ac, Ac - Lm @ Cc] + [X for X in (Aa, Ae) if X is not None],
     )
 
 
-def _fastest_eigenvalue(loop: _Loop, blocks: list[np.ndarray]) -> float:
-    mats = list(blocks)
-    mats.append(loop.A_mode(np.ones(loop.m)))
-    mats.append(loop.A_mode(np.zeros(loop.m)))
-    rho = 0.0
-    for Mx in mats:
-        if Mx.size:
-            rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(Mx)))))
-    return rho
+def _default_step(loop: _Loop, duration: float) -> float:
+    """``min(DT_FACTOR / ρ, duration / MIN_STEPS)``, floored at ``duration / MAX_STEPS``,
+    then rounded to the largest of {1, 2, 2.5, 5}·10^k not above 1.1 times that.
 
-
-def default_time_step(loop_rho: float, duration: float) -> float:
-    """The default step of :func:`simulate_loop` for fastest eigenvalue modulus ``loop_rho``.
-
-    ``min(DT_FACTOR / ρ, duration / MIN_STEPS)``, floored at ``duration / MAX_STEPS``.
+    ρ is the largest eigenvalue modulus of the linear blocks (plant or its Jacobian,
+    A_c, A_c − L C_c, actuator, estimator) and of the closed loop with every channel free
+    and with every channel saturated.
     """
+    mats = [*loop.blocks, loop.A_mode(np.ones(loop.m)), loop.A_mode(np.zeros(loop.m))]
+    rho = max((float(np.max(np.abs(np.linalg.eigvals(X)))) for X in mats if X.size),
+              default=0.0)
     dt = duration / MIN_STEPS
-    if loop_rho > 0:
-        dt = min(dt, DT_FACTOR / loop_rho)
-    return max(dt, duration / MAX_STEPS)
+    if rho > 0:
+        dt = min(dt, DT_FACTOR / rho)
+    return _nice_floor(1.1 * max(dt, duration / MAX_STEPS))
+
+
+def _nice_floor(x: float) -> float:
+    """The largest of {1, 2, 2.5, 5}·10^k not above x (round sample times)."""
+    k = math.floor(math.log10(x))
+    for mantissa in (5.0, 2.5, 2.0, 1.0):
+        if mantissa * 10.0**k <= x * (1 + 1e-12):
+            return mantissa * 10.0**k
+    return 10.0**k
 
 
 # ------------------------------------------------------------------------- integration
@@ -437,79 +458,96 @@ def _integrate(
     n_steps: int,
     every: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """ETD2RK steps with per-mode exact matrices; returns (Z, R at outputs, all R)."""
+    """Fixed-step ETD2RK with per-mode exact matrices.
+
+    Returns the stacked states and the reference at the output samples, and every value
+    of r(t) that was evaluated (to check it for finiteness).
+
+    Per step, with μ the saturation mode at t_n: the predictor ``a`` integrates the loop
+    exactly for inputs that are known in advance (r(t_n), r(t_{n+1}^-), delayed inputs from
+    the ring buffer when every dead time is ≥ h) and the state-dependent terms frozen at
+    their t_n values; the corrector adds ``Γ₂ (w(a) − w_pred)`` for what changed in the
+    state-dependent terms (a saturation switch, the nonlinear residual, a dead time < h).
+    Without such a change the corrector vanishes and is skipped.
+    """
     n, p, m = loop.n, loop.p, loop.m
+    n_p = loop.n_p
     W = loop.W()
+    q = W.shape[1]
     Cv, Dv, lo, hi = loop.Cv, loop.Dv, loop.lower, loop.upper
     modes: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def mode(key: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        signs = np.frombuffer(key, dtype=float)
-        free = (signs == 0).astype(float)
+        free = (np.frombuffer(key, dtype=float) == 0).astype(float)
         Phi, G1, G2 = _foh(loop.A_mode(free), W, h)
-        modes[key] = (Phi, G1, G2, free)
+        modes[key] = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, free)
         return modes[key]
 
-    # --- delay ring buffer of past u_p (zero before t = 0)
+    # --- ring buffer of past u_p of the delayed channels (zero before t = 0), flat layout:
+    # time index k, channel j -> ((k mod n_ring) * m_d + j)
     dch = loop.delayed
-    has_delay = dch.size > 0
+    m_d = dch.size
+    has_delay = m_d > 0
+    known_ud = True  # delayed inputs over a step known before the step (all τ >= h)
     if has_delay:
         q_steps = loop.tau / h
-        K = np.floor(q_steps + 1e-9).astype(int)
-        frac = q_steps - K
+        K0 = np.floor(q_steps + 1e-9).astype(int)
+        frac = q_steps - K0
         frac[frac < 1e-9] = 0.0
-        nring = int(K.max()) + 3
-        ring = np.zeros((nring, dch.size))
-        K0, K1, w1 = K, K + 1, frac
-        w0 = 1.0 - frac
+        known_ud = bool(K0.min() >= 1)
+        n_ring = int(K0.max()) + 3
+        ring = np.zeros(n_ring * m_d)
+        ring_size = ring.size
+        cols = np.arange(m_d)
+        base = np.concatenate([-K0 * m_d + cols, -(K0 + 1) * m_d + cols])
+        Wd = np.hstack([np.diag(1.0 - frac), np.diag(frac)])
+
+        def store(k: int, up: np.ndarray) -> None:
+            s = (k % n_ring) * m_d
+            ring[s : s + m_d] = up[dch]
 
         def u_delayed(k: int) -> np.ndarray:
-            return w0 * ring[(k - K0) % nring, np.arange(dch.size)] + w1 * ring[
-                (k - K1) % nring, np.arange(dch.size)
-            ]
+            """u_p,j(t_k − τ_j), linear interpolation between grid points."""
+            return Wd @ ring[(base + k * m_d) % ring_size]
 
     nl = loop.nonlinear
-    n_p = loop.n_p
     if nl is not None:
         Cp, Ap = loop.Cp, loop.Ap
         BpND = loop.Bp.copy()
         BpND[:, dch] = 0.0
         f, hx = nl.derivative, nl.output
 
-    const_r = ref is None
-    fast = const_r and not has_delay and nl is None
-    n_out = n_steps // every + 1
-    Z = np.empty((n_out, n))
-    R_out = np.empty((n_out, p))
-    R_all = np.empty((n_steps + 1, p)) if not const_r else np.empty((0, p))
-
-    def signals(z: np.ndarray, r: np.ndarray, k: int, tentative: bool):
-        """vz = Cv z (linear model), u_p, mode key, extra forcing entries of w."""
-        vz = Cv @ z
-        if nl is None:
-            v = vz + Dv @ r
-            up = np.minimum(np.maximum(v, lo), hi)
-            if has_delay:
-                ring[k % nring] = up[dch]
-                extra = u_delayed(k)
-            else:
-                extra = None
-        else:
+        def nl_sat(z: np.ndarray, r: np.ndarray):
+            """δy = h(x) − C_p x, vz = Cv z, v = u_act and u_p at state z."""
             x = z[:n_p]
-            yv = np.asarray(hx(x), dtype=float)
-            dy = yv - Cp @ x
+            dy = np.asarray(hx(x), dtype=float) - Cp @ x
+            vz = Cv @ z
             v = vz + Dv @ (r - dy)
-            up = np.minimum(np.maximum(v, lo), hi)
-            if has_delay:
-                ring[k % nring] = up[dch]
+            return x, dy, vz, v, np.minimum(np.maximum(v, lo), hi)
+
+        def nl_extra(x: np.ndarray, dy: np.ndarray, up: np.ndarray, ud: np.ndarray | None):
+            """The nonlinear entries [δy; ν_x] of w, ν_x = f(x, u) − A_p x − B_p u_p."""
+            if ud is not None:
                 uplant = up.copy()
-                uplant[dch] = u_delayed(k)
+                uplant[dch] = ud
             else:
                 uplant = up
             nu = np.asarray(f(x, uplant), dtype=float) - Ap @ x - BpND @ up
-            extra = np.concatenate((dy, nu))
-        key = np.sign(v - up).tobytes()
-        return vz, up, key, extra
+            return np.concatenate((dy, nu))
+
+    const_r = ref is None
+    # the corrector can be skipped when the mode at the predictor is unchanged
+    skip_ok = nl is None and known_ud
+    # the predictor has known end-of-step inputs to account for
+    has_slope = not const_r or (has_delay and known_ud)
+    n_out = n_steps // every + 1
+    Z = np.empty((n_out, n))
+    R_out = np.empty((n_out, p))
+    R_all = np.zeros((2 * n_steps + 1, p)) if not const_r else np.empty((0, p))
+    eps = 1e-7 * h
+    zeros_pm = np.zeros(p + m)
+    zeros_d = np.zeros(m_d)
+    zeros_rest = np.zeros(q - p - m)  # the nonlinear entries of w
 
     z = loop.z0.copy()
     r_n = r_const if const_r else np.asarray(ref(0.0), dtype=float)
@@ -517,31 +555,113 @@ def _integrate(
         R_all[0] = r_n
     Z[0] = z
     R_out[0] = r_n
-    vz, up, key, extra = signals(z, r_n, 0, False)
+    ud = None
+    if has_delay:
+        ud = u_delayed(0)  # zero: the plant input before t = 0
+    if nl is None:
+        vz = Cv @ z
+        v = vz + Dv @ r_n
+        up = np.minimum(np.maximum(v, lo), hi)
+    else:
+        x, dy, vz, v, up = nl_sat(z, r_n)
+        extra = nl_extra(x, dy, up, ud)
+    if has_delay:
+        store(0, up)
+    key = np.sign(v - up).tobytes()
+
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             md = modes.get(key)
             if md is None:
                 md = mode(key)
-            Phi, G1, G2, free = md
+            G12, G123, G2, free = md
             du = up - free * vz
-            parts = (r_n, du) if extra is None else (r_n, du, extra)
-            w_n = np.concatenate(parts)
-            a = Phi @ z + G1 @ w_n
             if const_r:
-                r_1 = r_n
+                r_end = r_1 = r_n
             else:
-                r_1 = np.asarray(ref((k + 1) * h), dtype=float)
-                R_all[k + 1] = r_1
-            vz_a, up_a, key_a, extra_a = signals(a, r_1, k + 1, True)
-            if fast and key_a == key:
+                # left limit r(t_{n+1}^-) closes this step's first-order hold, r(t_{n+1})
+                # opens the next one: a jump of r on the grid is taken exactly
+                t1 = (k + 1) * h
+                r_end = np.asarray(ref(t1 - eps), dtype=float)
+                r_1 = np.asarray(ref(t1), dtype=float)
+                R_all[2 * k + 1] = r_end
+                R_all[2 * k + 2] = r_1
+            # w_n and the known change dw of w over the step (r, the feedthrough D_v r of
+            # the free channels, the delayed inputs); dw = 0 for a step reference, no delay
+            if const_r:
+                dw_r = zeros_pm
+            else:
+                dr = r_end - r_n
+                dw_r = np.concatenate((dr, free * (Dv @ dr)))
+            if nl is None:
+                if has_delay:
+                    w_n = np.concatenate((r_n, du, ud))
+                    if known_ud:
+                        ud_end = u_delayed(k + 1)
+                        dw = np.concatenate((dw_r, ud_end - ud))
+                    else:
+                        dw = np.concatenate((dw_r, zeros_d))
+                else:
+                    w_n = np.concatenate((r_n, du))
+                    dw = dw_r
+            else:
+                w_n = np.concatenate((r_n, du, extra))
+                dw = np.concatenate((dw_r, zeros_rest))
+            if has_slope:
+                a = G123 @ np.concatenate((z, w_n, dw))
+            else:
+                a = G12 @ np.concatenate((z, w_n))
+
+            # state-dependent terms at the predictor
+            if nl is None:
+                vz_a = Cv @ a
+                v_a = vz_a + Dv @ r_end
+                up_a = np.minimum(np.maximum(v_a, lo), hi)
+                if has_delay:
+                    store(k + 1, up_a)  # tentative, for a dead time < h
+                    if not known_ud:
+                        ud_end = u_delayed(k + 1)
+            else:
+                x, dy, vz_a, v_a, up_a = nl_sat(a, r_end)
+                ud_end = None
+                if has_delay:
+                    store(k + 1, up_a)  # tentative, for a dead time < h
+                    ud_end = u_delayed(k + 1)
+                extra_a = nl_extra(x, dy, up_a, ud_end)
+            key_a = np.sign(v_a - up_a).tobytes()
+
+            if skip_ok and key_a == key:
                 z = a
-                vz, up = vz_a, up_a
+                corrected = False
             else:
                 du_a = up_a - free * vz_a
-                parts = (r_1, du_a) if extra_a is None else (r_1, du_a, extra_a)
-                z = a + G2 @ (np.concatenate(parts) - w_n)
-                vz, up, key, extra = signals(z, r_1, k + 1, False)
+                if nl is None:
+                    w_a = np.concatenate((r_end, du_a, ud_end) if has_delay else (r_end, du_a))
+                else:
+                    w_a = np.concatenate((r_end, du_a, extra_a))
+                z = a + G2 @ (w_a - w_n - dw)
+                corrected = True
+
+            # signals at the start of the next step
+            if not corrected and const_r:
+                vz, v, up, key = vz_a, v_a, up_a, key_a
+                if has_delay:
+                    ud = ud_end
+            else:
+                if nl is None:
+                    vz = Cv @ z
+                    v = vz + Dv @ r_1
+                    up = np.minimum(np.maximum(v, lo), hi)
+                    if has_delay:
+                        store(k + 1, up)
+                        ud = ud_end if known_ud else u_delayed(k + 1)
+                else:
+                    x, dy, vz, v, up = nl_sat(z, r_1)
+                    if has_delay:
+                        store(k + 1, up)
+                        ud = u_delayed(k + 1)
+                    extra = nl_extra(x, dy, up, ud)
+                key = np.sign(v - up).tobytes()
             r_n = r_1
             if (k + 1) % every == 0:
                 j = (k + 1) // every
@@ -594,16 +714,24 @@ def simulate_loop(
         a multiple of the step, the step is reduced so that it is.
     labels : channel names, keys ``"y"`` (p names) and/or ``"u"`` (m names); defaults are
         the plant's labels.
-    x0_estimator : initial estimator state.
+    x0_estimator : initial estimator state (n_e,) (keyword added to the agreed signature).
 
     Returns
     -------
-    SimulationResult with t, r, y, u_c, u_p, x_c, u_act (with ``actuator``) and u_hat (with
-    ``estimator``), sampled at ``k · output_dt`` for ``0 ≤ k · output_dt ≤ duration``.
+    SimulationResult with t, r, y, u_c, u_p (before the dead time), x_c, u_act (with
+    ``actuator``) and u_hat (with ``estimator``), sampled at ``k · output_dt`` for
+    ``0 ≤ k · output_dt ≤ duration``. A loop that diverges returns non-finite traces and
+    emits a ``RuntimeWarning`` (loss of stability is a result, not an input error).
 
     Raises
     ------
     AWInputError (DimensionError, NonFiniteError) naming the offending quantity.
+
+    Notes
+    -----
+    Fixed-step exponential integration (ETD2RK) with the linear blocks integrated exactly in
+    each saturation mode; see the module docstring for the scheme, the default step and the
+    accuracy measured against ``solve_ivp``.
     """
     T = _positive("duration", duration)
     loop = _build_loop(plant, controller, saturation, L, actuator, delay, estimator,
@@ -633,14 +761,7 @@ def simulate_loop(
 
     # --- time grid
     if dt is None:
-        blocks = [loop.Ap, loop.M[loop.n_p : loop.n_p + loop.n_c, loop.n_p : loop.n_p + loop.n_c]]
-        Ac = controller.A
-        blocks.append(np.asarray(Ac, dtype=float))
-        if actuator is not None:
-            blocks.append(np.asarray(actuator.A, dtype=float))
-        if estimator is not None:
-            blocks.append(np.asarray(estimator.A, dtype=float))
-        h_target = default_time_step(_fastest_eigenvalue(loop, blocks), T)
+        h_target = _default_step(loop, T)
         exact_end = output_dt is None
     else:
         h_target = _positive("dt", dt)
@@ -655,7 +776,7 @@ def simulate_loop(
         n_steps = n_out * every
     elif exact_end:
         n_steps = max(1, math.ceil(T / h_target - 1e-9))
-        h = T / n_steps
+        h = h_target if abs(n_steps * h_target - T) <= 1e-9 * T else T / n_steps
         every = 1
     else:
         h = h_target
@@ -670,11 +791,13 @@ def simulate_loop(
     Z, R, R_all = _integrate(loop, ref, r_const, h, n_steps, every)
     if R_all.size and not np.isfinite(R_all).all():
         k = int(np.flatnonzero(~np.isfinite(R_all).all(axis=1))[0])
-        raise NonFiniteError(f"reference(t) returned NaN or infinite entries at t = {k * h:g}")
+        raise NonFiniteError(
+            f"reference(t) returned NaN or infinite entries at t ≈ {(k + 1) // 2 * h:g}"
+        )
     if not np.isfinite(Z).all():
         warnings.warn("the simulated loop diverged (non-finite states)", RuntimeWarning,
                       stacklevel=2)
-    t = np.arange(Z.shape[0]) * (h * every)
+    t = np.arange(Z.shape[0]) * (h * every if output_dt is None else odt)
     return _traces(loop, Z, R, t, lab)
 
 

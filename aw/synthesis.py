@@ -18,13 +18,13 @@ from numpy.typing import ArrayLike
 from aw import conditions
 from aw.errors import AWInputError
 from aw.lmi import (
-    DEFAULT_STRICTNESS,
     Certificate,
     certify,
     check_negative,
     check_positive,
     check_scalar,
     solve,
+    strictness_for,
     sym,
     value,
     with_escalating_strictness,
@@ -149,10 +149,7 @@ def _prepare(loop: LoopData, Qc: ArrayLike | None, Rc: ArrayLike | None, solver:
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     solver = solver.lower()
-    delta = DEFAULT_STRICTNESS.get(solver, 1e-6) if strictness is None else float(strictness)
-    if not delta > 0:
-        raise AWInputError(f"strictness must be positive, got {strictness}")
-    return Qc_m, Rc_m, solver, delta
+    return Qc_m, Rc_m, solver, strictness_for(solver, strictness)
 
 
 def nominal_design(loop: LoopData, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,

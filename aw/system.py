@@ -30,6 +30,7 @@ __all__ = [
     "BalancedLoop",
     "LoopData",
     "balanced_loop",
+    "balancing_transformation",
     "transform_loop",
     "Saturation",
     "assemble_loop",
@@ -339,24 +340,30 @@ def transform_loop(loop: LoopData, T: np.ndarray) -> LoopData:
                    Cp_c=loop.Cp_c @ T)
 
 
-def balanced_loop(loop: LoopData) -> BalancedLoop:
-    """Square-root balancing of ``(A, [Bw, BL], [C; Cp_c])``; see ``LoopData.balanced``."""
-    Bb = np.hstack([loop.Bw, loop.BL])
-    Cb = np.vstack([loop.C, loop.Cp_c])
+def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
+                             ) -> tuple[np.ndarray, str]:
+    """Square-root balancing ``x = T x̃`` of a stable ``(A, Bb, Cb)``: both Gramians become
+    the diagonal of Hankel singular values. Falls back to a diagonal (row/column-norm)
+    balancing of A when a Gramian is (nearly) singular or T is ill-conditioned."""
     try:
-        Wc = scipy.linalg.solve_continuous_lyapunov(loop.A, -Bb @ Bb.T)
-        Wo = scipy.linalg.solve_continuous_lyapunov(loop.A.T, -Cb.T @ Cb)
+        Wc = scipy.linalg.solve_continuous_lyapunov(A, -Bb @ Bb.T)
+        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -Cb.T @ Cb)
         Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
         Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
         _, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
         if hsv.min() <= 1e-12 * hsv.max():
             raise np.linalg.LinAlgError("nearly singular Hankel singular values")
         T = Lc @ Vt.T @ np.diag(hsv ** -0.5)
-        if np.linalg.cond(T) > 1e12:
+        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
             raise np.linalg.LinAlgError("ill-conditioned balancing transformation")
-        method = "square-root balancing"
-    except np.linalg.LinAlgError:
-        _, (scale, _) = scipy.linalg.matrix_balance(loop.A, permute=False, separate=True)
-        T = np.diag(scale)
-        method = "diagonal balancing of A"
+        return T, "square-root balancing"
+    except (np.linalg.LinAlgError, ValueError):
+        _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        return np.diag(scale), "diagonal balancing of A"
+
+
+def balanced_loop(loop: LoopData) -> BalancedLoop:
+    """Square-root balancing of ``(A, [Bw, BL], [C; Cp_c])``; see ``LoopData.balanced``."""
+    T, method = balancing_transformation(loop.A, np.hstack([loop.Bw, loop.BL]),
+                                         np.vstack([loop.C, loop.Cp_c]))
     return BalancedLoop(transform_loop(loop, T), T, method)

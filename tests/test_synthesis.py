@@ -146,7 +146,8 @@ def test_nominal_equals_unconstrained_optimum_when_circle_inactive():
         assert circle_peak(loop, Ls) < 2.0 * 0.9   # L* meets (11) with room: constraint inactive
         for Rc in (None, [1.0, 10.0], np.array([[1.0, 0.5], [0.5, 1.0]])):
             d = nominal_design(loop, Qc, Rc)
-            np.testing.assert_allclose(d.L, Ls, rtol=0, atol=1e-3 * np.abs(Ls).max())  # cost quadratic in L: L to ~sqrt(tol)
+            # the cost is quadratic in L, so L is accurate to about the square root of tol
+            np.testing.assert_allclose(d.L, Ls, rtol=0, atol=1e-3 * np.abs(Ls).max())
             assert d.h2_bound == pytest.approx(h2_lyapunov(loop, Ls, Qc, Rc), rel=1e-4)
 
 
