@@ -6,4 +6,5 @@ chapters:
   - file: book/03_nominal_design
   - file: book/04_robust_design
   - file: book/05_engine_bench
+  - file: book/06_uio_extension
   - file: book/references

@@ -11,7 +11,10 @@ Designs (all on the linearised, scaled bench loop of ``aw.bench.bench_system``):
   controller state by how far the saturated run's state departs from the unsaturated run's;
 * ``AW_QcRc_DeltaAct`` — eq. (22) with the same weights and the α rule of
   ``robust_alpha``: the most performance-weighted α on a fixed grid whose certified γ covers
-  the actuator dynamics (31), ‖Δ̃_act‖∞; if no α on the grid does, the most robust one.
+  the actuator dynamics (31), ‖Δ̃_act‖∞; if no α on the grid does, the most robust one;
+* ``AW_UIO`` — the robust gain with the plant input estimated by the UIO of Section VI
+  (``bench_uio``): the smallest input-noise weight of a fixed grid for which the extended
+  loop with the saturation is certified by the circle criterion.
 """
 
 from __future__ import annotations
@@ -23,7 +26,14 @@ import control
 import numpy as np
 
 from aw import bench
-from aw.analysis import Analysis, analyse
+from aw.analysis import Analysis, Margin, analyse
+from aw.observer import (
+    UIO,
+    design_uio,
+    extended_loop_margin,
+    extended_loop_margin_frequency,
+    extended_loop_stable_nominal,
+)
 from aw.simulate import simulate_loop
 from aw.synthesis import Design, nominal_design, robust_design
 from aw.system import LoopData, assemble_loop
@@ -34,6 +44,8 @@ __all__ = [
     "PAPER_TABLE_I",
     "ALPHA_GRID",
     "bench_designs",
+    "bench_uio",
+    "uio_iae_ratio",
     "bench_loop",
     "iae",
     "peak_to_peak",
@@ -49,6 +61,8 @@ DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
 PAPER_TABLE_I = {"AW": 1.82, "AW_QcRc": 1.58, "AW_QcRc_DeltaAct": 2.21}
 #: α2 values (α1 = 1) tried by ``robust_alpha``, from performance-weighted to robust.
 ALPHA_GRID = (1.0, 1e-1, 1e-2, 1e-3, 1e-4)
+#: input-noise weights (process noise of the input channel, eq. 25) tried by ``bench_uio``.
+UIO_NOISE_GRID = (1e4, 1e6, 1e8, 1e10)
 #: weights of the Section-IV rule span [1, WEIGHT_SPAN].
 WEIGHT_SPAN = 10.0
 LABELS = {"y": ["shaft torque", "engine speed"], "u": ["pedal", "dynamometer"]}
@@ -183,6 +197,48 @@ def bench_analyses() -> dict[str, Analysis]:
             for name, d in bench_designs().items()}
 
 
+@dataclass(frozen=True)
+class BenchUIO:
+    """The bench's UIO, what the extended loop of Fig. 5 certifies, and the rule's trials."""
+
+    uio: UIO
+    circle_certified: bool
+    margin: Margin
+    margin_frequency: float
+    tried: tuple[tuple[float, bool], ...]  # (input_noise, circle certified)
+
+
+@lru_cache(maxsize=1)
+def bench_uio() -> BenchUIO:
+    """The UIO for the robust bench design: the smallest ``UIO_NOISE_GRID`` weight for which
+    the saturated loop with the UIO (Fig. 5, no actuator uncertainty) is certified by the
+    circle criterion (11); the largest weight if none is. Also the allowable uncertainty of
+    the extended loop (multiplier 20) by LMI and by its frequency-domain twin."""
+    loop = bench_loop()
+    L = bench_designs()["AW_QcRc_DeltaAct"].L
+    tried = []
+    uio, ok = None, False
+    for noise in UIO_NOISE_GRID:
+        uio = design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=noise)
+        ok = extended_loop_stable_nominal(loop, L, uio) is not None
+        tried.append((noise, ok))
+        if ok:
+            break
+    assert uio is not None
+    return BenchUIO(uio, ok, extended_loop_margin(loop, L, uio),
+                    extended_loop_margin_frequency(loop, L, uio).value, tuple(tried))
+
+
+@lru_cache(maxsize=1)
+def uio_iae_ratio() -> float:
+    """Total IAE of AW_UIO over that of the robust design with measured input (Fig. 8)."""
+    L = bench_designs()["AW_QcRc_DeltaAct"].L
+    with_uio = simulate_bench(L, actuator=True, profile="fig8",
+                              estimator=bench_uio().uio.estimator())
+    measured = simulate_bench(L, actuator=True, profile="fig8")
+    return float(iae(with_uio).sum() / iae(measured).sum())
+
+
 def table1() -> dict:
     """Table I: allowable ‖Δ̃_act‖∞ of each design (ours and the paper's), in the JSON shape
     of ``python -m aw table1 --json``."""
@@ -201,6 +257,14 @@ def table1() -> dict:
                      "circle_certified": a.circle_certified,
                      "verified": bool(designs[name].verified and a.circle_certified),
                      "paper_gamma": PAPER_TABLE_I[name]})
+    u = bench_uio()
+    uio = {"L_uio": u.uio.L_uio.tolist(),
+           "observer_poles": [[float(z.real), float(z.imag)] for z in u.uio.poles],
+           "input_noise": u.uio.input_noise,
+           "extended_loop_verified": u.circle_certified,
+           "extended_loop_gamma_margin": u.margin.value,
+           "extended_loop_gamma_margin_frequency": u.margin_frequency,
+           "iae_ratio_vs_measured": uio_iae_ratio()}
     return {"system": bench.bench_system(), "rows": rows,
             "actuator_uncertainty_hinf": bench.delta_tilde_norm()[1],
-            "robust_alpha": list(robust_alpha()[0].alpha)}
+            "robust_alpha": list(robust_alpha()[0].alpha), "uio": uio}

@@ -24,8 +24,28 @@ def table():
     return study.table1()
 
 
+def test_table1_uio_entry(table):
+    """The "uio" entry: L_uio for the extended pair built from the printed system, and its
+    observer poles are those of A_ext − L_uio C_ext."""
+    u = table["uio"]
+    plant = table["system"]["plant"]
+    Ap, Bp, Cp = (np.array(plant[k]) for k in "ABC")
+    n, m = Ap.shape[0], Bp.shape[1]
+    A_ext = np.block([[Ap, Bp], [np.zeros((m, n)), np.zeros((m, m))]])
+    C_ext = np.hstack([Cp, np.zeros((Cp.shape[0], m))])
+    L_uio = np.array(u["L_uio"])
+    assert L_uio.shape == (n + m, Cp.shape[0])
+    poles = np.linalg.eigvals(A_ext - L_uio @ C_ext)
+    printed = np.array([complex(re, im) for re, im in u["observer_poles"]])
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(printed), rtol=1e-8,
+                               atol=1e-8)
+    assert np.all(poles.real < 0)
+    assert isinstance(u["extended_loop_verified"], bool)
+    assert 0 < u["iae_ratio_vs_measured"] < 10
+
+
 def test_table1_shape(table):
-    assert set(table) >= {"system", "rows", "actuator_uncertainty_hinf"}
+    assert set(table) >= {"system", "rows", "actuator_uncertainty_hinf", "uio"}
     assert [r["design"] for r in table["rows"]] == list(study.DESIGNS)
     loop = study.bench_loop()
     for row in table["rows"]:
