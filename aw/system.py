@@ -340,6 +340,10 @@ def transform_loop(loop: LoopData, T: np.ndarray) -> LoopData:
                    Cp_c=loop.Cp_c @ T)
 
 
+#: relative floor on the Gramians in ``balancing_transformation``.
+GRAMIAN_FLOOR = 1e-8
+
+
 def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
                              ) -> tuple[np.ndarray, str]:
     """Square-root balancing ``x = T x̃`` of a stable ``(A, Bb, Cb)``: both Gramians become
@@ -348,8 +352,13 @@ def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
     try:
         Wc = scipy.linalg.solve_continuous_lyapunov(A, -Bb @ Bb.T)
         Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -Cb.T @ Cb)
-        Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
-        Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
+        # A floor of GRAMIAN_FLOOR × the largest eigenvalue keeps T well-defined when some
+        # states are (nearly) uncontrollable or unobservable; any invertible T leaves the
+        # LMIs' figures unchanged, so this only bounds cond(T).
+        Wc = (Wc + Wc.T) / 2 + GRAMIAN_FLOOR * np.abs(Wc).max() * np.eye(A.shape[0])
+        Wo = (Wo + Wo.T) / 2 + GRAMIAN_FLOOR * np.abs(Wo).max() * np.eye(A.shape[0])
+        Lc = np.linalg.cholesky(Wc)
+        Lo = np.linalg.cholesky(Wo)
         _, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
         if hsv.min() <= 1e-12 * hsv.max():
             raise np.linalg.LinAlgError("nearly singular Hankel singular values")
