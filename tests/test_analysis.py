@@ -20,28 +20,14 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
+from loops import random_loop
 
 from aw.analysis import allowable_uncertainty, analyse, h2_bound, sector_margin
 from aw.errors import AWInputError
 from aw.examples import distillation_loop
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.synthesis import nominal_design, robust_design
-from aw.system import assemble_loop, mismatch_system
-
-
-def random_loop(seed: int):
-    """Random stable 3-state 2×2 plant with an inverse-DC-gain PI controller (Hurwitz loop)."""
-    rng = np.random.default_rng(seed)
-    M = rng.standard_normal((3, 3))
-    Ap = M - (np.abs(np.linalg.eigvals(M)).max() + 0.5) * np.eye(3)
-    Bp = rng.standard_normal((3, 2))
-    Cp = rng.standard_normal((2, 3))
-    G0 = -Cp @ np.linalg.solve(Ap, Bp)
-    Ki, Kp = 0.5 * np.linalg.inv(G0), 0.2 * np.linalg.inv(G0)
-    A = np.block([[Ap - Bp @ Kp @ Cp, Bp @ Ki], [-Cp, np.zeros((2, 2))]])
-    assert np.linalg.eigvals(A).real.max() < -1e-3, "pick another seed"
-    return assemble_loop((Ap, Bp, Cp, np.zeros((2, 2))), (np.zeros((2, 2)), np.eye(2), Ki, Kp))
-
+from aw.system import mismatch_system
 
 LOOPS = {"distillation": distillation_loop, "random4": lambda: random_loop(4)}
 

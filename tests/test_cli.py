@@ -17,24 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg
+from loops import random_parts
 
 from aw.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 
-
-def random_parts(seed: int = 4):
-    """Random stable 3-state 2×2 plant with an inverse-DC-gain PI controller (Hurwitz loop)."""
-    rng = np.random.default_rng(seed)
-    M = rng.standard_normal((3, 3))
-    Ap = M - (np.abs(np.linalg.eigvals(M)).max() + 0.5) * np.eye(3)
-    Bp = rng.standard_normal((3, 2))
-    Cp = rng.standard_normal((2, 3))
-    G0 = -Cp @ np.linalg.solve(Ap, Bp)
-    Ki, Kp = 0.5 * np.linalg.inv(G0), 0.2 * np.linalg.inv(G0)
-    A = np.block([[Ap - Bp @ Kp @ Cp, Bp @ Ki], [-Cp, np.zeros((2, 2))]])
-    assert np.linalg.eigvals(A).real.max() < -1e-3, "pick another seed"
-    return (Ap, Bp, Cp, np.zeros((2, 2))), (np.zeros((2, 2)), np.eye(2), Ki, Kp)
 
 
 def system_obj(plant, ctrl, lower, upper) -> dict:

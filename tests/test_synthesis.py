@@ -24,6 +24,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 import scipy.linalg
+from loops import random_loop
 
 from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
 from aw.examples import distillation_loop
@@ -33,19 +34,6 @@ from aw.system import assemble_loop, mismatch_system
 
 # ----------------------------------------------------------------------------- loops
 
-
-def random_loop(seed: int):
-    """Random stable 3-state 2×2 plant with an inverse-DC-gain PI controller (Hurwitz loop)."""
-    rng = np.random.default_rng(seed)
-    M = rng.standard_normal((3, 3))
-    Ap = M - (np.abs(np.linalg.eigvals(M)).max() + 0.5) * np.eye(3)
-    Bp = rng.standard_normal((3, 2))
-    Cp = rng.standard_normal((2, 3))
-    G0 = -Cp @ np.linalg.solve(Ap, Bp)
-    Ki, Kp = 0.5 * np.linalg.inv(G0), 0.2 * np.linalg.inv(G0)
-    A = np.block([[Ap - Bp @ Kp @ Cp, Bp @ Ki], [-Cp, np.zeros((2, 2))]])
-    assert np.linalg.eigvals(A).real.max() < -1e-3, "pick another seed"
-    return assemble_loop((Ap, Bp, Cp, np.zeros((2, 2))), (np.zeros((2, 2)), np.eye(2), Ki, Kp))
 
 
 def infeasible_loop():

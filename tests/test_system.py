@@ -11,6 +11,7 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
+from loops import random_parts
 
 from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
 from aw.examples import distillation_system
@@ -20,23 +21,9 @@ OMEGAS = np.array([0.0, 1e-3, 0.05, 0.3, 1.0, 4.0, 30.0])
 
 
 def random_system(seed: int = 4):
-    """A random stable 3-state 2×2 plant with an inverse-DC-gain PI controller.
-
-    Ap is shifted so that its spectral abscissa is ≤ −0.5; the PI gains are 0.2 G0⁻¹ and
-    0.5 G0⁻¹ (decoupled at DC). The unsaturated loop is checked to be Hurwitz here.
-    """
-    rng = np.random.default_rng(seed)
-    M = rng.standard_normal((3, 3))
-    Ap = M - (np.abs(np.linalg.eigvals(M)).max() + 0.5) * np.eye(3)
-    Bp = rng.standard_normal((3, 2))
-    Cp = rng.standard_normal((2, 3))
-    G0 = -Cp @ np.linalg.solve(Ap, Bp)
-    Ki, Kp = 0.5 * np.linalg.inv(G0), 0.2 * np.linalg.inv(G0)
-    plant = control.ss(Ap, Bp, Cp, np.zeros((2, 2)))
-    ctrl = control.ss(np.zeros((2, 2)), np.eye(2), Ki, Kp)
-    A = np.block([[Ap - Bp @ Kp @ Cp, Bp @ Ki], [-Cp, np.zeros((2, 2))]])
-    assert np.linalg.eigvals(A).real.max() < -1e-3, "pick another seed"
-    return plant, ctrl
+    """``loops.random_parts`` as python-control systems."""
+    plant, ctrl = random_parts(seed)
+    return control.ss(*plant), control.ss(*ctrl)
 
 
 SYSTEMS = {
