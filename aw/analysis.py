@@ -21,7 +21,13 @@ from numpy.typing import ArrayLike
 
 from aw import conditions
 from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
-from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.frequency import (
+    _extremum,
+    allowable_uncertainty_frequency,
+    frequency_grid,
+    frequency_response,
+    sector_margin_frequency,
+)
 from aw.lmi import (
     Certificate,
     certify,
@@ -45,6 +51,7 @@ __all__ = [
     "circle_certificate",
     "h2_bound",
     "sector_margin",
+    "small_gain_margin",
 ]
 
 #: γ² is capped here so that an (almost) unconstrained problem stays bounded.
@@ -221,6 +228,23 @@ def _h2_attempt(loop: LoopData, Lv: np.ndarray, Qc_m: np.ndarray, Rc_m: np.ndarr
     status, elapsed = solve("H2 bound (14)", cp.Minimize(h2.objective), h2.constraints(), solver)
     cert = certify("H2 bound (14)", solver, status, elapsed, delta, h2.checks(Lv)).require()
     return Margin(h2.gamma(), cert)
+
+
+def small_gain_margin(loop: LoopData, L: ArrayLike | None = None) -> float:
+    """``1/‖C (sI − A)⁻¹ B(L)‖∞``: the largest γ for which the *unsaturated* loop with the AW
+    gain L is stable for every ‖Δ̃‖∞ < γ at the controller output (small gain), computed in
+    the frequency domain. No multiplier (20) certifies more (``aw.conditions.small_gain_lmi``
+    is a principal submatrix of (22))."""
+    Lv = loop.gain(L)
+    grid = frequency_grid(loop)
+    B = -loop.B(Lv)
+
+    def sigma(w: np.ndarray) -> np.ndarray:
+        G = frequency_response(loop.A, B, loop.C, w)
+        return np.array([np.linalg.svd(g, compute_uv=False)[0] for g in G])
+
+    peak = _extremum(sigma, grid, maximise=True).value
+    return float("inf") if peak <= 0 else 1.0 / peak
 
 
 @dataclass(frozen=True)

@@ -104,6 +104,25 @@ def robust_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat, V=None):
     return robust_lmi_blocks(loop.A, -B, B, loop.C, loop.sector, X, gamma_delta, bmat, V)
 
 
+def small_gain_lmi(loop: LoopData, X, L, gamma_delta, bmat: Bmat):
+    """Rows/columns 1, 2 and 4 of the first LMI of (22) — the bounded-real lemma::
+
+        [[X Aᵀ + A X,  −B,  X Cᵀ  ],
+         [    *     ,  −I,   0    ],
+         [    *     ,   *, −γ_Δ I ]] ≺ 0   ⇔   ‖C (sI − A)⁻¹ B(L)‖∞ < 1/√γ_Δ = γ.
+
+    It is a principal submatrix of (22), so every γ that (22) certifies satisfies it: the
+    small-gain margin of the unsaturated loop against Δ̃ bounds what (20) can certify.
+    Linear in (X, L, γ_Δ).
+    """
+    B = closed_loop_B(loop, L)
+    m = loop.m
+    XC = X @ loop.C.T
+    Zm = np.zeros((m, m))
+    return bmat([[X @ loop.A.T + loop.A @ X, -B, XC], [-B.T, -_eye(m), Zm],
+                 [XC.T, Zm, -gamma_delta * _eye(m)]])
+
+
 def robust_lmi_blocks(A: np.ndarray, B1, B2, C: np.ndarray, K: np.ndarray, X, gamma_delta,
                       bmat: Bmat, V=None):
     """The robust condition (21) for any loop ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C x`` with

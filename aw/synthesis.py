@@ -31,7 +31,7 @@ from aw.lmi import (
 )
 from aw.system import LoopData, weight_matrix
 
-__all__ = ["Design", "nominal_design", "robust_design"]
+__all__ = ["Design", "H2Part", "best_small_gain", "nominal_design", "robust_design"]
 
 
 @dataclass(frozen=True)
@@ -246,3 +246,36 @@ def _robust_attempt(loop: LoopData, Qc_m: np.ndarray, Rc_m: np.ndarray,
     gv = h2.gamma()
     return Design(L=Lv, h2_bound=gv, gamma_certified=1.0 / np.sqrt(gdv), method="robust (22)",
                   Qc=Qc_m, Rc=Rc_m, alpha=(a1, a2), certificate=cert)
+
+
+def best_small_gain(loop: LoopData, *, solver: str = "clarabel",
+                    strictness: float | None = None) -> tuple[float, np.ndarray, Certificate]:
+    """The largest small-gain margin any static AW gain achieves: minimise γ_Δ over (X, L)
+    subject to ``aw.conditions.small_gain_lmi`` (the bounded-real part of (22)).
+
+    Returns ``(γ, L, certificate)``. Since that LMI is a principal submatrix of (22), no
+    robust design (22), whatever α, certifies a γ above the supremum this SDP computes. When
+    the supremum is attained the returned γ equals ``aw.analysis.small_gain_margin`` of the
+    returned L; when it is approached only as ‖L‖ → ∞ the returned γ is a lower bound (the
+    strictness margin caps it), which the caller can see from that comparison.
+    """
+    solver = solver.lower()
+    delta = strictness_for(solver, strictness)
+    work = loop.balanced.loop
+
+    def attempt(d: float) -> tuple[float, np.ndarray, Certificate]:
+        n, m, nc = work.n, work.m, work.n_controller
+        X = cp.Variable((n, n), symmetric=True, name="X")
+        L = cp.Variable((nc, m), name="L")
+        g_delta = cp.Variable(name="gamma_Delta")
+        F = conditions.small_gain_lmi(work, X, L, g_delta, cp.bmat)
+        status, elapsed = solve("small-gain part of (22)", cp.Minimize(g_delta),
+                                [sym(F) << -d * np.eye(n + 2 * m), g_delta >= d], solver)
+        Xv, Lv, gdv = value(X), value(L), float(value(g_delta))
+        checks = [check_negative("small-gain LMI (rows 1, 2, 4 of 22)",
+                                 conditions.small_gain_lmi(work, Xv, Lv, gdv, np.block), d),
+                  check_positive("X > 0", Xv, 0.0), check_scalar("gamma_Delta > 0", gdv, d)]
+        cert = certify("small-gain part of (22)", solver, status, elapsed, d, checks).require()
+        return float(1.0 / np.sqrt(gdv)), Lv, cert
+
+    return with_escalating_strictness(attempt, delta)

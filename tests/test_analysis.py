@@ -191,3 +191,31 @@ def test_analyse_without_antiwindup_json():
     assert d["circle_certified"] is False          # κ* ≤ 1
     assert d["gamma_margin"] == 0.0 and d["certificates"]["gamma_margin"] is None
     assert "gamma_margin_relaxed" not in d
+
+
+# ----------------------------------------------------------------------------- small gain
+
+
+@pytest.mark.parametrize("make", [distillation_loop, lambda: random_loop(4)],
+                         ids=["distillation", "random4"])
+def test_small_gain_bounds_every_certificate(make):
+    """The bounded-real LMI is a principal submatrix of (22): no certified γ exceeds the
+    small-gain margin 1/‖C(sI − A)⁻¹B(L)‖∞ of the same L, nor the best one over all L."""
+    from aw.analysis import small_gain_margin
+    from aw.synthesis import best_small_gain
+
+    loop = make()
+    best, L_best, cert = best_small_gain(loop)
+    assert cert.verified
+    # the certificate is valid: the returned gain's true margin is at least the certified one
+    # (on the distillation loop the supremum is approached only as L → ∞, so the two differ)
+    assert small_gain_margin(loop, L_best) >= best * (1 - 1e-6)
+    for alpha in ((1.0, 1e-3), (1.0, 1e-6)):
+        d = robust_design(loop, alpha=alpha)
+        assert d.gamma_certified <= small_gain_margin(loop, d.L) * (1 + 1e-6)
+        assert d.gamma_certified <= best * (1 + 1e-6)
+    # independent: σmax of the frequency response at a few points never exceeds 1/γ_best
+    B = -loop.B(L_best)
+    for w in (0.0, 0.1, 1.0, 10.0):
+        G = loop.C @ np.linalg.solve(1j * w * np.eye(loop.n) - loop.A, B)
+        assert np.linalg.svd(G, compute_uv=False)[0] <= (1 / best) * (1 + 1e-6)
