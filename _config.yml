@@ -6,7 +6,7 @@ only_build_toc_files: true
 # Where chapters write their rerun recordings (relative to this file; aw.recording reads
 # it). Each chapter links its recordings from here, and the build copies them to the HTML.
 recordings_dir: book/_recordings
-exclude_patterns: [".venv/*", "_build/*", ".pytest_cache/*", ".ruff_cache/*", ".git/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]
+exclude_patterns: [".venv/*", "_build/*", "book/_ext/*", ".pytest_cache/*", ".ruff_cache/*", ".git/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]
 
 execute:
   # Every chapter is executed on every build: Jupyter Book's cache keys on notebook
@@ -34,9 +34,12 @@ sphinx:
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_copyright: false
-    mathjax_path: https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
     myst_heading_anchors: 3
-  extra_extensions: []
+    math_numfig: true
+    numfig_secnum_depth: 1
+  # MathJax served from the build output (book/_ext/offline_mathjax.py): renders offline
+  local_extensions:
+    offline_mathjax: book/_ext
 
 html:
   use_repository_button: false

@@ -1,5 +1,7 @@
 format: jb-book
 root: book/index
+defaults:
+  numbered: true  # chapter numbers, and equations numbered (chapter.n), apart from the paper's
 chapters:
   - file: book/01_introduction
   - file: book/02_iqc_framework
