@@ -46,6 +46,7 @@ __all__ = [
     "bench_designs",
     "bench_uio",
     "uio_iae_ratio",
+    "uio_runs",
     "bench_loop",
     "iae",
     "peak_to_peak",
@@ -230,12 +231,18 @@ def bench_uio() -> BenchUIO:
 
 
 @lru_cache(maxsize=1)
-def uio_iae_ratio() -> float:
-    """Total IAE of AW_UIO over that of the robust design with measured input (Fig. 8)."""
+def uio_runs() -> tuple[SimulationResult, SimulationResult]:
+    """Figure-8 runs of the robust gain with the measured plant input and with the UIO."""
     L = bench_designs()["AW_QcRc_DeltaAct"].L
+    measured = simulate_bench(L, actuator=True, profile="fig8")
     with_uio = simulate_bench(L, actuator=True, profile="fig8",
                               estimator=bench_uio().uio.estimator())
-    measured = simulate_bench(L, actuator=True, profile="fig8")
+    return measured, with_uio
+
+
+def uio_iae_ratio() -> float:
+    """Total IAE of AW_UIO over that of the robust design with measured input (Fig. 8)."""
+    measured, with_uio = uio_runs()
     return float(iae(with_uio).sum() / iae(measured).sum())
 
 
