@@ -837,7 +837,10 @@ def actuator_uncertainty() -> control.StateSpace:
     u = load_parameters()["uncertainty"]
 
     def lp(wn: float, z: float) -> control.StateSpace:
-        return control.ss(control.tf([wn * wn], [1.0, 2.0 * z * wn, wn * wn]))
+        # states (output, its rate): better scaled for ODE solvers than the companion form
+        # of control.ss(tf), whose second state is the output divided by ωn²
+        return control.ss([[0.0, 1.0], [-wn * wn, -2.0 * z * wn]], [[0.0], [wn * wn]],
+                          [[1.0, 0.0]], [[0.0]])
 
     return control.append(lp(u["wn_alpha"]["value"], u["zeta_alpha"]["value"]),
                           lp(u["wn_TD"]["value"], u["zeta_TD"]["value"]))

@@ -20,7 +20,7 @@ import numpy as np
 from aw.system import LoopData, assemble_loop
 
 __all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system", "servo_loop",
-           "servo_system"]
+           "servo_system", "thirty_state_loop"]
 
 #: Steady-state gain of the LV distillation model, G(s) = G0 / (75 s + 1).
 DISTILLATION_GAIN = np.array([[87.8, -86.4], [108.2, -109.6]])
@@ -83,3 +83,37 @@ def servo_loop() -> LoopData:
     """The closed loop of eq. (9) for ``servo_system``."""
     plant, controller, sat = servo_system()
     return assemble_loop(plant, controller, saturation=sat)
+
+
+def thirty_state_loop() -> tuple:
+    """The ~30-state loop of the simulator's speed target (test and benchmark).
+
+    Plant 6 states, controller 20 (an inverse-DC-gain PI controller followed by a 9th-order
+    Butterworth low-pass at 300 rad/s per channel), the actuator dynamics of eq. (31)
+    (``aw.bench.actuator_uncertainty``, 4 states), asymmetric limits, an AW gain 0.5 I on
+    the PI states, and a reference step. Returns ``(P, K, actuator, L, lower, upper, r)``.
+    """
+    from scipy.signal import butter
+
+    from aw.bench import actuator_uncertainty
+
+    A = np.diag([-1.0, -2.0, -0.5, -3.0, -1.5, -4.0])
+    A[0, 1], A[2, 3], A[4, 5], A[1, 4] = 1.0, 2.0, 3.0, 0.5
+    B = np.zeros((6, 2))
+    B[1, 0], B[3, 1], B[5, 0], B[5, 1] = 2.0, 1.5, 1.0, 0.5
+    C = np.zeros((2, 6))
+    C[0, 0], C[1, 2], C[1, 4] = 1.0, 1.0, 0.3
+    P = control.ss(A, B, C, np.zeros((2, 2)))
+    Ginv = np.linalg.inv(P.dcgain())
+    pi = control.ss(np.zeros((2, 2)), Ginv, np.eye(2), 0.3 * Ginv)
+    b, a = butter(9, 300.0, analog=True)
+    f = control.tf2ss(control.tf(b, a))
+    K = control.append(f, f) * pi
+    K = control.ss(K.A, K.B, K.C, K.D)
+    # AW gain on the PI states only (the states without dynamics of their own)
+    pi_states = np.flatnonzero(~np.abs(K.A).any(axis=1))
+    assert pi_states.size == 2 and K.nstates == 20
+    L = np.zeros((K.nstates, 2))
+    L[pi_states, :] = 0.5 * np.eye(2)
+    lower, upper = np.array([-0.8, -0.6]), np.array([1.2, 0.9])
+    return P, K, actuator_uncertainty(), L, lower, upper, np.array([1.0, -0.8])

@@ -29,47 +29,13 @@ import warnings
 import control
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.signal import butter
 
+from aw.examples import thirty_state_loop
 from aw.simulate import simulate_loop
 
 DURATION = 10.0
 GRID = np.round(np.arange(0.0, DURATION + 1e-9, 1e-3), 12)
 TARGETS = (1e-3, 1e-5, 1e-7)
-
-
-def actuator31() -> control.StateSpace:
-    """Eq. (31): ω_n = 500 and 1000 rad/s, ζ = 0.4."""
-
-    def lowpass(w: float) -> control.StateSpace:
-        return control.ss([[0.0, 1.0], [-w * w, -0.8 * w]], [[0.0], [w * w]], [[1.0, 0.0]],
-                          [[0.0]])
-
-    return control.append(lowpass(500.0), lowpass(1000.0))
-
-
-def thirty_state_loop():
-    """Plant (6), controller (20), actuator (4), limits, AW gain L, reference step."""
-    A = np.diag([-1.0, -2.0, -0.5, -3.0, -1.5, -4.0])
-    A[0, 1], A[2, 3], A[4, 5], A[1, 4] = 1.0, 2.0, 3.0, 0.5
-    B = np.zeros((6, 2))
-    B[1, 0], B[3, 1], B[5, 0], B[5, 1] = 2.0, 1.5, 1.0, 0.5
-    C = np.zeros((2, 6))
-    C[0, 0], C[1, 2], C[1, 4] = 1.0, 1.0, 0.3
-    P = control.ss(A, B, C, np.zeros((2, 2)))
-    Ginv = np.linalg.inv(P.dcgain())
-    pi = control.ss(np.zeros((2, 2)), Ginv, np.eye(2), 0.3 * Ginv)
-    b, a = butter(9, 300.0, analog=True)
-    f = control.tf2ss(control.tf(b, a))
-    K = control.append(f, f) * pi
-    K = control.ss(K.A, K.B, K.C, K.D)
-    # AW gain on the PI states only (the states without dynamics of their own)
-    pi_states = np.flatnonzero(~np.abs(K.A).any(axis=1))
-    assert pi_states.size == 2
-    L = np.zeros((K.nstates, 2))
-    L[pi_states, :] = 0.5 * np.eye(2)
-    lo, hi = np.array([-0.8, -0.6]), np.array([1.2, 0.9])
-    return P, K, actuator31(), L, lo, hi, np.array([1.0, -0.8])
 
 
 class LoopRHS:

@@ -25,6 +25,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from aw.errors import AWInputError, DimensionError, NonFiniteError
+from aw.examples import thirty_state_loop
 from aw.simulate import simulate_loop
 from aw.traces import SimulationResult
 
@@ -539,33 +540,6 @@ def test_30_state_loop_is_fast():
     assert np.any(res.u_act > hi + 1e-3, axis=0).any()
     assert np.any(res.u_act < lo - 1e-3, axis=0).any()
     assert cpu < 1.0
-
-
-def thirty_state_loop():
-    """Plant 6 states, controller 20 (PI + 9th-order low-pass per channel), actuator (31),
-    AW gain on the PI states (same loop as benchmarks/bench_simulator.py)."""
-    from scipy.signal import butter
-
-    A = np.diag([-1.0, -2.0, -0.5, -3.0, -1.5, -4.0])
-    A[0, 1], A[2, 3], A[4, 5], A[1, 4] = 1.0, 2.0, 3.0, 0.5
-    B = np.zeros((6, 2))
-    B[1, 0], B[3, 1], B[5, 0], B[5, 1] = 2.0, 1.5, 1.0, 0.5
-    C = np.zeros((2, 6))
-    C[0, 0], C[1, 2], C[1, 4] = 1.0, 1.0, 0.3
-    P = control.ss(A, B, C, np.zeros((2, 2)))
-    G = P.dcgain()
-    pi = control.ss(np.zeros((2, 2)), np.diag([1.0, 1.0]) @ np.linalg.inv(G), np.eye(2),
-                    0.3 * np.linalg.inv(G))
-    b, a = butter(9, 300.0, analog=True)
-    f = control.tf2ss(control.tf(b, a))
-    K = control.append(f, f) * pi
-    K = control.ss(K.A, K.B, K.C, K.D)
-    assert K.nstates == 20
-    pi_states = np.flatnonzero(~np.abs(K.A).any(axis=1))
-    L = np.zeros((K.nstates, 2))
-    L[pi_states, :] = 0.5 * np.eye(2)
-    lo, hi = np.array([-0.8, -0.6]), np.array([1.2, 0.9])
-    return P, K, actuator31(), L, lo, hi, np.array([1.0, -0.8])
 
 
 # ------------------------------------------------------------------------ bad input
