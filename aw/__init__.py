@@ -1,1 +1,59 @@
-"""aw: robust observer-based anti-windup by IQC/LMIs."""
+"""aw: robust observer-based anti-windup by IQC/LMIs.
+
+The public API, by concept (each name is imported from its module on first use, so
+``import aw`` stays cheap):
+
+========================  ==================================================================
+loops                     ``assemble_loop``, ``AWLoop`` (eq. 9), ``LureLoop`` (eq. 16 and
+                          the UIO loop), ``Saturation``
+solver settings           ``SolverOptions``
+synthesis                 ``nominal_design`` (14), ``robust_design`` (22),
+                          ``best_small_gain``, ``Design``
+analysis                  ``analyse``, ``sector_margin``, ``allowable_uncertainty``,
+                          ``h2_bound``, ``small_gain_margin``
+frequency-domain twins    ``sector_margin_frequency``, ``allowable_uncertainty_frequency``
+unknown input observer    ``design_uio``, ``extended_loop``
+simulation                ``simulate`` (an ``AWLoop``), ``simulate_system`` (any parts)
+engine test bench         ``Bench``, ``Study``
+========================  ==================================================================
+
+Examples
+--------
+>>> import aw
+>>> loop = aw.assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+...                         ([[0.0]], [[1.0]], [[2.0]], [[1.0]]), saturation=([-1], [1]))
+>>> aw.nominal_design(loop).verified
+True
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_API = {
+    "AWLoop": "aw.loop", "LureLoop": "aw.loop", "Saturation": "aw.loop",
+    "assemble_loop": "aw.loop",
+    "SolverOptions": "aw.lmi",
+    "Design": "aw.synthesis", "nominal_design": "aw.synthesis",
+    "robust_design": "aw.synthesis", "best_small_gain": "aw.synthesis",
+    "analyse": "aw.analysis", "sector_margin": "aw.analysis",
+    "allowable_uncertainty": "aw.analysis", "h2_bound": "aw.analysis",
+    "small_gain_margin": "aw.analysis",
+    "sector_margin_frequency": "aw.frequency",
+    "allowable_uncertainty_frequency": "aw.frequency",
+    "design_uio": "aw.uio", "extended_loop": "aw.uio",
+    "simulate": "aw.sim", "simulate_system": "aw.sim",
+    "Bench": "aw.bench", "Study": "aw.study",
+}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    raise AttributeError(f"module 'aw' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__

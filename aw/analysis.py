@@ -4,10 +4,15 @@
   for the sector [0, κK]; κ > 1 certifies global stability with the saturation.
 * ``allowable_uncertainty``: the largest γ for which (21) holds with L fixed, i.e. stability
   for every ``Δ_act = I + Δ̃`` with ‖Δ̃‖∞ < γ (eq. 19) — the figure of Table I (multiplier 20),
-  or with the relaxed multiplier of NOTES §3 (free diagonal weight on the sector term).
+  or with the relaxed multiplier (free diagonal weight on the sector term; book appendix,
+  :ref:`app-multiplier`).
 * ``h2_bound``: the smallest γ of the H2 part of (14) with L fixed (≥ ‖T_{zp,w1}‖₂, and equal
-  to it in the limit, NOTES §2).
-* ``analyse``: all three plus ``control.h2norm`` and the frequency-domain twins.
+  to it in the limit; :ref:`app-h2`).
+* ``small_gain_margin``: 1/‖C (sI − A)⁻¹ B(L)‖∞, the cap on any certificate of (22).
+* ``analyse``: all of them plus ``control.h2norm`` and the frequency-domain twins.
+
+The conditions themselves (``lure_*`` below) take the Lur'e loop ``aw.loop.LureLoop``, so
+they serve the loop (16) and the loop closed through the UIO alike.
 """
 
 from __future__ import annotations
@@ -15,47 +20,34 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import control
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aw import conditions
-from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
-from aw.frequency import (
-    _extremum,
-    allowable_uncertainty_frequency,
-    frequency_grid,
-    frequency_response,
-    sector_margin_frequency,
-)
-from aw.lmi import (
-    Certificate,
-    certify,
-    check_negative,
-    check_positive,
-    check_scalar,
-    solve,
-    strictness_for,
-    sym,
-    value,
-    with_escalating_strictness,
-)
-from aw.synthesis import H2Part
-from aw.system import LoopData, mismatch_system, weight_matrix
+from aw.errors import AWInputError, LMIInfeasibleError
+from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.linalg import weight_matrix
+from aw.lmi import Certificate, LMIProblem, SolverOptions
+from aw.lmi import conditions as lmis
+from aw.loop import AWLoop, LureLoop, mismatch_system
+from aw.synthesis import add_h2_bound
 
 __all__ = [
+    "GAMMA_SQ_CAP",
     "Analysis",
     "Margin",
     "allowable_uncertainty",
     "analyse",
     "circle_certificate",
     "h2_bound",
+    "lure_allowable_uncertainty",
+    "lure_circle_certificate",
     "sector_margin",
     "small_gain_margin",
 ]
 
 #: γ² is capped here so that an (almost) unconstrained problem stays bounded.
 GAMMA_SQ_CAP = 1e8
+MULTIPLIERS = ("paper", "relaxed")
 
 
 @dataclass(frozen=True)
@@ -71,70 +63,112 @@ class Margin:
         return self.certificate is not None and self.certificate.verified
 
 
-def _circle_problem(loop: LoopData, Lv: np.ndarray, delta: float, t_fixed: float | None):
-    n, m = loop.n, loop.m
-    X = cp.Variable((n, n), symmetric=True, name="X")
-    t = cp.Variable(name="t") if t_fixed is None else t_fixed
-    F = conditions.circle_lmi(loop, X, Lv, cp.bmat, t)
-    return X, t, [sym(F) << -delta * np.eye(n + m)]
+# ------------------------------------------------------------------- conditions on a LureLoop
 
 
-def _circle_certificate(loop, Lv, Xv, tv, delta, solver, status, elapsed) -> Certificate:
-    checks = [check_negative(f"circle LMI of (14), sector [0, K/{tv:.6g}]",
-                             conditions.circle_lmi(loop, Xv, Lv, np.block, tv), delta),
-              check_positive("X > 0", Xv, 0.0)]
-    return certify("circle criterion (11)", solver, status, elapsed, delta, checks)
+def _circle_problem(lp: LureLoop, name: str, t: float | None, impose_x: bool) -> LMIProblem:
+    """The circle LMI (11) for the sector [0, K/t] (t a variable when ``None``)."""
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    if t is None:
+        prob.scalar("t")
+        label = "circle LMI of (14), sector [0, K/t]"
+        prob.add(label, lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, v.t))
+        prob.bound(lambda v, d: [v.t >= d])
+        prob.minimise(lambda v: v.t)
+    else:
+        prob.add(f"circle LMI of (14), sector [0, K/{t:.6g}]",
+                 lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, t))
+    prob.add("X > 0", lambda v, o: v.X, ">0", imposed=impose_x, strict=impose_x)
+    return prob
 
 
-def circle_certificate(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
-                       strictness: float | None = None) -> Certificate | None:
+def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)",
+                            t: float = 1.0, impose_x: bool = False, escalate: bool = False,
+                            options: SolverOptions | None = None) -> Certificate | None:
+    """Feasibility of the circle LMI (11) for the sector [0, K/t] of a Lur'e loop: the
+    re-checked certificate, or ``None`` when none was found (infeasible, or the re-check
+    failed at every strictness tried)."""
+    try:
+        return _circle_problem(lp, name, t, impose_x).solve(options, escalate=escalate
+                                                            ).certificate
+    except LMIInfeasibleError:  # includes CertificateError
+        return None
+
+
+def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
+                               multiplier: str = "paper",
+                               options: SolverOptions | None = None) -> Margin:
+    """Largest γ with (21) feasible for a Lur'e loop: minimise γ_Δ = 1/γ² subject to
+    ``aw.lmi.conditions.robust_lmi`` ≺ 0 and X ≻ 0 (γ² capped at ``GAMMA_SQ_CAP``).
+
+    ``multiplier="relaxed"`` adds a free diagonal ``V = W⁻¹ ≻ 0`` on the sector term. Returns
+    value 0 with no certificate when no γ > 0 is certified (the note says why).
+    """
+    if multiplier not in MULTIPLIERS:
+        raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
+    relaxed = multiplier == "relaxed"
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    prob.scalar("gamma_Delta")
+    if relaxed:
+        prob.vector("v", lp.m)
+    prob.add(check_name, lambda v, o: lmis.robust_lmi(
+        lp, v.X, v.gamma_Delta, o.bmat, o.diag(v.v) if relaxed else None))
+    prob.add("X > 0", lambda v, o: v.X, ">0")
+    prob.bound(lambda v, d: [v.gamma_Delta >= 1.0 / GAMMA_SQ_CAP])
+    if relaxed:
+        prob.bound(lambda v, d: [v.v >= d])
+    prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", imposed=False, strict=False,
+             scalar=True)
+    if relaxed:
+        prob.add("V = W^-1 > 0", lambda v, o: o.diag(v.v), ">0", imposed=False)
+    prob.minimise(lambda v: v.gamma_Delta)
+    try:
+        sol = prob.solve(options)
+    except LMIInfeasibleError as exc:  # includes a re-check failing at every strictness
+        return Margin(0.0, None, note=str(exc))
+    gdv = float(sol.values.gamma_Delta)
+    return Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
+
+
+# ------------------------------------------------------------------- the AW loop with L fixed
+
+
+def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
+                       options: SolverOptions | None = None) -> Certificate | None:
     """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
     fixed: the re-checked certificate, or ``None`` when none was found."""
     Lv = loop.gain(L)
-    delta = strictness_for(solver, strictness)
-    work = loop.balanced.loop
-    X, _, cons = _circle_problem(work, Lv, delta, 1.0)
-    try:
-        status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
-    except LMIInfeasibleError:
-        return None
-    cert = _circle_certificate(work, Lv, value(X), 1.0, delta, solver, status, elapsed)
-    return cert if cert.verified else None
+    return lure_circle_certificate(loop.balanced.loop.lure(Lv), options=options)
 
 
-def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "clarabel",
-                  strictness: float | None = None, rtol: float = 1e-5) -> Margin:
+def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
+                  options: SolverOptions | None = None, rtol: float = 1e-5) -> Margin:
     """The largest κ for which the circle criterion (11) certifies the sector [0, κK].
 
     κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). One
-    SDP, minimising t = 1/κ in ``aw.conditions.circle_lmi``. When the infimum is not
+    SDP, minimising t = 1/κ in ``aw.lmi.conditions.circle_lmi``. When the infimum is not
     attained — κ* = 1 reached only at ω = 0, as for an integrating controller without AW —
     interior-point solvers may stop with a numerical error; κ* is then found by bisection on
     t over feasibility problems (relative tolerance ``rtol``), each re-checked in numpy, and
     the largest certified κ is returned (a lower bound of κ* within ``rtol``).
+
+    Returns
+    -------
+    Margin with value κ (0 with no certificate when no sector is certified).
     """
     Lv = loop.gain(L)
-    delta = strictness_for(solver, strictness)
-    work = loop.balanced.loop  # same LMI, better-conditioned coordinates
-    X, t, cons = _circle_problem(work, Lv, delta, None)
+    lp = loop.balanced.loop.lure(Lv)  # same LMI, better-conditioned coordinates
     try:
-        status, elapsed = solve("circle criterion (11)", cp.Minimize(t), cons + [t >= delta],
-                                solver)
-        Xv, tv = value(X), float(value(t))
-        cert = _circle_certificate(work, Lv, Xv, tv, delta, solver, status, elapsed)
-        if cert.verified:
-            return Margin(1.0 / tv, cert)
+        sol = _circle_problem(lp, "circle criterion (11)", None, False).solve(
+            options, escalate=False)
+        return Margin(1.0 / float(sol.values.t), sol.certificate)
     except LMIInfeasibleError:
         pass
 
     def feasible(tv: float) -> Certificate | None:
-        X, _, cons = _circle_problem(work, Lv, delta, tv)
-        try:
-            status, elapsed = solve("circle criterion (11)", cp.Minimize(0), cons, solver)
-        except LMIInfeasibleError:
-            return None
-        cert = _circle_certificate(work, Lv, value(X), tv, delta, solver, status, elapsed)
-        return cert if cert.verified else None
+        return lure_circle_certificate(lp, t=tv, options=options)
 
     hi, cert_hi = 1.0, feasible(1.0)
     while cert_hi is None and hi < 2.0**40:
@@ -153,97 +187,51 @@ def sector_margin(loop: LoopData, L: ArrayLike | None = None, *, solver: str = "
     return Margin(1.0 / hi, cert_hi, note="found by bisection (infimum not attained)")
 
 
-def allowable_uncertainty(loop: LoopData, L: ArrayLike | None = None, *,
-                          multiplier: str = "paper", solver: str = "clarabel",
-                          strictness: float | None = None) -> Margin:
+def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
+                          multiplier: str = "paper",
+                          options: SolverOptions | None = None) -> Margin:
     """Largest γ with (21) feasible for the fixed L: ‖Δ̃_act‖∞ < γ is then certified.
 
-    ``multiplier="paper"`` uses (20) as printed (unit S-procedure weights; Table I) and
-    solves the first LMI of (22) with L fixed, minimising γ_Δ (γ = 1/√γ_Δ) — the same
-    inequality the robust design imposes. ``"relaxed"`` lets the sector term carry a free
-    diagonal weight W ≻ 0 (the norm-bound weight normalised to 1; valid for decentralised
-    saturation, NOTES §3), solved in the Lyapunov variable P, maximising γ². Returns value 0
-    with no certificate when no γ > 0 is certified.
+    ``multiplier="paper"`` uses (20) as printed (unit S-procedure weights; Table I) — the
+    same inequality the robust design imposes, with L fixed. ``"relaxed"`` lets the sector
+    term carry a free diagonal weight W ≻ 0 (valid for decentralised saturation). Returns
+    value 0 with no certificate when no γ > 0 is certified.
     """
-    if multiplier not in ("paper", "relaxed"):
+    if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     Lv = loop.gain(L)
-    delta = strictness_for(solver, strictness)
-    work = loop.balanced.loop  # same LMI, better-conditioned coordinates
-    try:
-        return with_escalating_strictness(
-            lambda d: _allowable_attempt(work, Lv, multiplier, solver, d), delta)
-    except CertificateError as exc:
-        return Margin(0.0, None, note=str(exc))
+    return lure_allowable_uncertainty(
+        loop.balanced.loop.lure(Lv), name=f"robust stability (21), multiplier {multiplier}",
+        check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier",
+        multiplier=multiplier, options=options)
 
 
-def _allowable_attempt(loop: LoopData, Lv: np.ndarray, multiplier: str, solver: str,
-                       delta: float) -> Margin:
-    n, m = loop.n, loop.m
-    name = f"robust stability (21), multiplier {multiplier}"
-    X = cp.Variable((n, n), symmetric=True, name="X")
-    g_delta = cp.Variable(name="gamma_Delta")
-    v = None if multiplier == "paper" else cp.Variable(m, name="v")
-    F = conditions.robust_lmi(loop, X, Lv, g_delta, cp.bmat, None if v is None else cp.diag(v))
-    cons = [sym(F) << -delta * np.eye(n + 3 * m), X >> delta * np.eye(n),
-            g_delta >= 1.0 / GAMMA_SQ_CAP]
-    if v is not None:
-        cons.append(v >= delta)
-    try:
-        status, elapsed = solve(name, cp.Minimize(g_delta), cons, solver)
-    except LMIInfeasibleError as exc:
-        return Margin(0.0, None, note=str(exc))
-    Xv, gdv = value(X), float(value(g_delta))
-    Vv = None if v is None else np.diag(value(v))
-    checks = [check_negative(f"robust LMI of (22), L fixed, {multiplier} multiplier",
-                             conditions.robust_lmi(loop, Xv, Lv, gdv, np.block, Vv), delta),
-              check_positive("X > 0", Xv, delta),
-              check_scalar("gamma_Delta > 0", gdv, 0.0)]
-    if Vv is not None:
-        checks.append(check_positive("V = W^-1 > 0", Vv, delta))
-    gamma = 1.0 / np.sqrt(gdv) if gdv > 0 else 0.0
-    cert = certify(name, solver, status, elapsed, delta, checks).require()
-    return Margin(float(gamma), cert)
-
-
-def h2_bound(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
-             Rc: ArrayLike | None = None, *, solver: str = "clarabel",
-             strictness: float | None = None, h2_form: str = "gramian") -> Margin:
+def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+             Rc: ArrayLike | None = None, *, options: SolverOptions | None = None,
+             h2_form: str = "gramian") -> Margin:
     """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
 
-    ``h2_form`` as in ``aw.synthesis.H2Part`` (the paper's form or the Gramian form).
+    ``h2_form`` as in ``aw.synthesis.add_h2_bound`` (the paper's form or the Gramian form).
     """
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    delta = strictness_for(solver, strictness)
-    work = loop.balanced.loop  # same LMIs, better-conditioned coordinates
-    return with_escalating_strictness(
-        lambda d: _h2_attempt(work, Lv, Qc_m, Rc_m, solver, d, h2_form), delta)
+    lp = loop.balanced.loop.lure(Lv)
+    prob = LMIProblem("H2 bound (14)")
+    objective, gamma = add_h2_bound(prob, lambda v: lp, Qc_m, Rc_m, h2_form)
+    prob.minimise(objective)
+    sol = prob.solve(options)
+    return Margin(gamma(sol.values), sol.certificate)
 
 
-def _h2_attempt(loop: LoopData, Lv: np.ndarray, Qc_m: np.ndarray, Rc_m: np.ndarray,
-                solver: str, delta: float, h2_form: str) -> Margin:
-    h2 = H2Part(loop, Lv, Qc_m, Rc_m, delta, h2_form)
-    status, elapsed = solve("H2 bound (14)", cp.Minimize(h2.objective), h2.constraints(), solver)
-    cert = certify("H2 bound (14)", solver, status, elapsed, delta, h2.checks(Lv)).require()
-    return Margin(h2.gamma(), cert)
-
-
-def small_gain_margin(loop: LoopData, L: ArrayLike | None = None) -> float:
-    """``1/‖C (sI − A)⁻¹ B(L)‖∞``: the largest γ for which the *unsaturated* loop with the AW
-    gain L is stable for every ‖Δ̃‖∞ < γ at the controller output (small gain), computed in
-    the frequency domain. No multiplier (20) certifies more (``aw.conditions.small_gain_lmi``
-    is a principal submatrix of (22))."""
-    Lv = loop.gain(L)
-    grid = frequency_grid(loop)
-    B = -loop.B(Lv)
-
-    def sigma(w: np.ndarray) -> np.ndarray:
-        G = frequency_response(loop.A, B, loop.C, w)
-        return np.array([np.linalg.svd(g, compute_uv=False)[0] for g in G])
-
-    peak = _extremum(sigma, grid, maximise=True).value
+def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
+    """``1/‖C (sI − A)⁻¹ B(L)‖∞`` (``control.linfnorm``): the largest γ for which the
+    *unsaturated* loop with the AW gain L is stable for every ‖Δ̃‖∞ < γ at the controller
+    output (small gain). No multiplier (20) certifies more (``small_gain_lmi`` is a principal
+    submatrix of (22); book appendix, :ref:`app-multiplier`)."""
+    lp = loop.lure(loop.gain(L))
+    G = control.ss(lp.A, lp.B1, lp.C1, np.zeros((lp.m1, lp.B1.shape[1])))
+    peak = float(control.linfnorm(G)[0])
     return float("inf") if peak <= 0 else 1.0 / peak
 
 
@@ -265,6 +253,11 @@ class Analysis:
     sector_margin_frequency: float
     gamma_margin_frequency: float
 
+    @property
+    def verified(self) -> bool:
+        return bool(self.sector_margin.verified and self.h2_bound.verified
+                    and (self.gamma_margin.verified or self.gamma_margin.value == 0.0))
+
     def as_dict(self) -> dict:
         out = {
             "L": self.L.tolist(),
@@ -275,8 +268,7 @@ class Analysis:
             "gamma_margin_frequency": self.gamma_margin_frequency,
             "h2_bound": self.h2_bound.value,
             "h2_norm": self.h2_norm,
-            "verified": bool(self.sector_margin.verified and self.h2_bound.verified
-                             and (self.gamma_margin.verified or self.gamma_margin.value == 0.0)),
+            "verified": self.verified,
             "certificates": {
                 "sector_margin": self.sector_margin.certificate.as_dict()
                 if self.sector_margin.certificate else None,
@@ -296,24 +288,38 @@ class Analysis:
         return out
 
 
-def analyse(loop: LoopData, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
-            Rc: ArrayLike | None = None, *, relaxed: bool = False, solver: str = "clarabel",
-            strictness: float | None = None) -> Analysis:
-    """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound."""
+def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+            Rc: ArrayLike | None = None, *, relaxed: bool = False,
+            options: SolverOptions | None = None) -> Analysis:
+    """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound,
+    and their frequency-domain twins.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (``None``: no anti-windup).
+    Qc, Rc : weights of the H2 bound (eq. 13).
+    relaxed : also the allowable uncertainty under the relaxed multiplier.
+    options : solver settings.
+
+    Returns
+    -------
+    Analysis
+    """
     Lv = loop.gain(L)
-    sm = sector_margin(loop, Lv, solver=solver, strictness=strictness)
-    gm = allowable_uncertainty(loop, Lv, solver=solver, strictness=strictness)
-    gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", solver=solver,
-                                strictness=strictness) if relaxed else None)
-    hb = h2_bound(loop, Lv, Qc, Rc, solver=solver, strictness=strictness)
+    sm = sector_margin(loop, Lv, options=options)
+    gm = allowable_uncertainty(loop, Lv, options=options)
+    gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", options=options)
+          if relaxed else None)
+    hb = h2_bound(loop, Lv, Qc, Rc, options=options)
     h2n = float(control.norm(mismatch_system(loop, Lv, Qc, Rc), p=2))
     # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
     circle_ok = bool(sm.verified and sm.value > 1.0) or (
-        sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, solver=solver,
-                                                     strictness=strictness) is not None)
+        sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, options=options) is not None)
+    lp = loop.lure(Lv)
     return Analysis(
         L=Lv, sector_margin=sm, circle_certified=circle_ok,
         gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
-        sector_margin_frequency=sector_margin_frequency(loop, Lv).value,
-        gamma_margin_frequency=allowable_uncertainty_frequency(loop, Lv).value,
+        sector_margin_frequency=sector_margin_frequency(lp).value,
+        gamma_margin_frequency=allowable_uncertainty_frequency(lp).value,
     )

@@ -17,9 +17,9 @@ import numpy as np
 from aw.analysis import analyse
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.io import read_design_gain, read_system, write_json
-from aw.lmi import SOLVERS
+from aw.lmi import SOLVERS, SolverOptions
+from aw.loop import AWLoop
 from aw.synthesis import Design, nominal_design, robust_design
-from aw.system import LoopData
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -47,9 +47,9 @@ def _numbers(text: str | None, what: str, count: int) -> np.ndarray | None:
     return vals
 
 
-def design_record(loop: LoopData, design: Design, solver: str) -> dict:
+def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
     """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate."""
-    analysis = analyse(loop, design.L, design.Qc, design.Rc, solver=solver)
+    analysis = analyse(loop, design.L, design.Qc, design.Rc, options=options)
     verified = bool(design.verified and analysis.sector_margin.verified
                     and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
     return {
@@ -65,7 +65,7 @@ def design_record(loop: LoopData, design: Design, solver: str) -> dict:
         "sector_margin": analysis.sector_margin.value,
         "circle_certified": analysis.circle_certified,
         "h2_norm": analysis.h2_norm,
-        "solver": solver,
+        "solver": options.solver,
         "certificate": design.certificate.as_dict(),
         "analysis": analysis.as_dict()["certificates"],
     }
@@ -77,12 +77,13 @@ def _cmd_design(args: argparse.Namespace) -> int:
     Rc = _numbers(args.rc, "--rc", loop.m)
     if args.alpha is not None and not args.robust:
         raise AWInputError("--alpha needs --robust")
+    options = SolverOptions(args.solver)
     if args.robust:
         alpha = _numbers(args.alpha, "--alpha", 2) if args.alpha else np.array([1.0, 1.0])
-        design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), solver=args.solver)
+        design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), options=options)
     else:
-        design = nominal_design(loop, Qc, Rc, solver=args.solver)
-    record = design_record(loop, design, args.solver)
+        design = nominal_design(loop, Qc, Rc, options=options)
+    record = design_record(loop, design, options)
     write_json(args.out, record)
     print(json.dumps({k: record[k] for k in ("h2_bound", "gamma_margin", "verified")}))
     return 0
@@ -98,7 +99,8 @@ def _cmd_margin(args: argparse.Namespace) -> int:
                       loop.n_controller)
     if Rc is None and isinstance(data.get("Rc_diag"), list):
         Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
-    analysis = analyse(loop, L, Qc, Rc, relaxed=args.relaxed, solver=args.solver)
+    analysis = analyse(loop, L, Qc, Rc, relaxed=args.relaxed,
+                       options=SolverOptions(args.solver))
     print(json.dumps(analysis.as_dict(), indent=2, allow_nan=False))
     return 0
 
@@ -131,11 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_more_commands(sub: argparse._SubParsersAction) -> None:
-    """Commands of the bench issues (simulate, table1) register here."""
-    try:
-        from aw import cli_bench
-    except ImportError:
-        return
+    """The simulation and bench commands (simulate, table1)."""
+    from aw import cli_bench
+
     cli_bench.register(sub)
 
 

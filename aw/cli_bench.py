@@ -11,12 +11,10 @@ import argparse
 import json
 import math
 
-import control
 import numpy as np
 
 from aw.errors import AWInputError
 from aw.io import read_design_gain, read_system, write_csv
-from aw.system import LoopData
 from aw.traces import SimulationResult
 
 
@@ -32,12 +30,6 @@ def _step(text: str, p: int) -> np.ndarray:
     return vals
 
 
-def _plant_controller(loop: LoopData) -> tuple[control.StateSpace, control.StateSpace]:
-    plant = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
-    controller = control.ss(loop.Ac, loop.Bc, loop.Cc, loop.Dc)
-    return plant, controller
-
-
 def summary(result: SimulationResult) -> dict:
     """IAE per output, final values, and saturation activity of a simulation."""
     e = np.abs(result.r - result.y)
@@ -49,7 +41,7 @@ def summary(result: SimulationResult) -> dict:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from aw.simulate import simulate_loop
+    from aw.sim import simulate
 
     loop = read_system(args.system)
     L = read_design_gain(args.gain, loop)[0] if args.gain else None
@@ -57,10 +49,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise AWInputError(f"--duration must be a positive number of seconds, got "
                            f"{args.duration}")
-    plant, controller = _plant_controller(loop)
-    assert loop.saturation is not None
-    result = simulate_loop(plant, controller, (loop.saturation.lower, loop.saturation.upper),
-                           reference=step, duration=args.duration, L=L)
+    result = simulate(loop, L, reference=step, duration=args.duration)
     if args.csv:
         write_csv(result, args.csv)
     if args.rrd:
@@ -73,21 +62,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
-    from aw.study import table1
+    from aw.bench import Bench
+    from aw.study import Study
 
-    tab = table1()
+    tab = Study(Bench.default()).table1()
     if args.json:
         print(json.dumps(tab, allow_nan=False))
         return 0
-    print("Table I: allowable norm-bounded actuator uncertainty gamma (multiplier (20))")
-    print(f"{'design':<18} {'ours':>9} {'paper':>7} {'relaxed':>9} {'H2 bound':>10}  circle")
+    print(format_table1(tab))
+    return 0
+
+
+def format_table1(tab: dict) -> str:
+    """Table I as text: ours beside the paper's, relaxed multiplier, H2 bound, circle."""
+    lines = ["Table I: allowable norm-bounded actuator uncertainty gamma (multiplier (20))",
+             f"{'design':<18} {'ours':>9} {'paper':>7} {'relaxed':>9} {'H2 bound':>10}  circle"]
     for row in tab["rows"]:
         relaxed = row["gamma_margin_relaxed"]
-        print(f"{row['design']:<18} {row['gamma_margin']:>9.4f} {row['paper_gamma']:>7.2f} "
-              f"{relaxed if relaxed is not None else float('nan'):>9.4f} "
-              f"{row['h2_bound']:>10.4g}  {'certified' if row['circle_certified'] else 'no'}")
-    print(f"||Delta_act - I||_inf of (31): {tab['actuator_uncertainty_hinf']:.4f}")
-    return 0
+        lines.append(f"{row['design']:<18} {row['gamma_margin']:>9.4f} {row['paper_gamma']:>7.2f} "
+                     f"{relaxed if relaxed is not None else float('nan'):>9.4f} "
+                     f"{row['h2_bound']:>10.4g}  "
+                     f"{'certified' if row['circle_certified'] else 'no'}")
+    lines.append(f"||Delta_act - I||_inf of (31): {tab['actuator_uncertainty_hinf']:.4f}")
+    return "\n".join(lines)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from aw.system import LoopData, assemble_loop
+from aw.loop import AWLoop, assemble_loop
 
 __all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system", "servo_loop",
            "servo_system", "thirty_state_loop"]
@@ -47,7 +47,7 @@ def distillation_system() -> tuple[control.StateSpace, control.StateSpace, tuple
     return plant, controller, (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
 
 
-def distillation_loop() -> LoopData:
+def distillation_loop() -> AWLoop:
     """The closed loop of eq. (9) for ``distillation_system``."""
     plant, controller, sat = distillation_system()
     return assemble_loop(plant, controller, saturation=sat)
@@ -79,7 +79,7 @@ def servo_system() -> tuple[control.StateSpace, control.StateSpace, tuple]:
     return plant, controller, (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
 
 
-def servo_loop() -> LoopData:
+def servo_loop() -> AWLoop:
     """The closed loop of eq. (9) for ``servo_system``."""
     plant, controller, sat = servo_system()
     return assemble_loop(plant, controller, saturation=sat)

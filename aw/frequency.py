@@ -1,16 +1,17 @@
-"""Frequency-domain twins of the LMIs (KYP lemma, NOTES §4): checks that do not trust a solver.
+"""Frequency-domain twins of the LMIs (KYP lemma; book appendix, :ref:`app-kyp`): checks that
+do not trust a solver. Each takes the Lur'e loop ``aw.loop.LureLoop`` the LMIs take.
 
 With A Hurwitz, a constant-multiplier LMI is feasible exactly when its frequency-domain
 inequality holds on ℝ ∪ {∞}:
 
 * circle criterion (11), sector [0, κK]: ``−2I + κ (K G(jω) + G(jω)* K) ≺ 0`` with
-  ``G = C (sI − A)⁻¹ B``; the largest such κ is
+  ``G = C2 (sI − A)⁻¹ B2 + D22``; the largest such κ is
   ``κ* = 2 / sup_ω λmax(K G + G* K)`` (the sector margin);
-* robust condition (21), multiplier (20): with ``G₂ = C (sI − A)⁻¹ [−B, B]`` mapping
-  (w1, w2) to z1, ``N(ω) + γ² G₂* G₂ ≺ 0`` where
-  ``N = [[−I, K], [K, −2I]] + [[0], [K]] G₂ + G₂* [0, K]``; the largest γ is
-  ``min_ω 1/√λmax(G₂* G₂, −N(ω))`` (a generalised eigenvalue per frequency), and 0 if
-  ``N(ω) ⊀ 0`` anywhere.
+* robust condition (21), multiplier (20): with ``Gz = C1 (sI − A)⁻¹ [B1, B2]`` and
+  ``Gv = C2 (sI − A)⁻¹ [B1, B2] + [D21, D22]`` mapping (w1, w2) to z1 and to the dead-zone
+  input, ``N(ω) + γ² Gz* Gz ≺ 0`` where ``N = diag(−I, −2I) + E2ᵀ K Gv + Gv* K E2``
+  (``E2 = [0, I]`` picks w2); the largest γ is ``min_ω 1/√λmax(Gz* Gz, −N(ω))`` (a
+  generalised eigenvalue per frequency), and 0 if ``N(ω) ⊀ 0`` anywhere.
 
 The supremum/minimum over ω is taken on a logarithmic grid spanning the loop's eigenvalues
 and refined by a bounded scalar search around the best grid points.
@@ -26,17 +27,16 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from aw.system import LoopData
+from aw.loop import LureLoop
 
 __all__ = [
     "FrequencyResult",
     "allowable_uncertainty_frequency",
     "circle_condition",
+    "extremum_over_frequency",
     "frequency_grid",
-    "frequency_grid_for",
     "frequency_response",
     "robust_condition",
-    "robust_condition_blocks",
     "sector_margin_frequency",
 ]
 
@@ -49,13 +49,8 @@ class FrequencyResult:
     omega: float
 
 
-def frequency_grid(loop: LoopData, points: int = 1500) -> np.ndarray:
+def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
     """Log-spaced frequencies from 1e-3·min|λ(A)| to 1e3·max|λ(A)| (rad/s), plus ω = 0."""
-    return frequency_grid_for(loop.A, points)
-
-
-def frequency_grid_for(A: np.ndarray, points: int = 1500) -> np.ndarray:
-    """``frequency_grid`` for a state matrix A."""
     mags = np.abs(np.linalg.eigvals(A))
     lo = max(mags.min(), 1e-8) * 1e-3
     hi = max(mags.max(), lo * 10) * 1e3
@@ -77,44 +72,45 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: Arra
     return out
 
 
-def circle_condition(loop: LoopData, L: ArrayLike | None, omegas: ArrayLike) -> np.ndarray:
-    """``λmax(K G(jω) + G(jω)* K)`` per ω; the circle criterion for [0, K] needs it below 2."""
-    G = frequency_response(loop.A, loop.B(L), loop.C, omegas)
-    K = loop.sector
+def circle_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
+    """``λmax(K G(jω) + G(jω)* K)`` per ω with ``G = C2 (jωI − A)⁻¹ B2 + D22``; the circle
+    criterion for the sector [0, K] needs it below 2."""
+    G = frequency_response(lp.A, lp.B2, lp.C2, omegas)
+    if np.any(lp.D22):
+        G = G + lp.D22
+    K = lp.sector
     S = K @ G + np.conj(np.transpose(G, (0, 2, 1))) @ K
     return np.array([np.linalg.eigvalsh(s).max() for s in S])
 
 
-def robust_condition(loop: LoopData, L: ArrayLike | None, omegas: ArrayLike) -> np.ndarray:
-    """Largest γ(ω) with ``N(ω) + γ² G₂* G₂ ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``)."""
-    B = loop.B(L)
-    return robust_condition_blocks(loop.A, -B, B, loop.C, loop.sector, omegas)
-
-
-def robust_condition_blocks(A: np.ndarray, B1: np.ndarray, B2: np.ndarray, C: np.ndarray,
-                            K: np.ndarray, omegas: ArrayLike) -> np.ndarray:
-    """``robust_condition`` for any loop ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C x`` (the twin
-    of ``aw.conditions.robust_lmi_blocks``)."""
-    m = K.shape[0]
-    G2 = frequency_response(A, np.hstack([B1, B2]), C, omegas)
-    Mww = np.block([[-np.eye(m), K], [K, -2.0 * np.eye(m)]])
-    Mwz = np.vstack([np.zeros((m, m)), K])
-    out = np.empty(G2.shape[0])
-    for i, g in enumerate(G2):
-        gh = np.conj(g.T)
-        N = Mww + Mwz @ g + gh @ Mwz.T
+def robust_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
+    """Largest γ(ω) with ``N(ω) + γ² Gz* Gz ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``): the twin
+    of ``aw.lmi.conditions.robust_lmi`` with the multiplier (20)."""
+    K = lp.sector
+    m, m1 = K.shape[0], lp.C1.shape[0]
+    G = frequency_response(lp.A, np.hstack([lp.B1, lp.B2]), np.vstack([lp.C1, lp.C2]), omegas)
+    Gz, Gv = G[:, :m1], G[:, m1:] + np.hstack([lp.D21, lp.D22])
+    base = scipy.linalg.block_diag(-np.eye(m1), -2.0 * np.eye(m))
+    E2 = np.hstack([np.zeros((m, m1)), np.eye(m)])
+    KE2 = (K @ E2).T  # (m1 + m) × m
+    out = np.empty(G.shape[0])
+    for i in range(G.shape[0]):
+        S = KE2 @ Gv[i]
+        N = base + S + np.conj(S.T)
         N = (N + np.conj(N.T)) / 2
         if np.linalg.eigvalsh(N).max() >= 0:
             out[i] = 0.0
             continue
-        GG = gh @ g
+        GG = np.conj(Gz[i].T) @ Gz[i]
         lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
         out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
     return out
 
 
-def _extremum(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, maximise: bool,
-              ) -> FrequencyResult:
+def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                            maximise: bool) -> FrequencyResult:
+    """The supremum (``maximise``) or infimum of ``f(ω)`` over ``grid``, refined by a bounded
+    scalar search between the neighbours of the four best grid points."""
     vals = f(grid)
     sign = -1.0 if maximise else 1.0
     order = np.argsort(sign * vals)
@@ -135,23 +131,21 @@ def _extremum(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, maximise:
     return best
 
 
-def sector_margin_frequency(loop: LoopData, L: ArrayLike | None = None,
-                            grid: np.ndarray | None = None) -> FrequencyResult:
+def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
     """κ* = 2 / sup_ω λmax(K G + G* K): the largest sector [0, κ*K] certified by (11).
 
     ``value`` is κ* (``inf`` when the supremum is not positive); ``omega`` the critical ω.
+    The circle test (11) for the sector [0, K] holds iff κ* > 1.
     """
-    grid = frequency_grid(loop) if grid is None else grid
-    peak = _extremum(lambda w: circle_condition(loop, L, w), grid, maximise=True)
+    grid = frequency_grid(lp.A) if grid is None else grid
+    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
     kappa = np.inf if peak.value <= 0 else 2.0 / peak.value
     return FrequencyResult(kappa, peak.omega)
 
 
-def allowable_uncertainty_frequency(loop: LoopData, L: ArrayLike | None = None,
-                                    grid: np.ndarray | None = None) -> FrequencyResult:
-    """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20), from the KYP twin of (21).
-
-    0 when the condition fails even for γ → 0 (NOTES §3).
-    """
-    grid = frequency_grid(loop) if grid is None else grid
-    return _extremum(lambda w: robust_condition(loop, L, w), grid, maximise=False)
+def allowable_uncertainty_frequency(lp: LureLoop, grid: np.ndarray | None = None,
+                                    ) -> FrequencyResult:
+    """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20), from the KYP twin of
+    (21); 0 when the condition fails even for γ → 0 (book appendix, :ref:`app-multiplier`)."""
+    grid = frequency_grid(lp.A) if grid is None else grid
+    return extremum_over_frequency(lambda w: robust_condition(lp, w), grid, maximise=False)

@@ -21,7 +21,8 @@ import control
 import numpy as np
 
 from aw.errors import AWInputError, DimensionError
-from aw.system import LoopData, as_matrix, assemble_loop
+from aw.linalg import as_matrix
+from aw.loop import AWLoop, assemble_loop
 from aw.traces import SimulationResult
 
 __all__ = ["load_json", "read_design_gain", "read_system", "system_dict", "write_csv",
@@ -80,7 +81,7 @@ def _statespace(sec: dict, name: str) -> tuple[np.ndarray, ...]:
     return tuple(_matrix(sec[k], f"{name} {k}") for k in ("A", "B", "C", "D"))
 
 
-def read_system(path: str | Path) -> LoopData:
+def read_system(path: str | Path) -> AWLoop:
     """Read and validate SYSTEM.json into the closed loop of eq. (9)."""
     data = load_json(path, "SYSTEM")
     where = f"SYSTEM file '{path}'"
@@ -112,7 +113,7 @@ def system_dict(plant: control.StateSpace, controller: control.StateSpace,
                            "upper": np.asarray(upper, float).tolist()}}
 
 
-def read_design_gain(path: str | Path, loop: LoopData) -> tuple[np.ndarray, dict]:
+def read_design_gain(path: str | Path, loop: AWLoop) -> tuple[np.ndarray, dict]:
     """The AW gain ``"L"`` of a DESIGN.json (checked against the loop) and the whole object."""
     data = load_json(path, "DESIGN")
     if not isinstance(data, dict) or "L" not in data:

@@ -1,104 +1,74 @@
 """The engine-bench study of Section VII: the three designs, their simulations and Table I.
 
-One computation, one place: the chapter "Engine test bench" and ``python -m aw table1``
-both call these (cached) functions.
+One computation, one place: ``Study`` is a value built from a ``aw.bench.Bench`` and the
+design settings; everything it computes is memoised on the object, so the chapter "Engine
+test bench", the UIO chapter and ``python -m aw table1`` each ask one ``Study`` and two
+studies of two benches live side by side in one process.
 
-Designs (all on the linearised, scaled bench loop of ``aw.bench.bench_system``):
+Designs (all on the linearised, scaled bench loop ``Bench.loop``):
 
 * ``AW`` — eq. (14) with Qc = I, Rc = I;
 * ``AW_QcRc`` — eq. (14) with the weights of the rules of Section IV, made operational as
-  ``section_iv_weights``: Rc weights each actuator by how long it saturates, Qc each
-  controller state by how far the saturated run's state departs from the unsaturated run's;
+  ``Study.weights``: Rc weights each actuator by how long it saturates, Qc each controller
+  state by how far the saturated run's state departs from the unsaturated run's;
 * ``AW_QcRc_DeltaAct`` — eq. (22) with the same weights and the α rule of
-  ``robust_alpha``: the most performance-weighted α on a fixed grid whose certified γ covers
-  the actuator dynamics (31), ‖Δ̃_act‖∞; if no α on the grid does, the most robust one;
+  ``Study.alpha_choice``: the most performance-weighted α on a fixed grid whose certified γ
+  covers the actuator dynamics (31), ‖Δ̃_act‖∞; if no α on the grid does, the most robust one;
 * ``AW_UIO`` — the robust gain with the plant input estimated by the UIO of Section VI
-  (``bench_uio``): the smallest input-noise weight of a fixed grid for which the extended
+  (``Study.uio``): the smallest input-noise weight of a fixed grid for which the extended
   loop with the saturation is certified by the circle criterion.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import lru_cache
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import control
 import numpy as np
 
-from aw import bench
 from aw.analysis import Analysis, Margin, analyse
-from aw.observer import (
+from aw.bench import Bench
+from aw.frequency import allowable_uncertainty_frequency
+from aw.lmi import SolverOptions
+from aw.loop import AWLoop
+from aw.sim import simulate
+from aw.synthesis import Design, nominal_design, robust_design
+from aw.traces import SimulationResult
+from aw.uio import (
     UIO,
     design_uio,
+    extended_loop,
     extended_loop_margin,
-    extended_loop_margin_frequency,
     extended_loop_stable_nominal,
 )
-from aw.simulate import simulate_loop
-from aw.synthesis import Design, nominal_design, robust_design
-from aw.system import LoopData, assemble_loop
-from aw.traces import SimulationResult
 
 __all__ = [
-    "DESIGNS",
-    "PAPER_TABLE_I",
     "ALPHA_GRID",
-    "bench_designs",
-    "bench_uio",
-    "uio_iae_ratio",
-    "uio_runs",
-    "bench_loop",
+    "DESIGNS",
+    "LABELS",
+    "PAPER_TABLE_I",
+    "UIO_NOISE_GRID",
+    "WEIGHT_SPAN",
+    "AlphaChoice",
+    "BenchUIO",
+    "Study",
+    "Weights",
     "iae",
     "peak_to_peak",
-    "robust_alpha",
-    "section_iv_weights",
-    "simulate_bench",
-    "table1",
 ]
 
 #: Names of the three designs of Table I, in the paper's order.
 DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
 #: Table I of the paper: allowable norm-bounded actuator uncertainty γ (the paper's values).
 PAPER_TABLE_I = {"AW": 1.82, "AW_QcRc": 1.58, "AW_QcRc_DeltaAct": 2.21}
-#: α2 values (α1 = 1) tried by ``robust_alpha``, from performance-weighted to robust.
+#: α2 values (α1 = 1) tried by the α rule, from performance-weighted to robust.
 ALPHA_GRID = (1.0, 1e-1, 1e-2, 1e-3, 1e-4)
-#: input-noise weights (process noise of the input channel, eq. 25) tried by ``bench_uio``.
+#: input-noise weights (process noise of the input channel, eq. 25) tried by the UIO rule.
 UIO_NOISE_GRID = (1e4, 1e6, 1e8, 1e10)
 #: weights of the Section-IV rule span [1, WEIGHT_SPAN].
 WEIGHT_SPAN = 10.0
 LABELS = {"y": ["shaft torque", "engine speed"], "u": ["pedal", "dynamometer"]}
-
-
-@lru_cache(maxsize=1)
-def bench_loop() -> LoopData:
-    """The loop of eq. (9) for the linearised bench (scaled deviation coordinates)."""
-    sysd = bench.bench_system()
-    p, c, s = sysd["plant"], sysd["controller"], sysd["saturation"]
-    return assemble_loop((p["A"], p["B"], p["C"], p["D"]), (c["A"], c["B"], c["C"], c["D"]),
-                         saturation=(s["lower"], s["upper"]))
-
-
-def _controller() -> control.StateSpace:
-    loop = bench_loop()
-    return control.ss(loop.Ac, loop.Bc, loop.Cc, loop.Dc)
-
-
-def simulate_bench(L: np.ndarray | None, *, profile: str = "fig7", actuator: bool = False,
-                   saturated: bool = True, estimator: control.StateSpace | None = None,
-                   ) -> SimulationResult:
-    """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed loop.
-
-    ``L``: AW gain (``None``: no AW); ``actuator``: insert Δ_act of eq. (31) (Fig. 4);
-    ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
-    UIO of Section VI in place of the measured plant input.
-    """
-    plant = bench.ScaledBench()
-    ref = bench.reference_profile(profile)
-    sat = (plant.saturation.lower, plant.saturation.upper) if saturated else None
-    return simulate_loop(plant, _controller(), sat, reference=ref, duration=ref.duration, L=L,
-                         actuator=bench.actuator_uncertainty() if actuator else None,
-                         delay=np.array(plant.input_delays), estimator=estimator,
-                         output_dt=0.002, labels=LABELS)
 
 
 def iae(result: SimulationResult) -> np.ndarray:
@@ -123,38 +93,6 @@ class Weights:
     saturation_fraction: np.ndarray
 
 
-def _spread(v: np.ndarray) -> np.ndarray:
-    v = np.asarray(v, dtype=float)
-    top = v.max()
-    return np.ones_like(v) if top <= 0 else 1.0 + (WEIGHT_SPAN - 1.0) * v / top
-
-
-@lru_cache(maxsize=1)
-def section_iv_weights() -> Weights:
-    """Weights by the rules of Section IV, computed from simulations of the AW design.
-
-    "High values in Rc are chosen for the critical actuators": r_j = 1 + 9 s_j / max s, with
-    s_j the fraction of time actuator j saturates with AW (Qc = Rc = I) on the Figure-7
-    profile. "The values in Qc weight the controller-state errors considered more critical;
-    to find them, the difference between the linear unsaturated and the nonlinear saturated
-    controller states is considered": q_i = 1 + 9 e_i / max e, with e_i the RMS difference of
-    controller state i between the unconstrained run and the saturated run with AW.
-    """
-    L = bench_designs_base()["AW"].L
-    sat_run = simulate_bench(L)
-    free_run = simulate_bench(None, saturated=False)
-    mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
-    act_in = sat_run.u_act if sat_run.u_act is not None else sat_run.u_c
-    fraction = np.mean(np.abs(act_in - sat_run.u_p) > 1e-9, axis=0)
-    return Weights(np.diag(_spread(mismatch)), np.diag(_spread(fraction)), mismatch, fraction)
-
-
-@lru_cache(maxsize=1)
-def bench_designs_base() -> dict[str, Design]:
-    """The unweighted nominal design AW (needed by the weighting rule)."""
-    return {"AW": nominal_design(bench_loop())}
-
-
 @dataclass(frozen=True)
 class AlphaChoice:
     """The α of the robust design and every design the rule tried."""
@@ -164,41 +102,7 @@ class AlphaChoice:
     tried: tuple[tuple[float, float, float], ...]  # (α2, γ certified, γ_p)
 
 
-@lru_cache(maxsize=1)
-def robust_alpha() -> tuple[AlphaChoice, Design]:
-    """α1 = 1 and the largest α2 of ``ALPHA_GRID`` whose robust design certifies
-    γ > ‖Δ̃_act‖∞ of eq. (31); if none does, the last (most robust) grid point."""
-    w = section_iv_weights()
-    target = bench.delta_tilde_norm()[1]
-    tried = []
-    chosen = None
-    for a2 in ALPHA_GRID:
-        d = robust_design(bench_loop(), w.Qc, w.Rc, alpha=(1.0, a2))
-        tried.append((a2, float(d.gamma_certified), d.h2_bound))
-        chosen = d
-        if d.gamma_certified > target:
-            return AlphaChoice((1.0, a2), True, tuple(tried)), d
-    assert chosen is not None
-    return AlphaChoice((1.0, ALPHA_GRID[-1]), False, tuple(tried)), chosen
-
-
-@lru_cache(maxsize=1)
-def bench_designs() -> dict[str, Design]:
-    """The three designs of Table I (see the module docstring)."""
-    w = section_iv_weights()
-    return {"AW": bench_designs_base()["AW"],
-            "AW_QcRc": nominal_design(bench_loop(), w.Qc, w.Rc),
-            "AW_QcRc_DeltaAct": robust_alpha()[1]}
-
-
-@lru_cache(maxsize=1)
-def bench_analyses() -> dict[str, Analysis]:
-    """``aw.analysis.analyse`` of each design (Table I's γ is ``gamma_margin``)."""
-    return {name: analyse(bench_loop(), d.L, d.Qc, d.Rc, relaxed=True)
-            for name, d in bench_designs().items()}
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BenchUIO:
     """The bench's UIO, what the extended loop of Fig. 5 certifies, and the rule's trials."""
 
@@ -209,69 +113,177 @@ class BenchUIO:
     tried: tuple[tuple[float, bool], ...]  # (input_noise, circle certified)
 
 
-@lru_cache(maxsize=1)
-def bench_uio() -> BenchUIO:
-    """The UIO for the robust bench design: the smallest ``UIO_NOISE_GRID`` weight for which
-    the saturated loop with the UIO (Fig. 5, no actuator uncertainty) is certified by the
-    circle criterion (11); the largest weight if none is. Also the allowable uncertainty of
-    the extended loop (multiplier 20) by LMI and by its frequency-domain twin."""
-    loop = bench_loop()
-    L = bench_designs()["AW_QcRc_DeltaAct"].L
-    tried = []
-    uio, ok = None, False
-    for noise in UIO_NOISE_GRID:
-        uio = design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=noise)
-        ok = extended_loop_stable_nominal(loop, L, uio) is not None
-        tried.append((noise, ok))
-        if ok:
-            break
-    assert uio is not None
-    return BenchUIO(uio, ok, extended_loop_margin(loop, L, uio),
-                    extended_loop_margin_frequency(loop, L, uio).value, tuple(tried))
+def _spread(v: np.ndarray, span: float) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    top = v.max()
+    return np.ones_like(v) if top <= 0 else 1.0 + (span - 1.0) * v / top
 
 
-@lru_cache(maxsize=1)
-def uio_runs() -> tuple[SimulationResult, SimulationResult]:
-    """Figure-8 runs of the robust gain with the measured plant input and with the UIO."""
-    L = bench_designs()["AW_QcRc_DeltaAct"].L
-    measured = simulate_bench(L, actuator=True, profile="fig8")
-    with_uio = simulate_bench(L, actuator=True, profile="fig8",
-                              estimator=bench_uio().uio.estimator())
-    return measured, with_uio
+@dataclass(frozen=True, eq=False)
+class Study:
+    """The study of one bench under one set of design settings (memoised on the object).
 
+    Parameters
+    ----------
+    bench : the engine test bench (``Bench.default()``: the shipped parameters).
+    options : solver settings for every LMI of the study.
+    alpha_grid, uio_noise_grid, weight_span : the design rules' settings.
+    output_dt : sampling period of the simulated traces [s].
 
-def uio_iae_ratio() -> float:
-    """Total IAE of AW_UIO over that of the robust design with measured input (Fig. 8)."""
-    measured, with_uio = uio_runs()
-    return float(iae(with_uio).sum() / iae(measured).sum())
+    Examples
+    --------
+    >>> study = Study(Bench.default())          # doctest: +SKIP
+    >>> study.table1()["rows"][0]["design"]     # doctest: +SKIP
+    'AW'
+    """
 
+    bench: Bench
+    options: SolverOptions = field(default_factory=SolverOptions)
+    alpha_grid: tuple[float, ...] = ALPHA_GRID
+    uio_noise_grid: tuple[float, ...] = UIO_NOISE_GRID
+    weight_span: float = WEIGHT_SPAN
+    output_dt: float = 0.002
 
-def table1() -> dict:
-    """Table I: allowable ‖Δ̃_act‖∞ of each design (ours and the paper's), in the JSON shape
-    of ``python -m aw table1 --json``."""
-    designs = bench_designs()
-    analyses = bench_analyses()
-    rows = []
-    for name in DESIGNS:
-        a = analyses[name]
-        rows.append({"design": name, "L": designs[name].L.tolist(),
-                     "gamma_margin": a.gamma_margin.value,
-                     "gamma_margin_frequency": a.gamma_margin_frequency,
-                     "gamma_margin_relaxed": a.gamma_margin_relaxed.value
-                     if a.gamma_margin_relaxed else None,
-                     "h2_bound": designs[name].h2_bound,
-                     "sector_margin": a.sector_margin.value,
-                     "circle_certified": a.circle_certified,
-                     "verified": bool(designs[name].verified and a.circle_certified),
-                     "paper_gamma": PAPER_TABLE_I[name]})
-    u = bench_uio()
-    uio = {"L_uio": u.uio.L_uio.tolist(),
-           "observer_poles": [[float(z.real), float(z.imag)] for z in u.uio.poles],
-           "input_noise": u.uio.input_noise,
-           "extended_loop_verified": u.circle_certified,
-           "extended_loop_gamma_margin": u.margin.value,
-           "extended_loop_gamma_margin_frequency": u.margin_frequency,
-           "iae_ratio_vs_measured": uio_iae_ratio()}
-    return {"system": bench.bench_system(), "rows": rows,
-            "actuator_uncertainty_hinf": bench.delta_tilde_norm()[1],
-            "robust_alpha": list(robust_alpha()[0].alpha), "uio": uio}
+    @property
+    def loop(self) -> AWLoop:
+        """The loop of eq. (9) for the linearised bench (scaled deviation coordinates)."""
+        return self.bench.loop
+
+    def simulate(self, L: np.ndarray | None, *, profile: str = "fig7", actuator: bool = False,
+                 saturated: bool = True, estimator: control.StateSpace | None = None,
+                 ) -> SimulationResult:
+        """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed
+        loop with the bench's controller.
+
+        ``L``: AW gain (``None``: no AW); ``actuator``: insert Δ_act of eq. (31) (Fig. 4);
+        ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
+        UIO of Section VI in place of the measured plant input.
+        """
+        plant = self.bench.scaled
+        ref = self.bench.reference_profile(profile)
+        return simulate(self.loop, L, plant=plant, saturated=saturated, reference=ref,
+                        duration=ref.duration,
+                        actuator=self.bench.actuator_uncertainty if actuator else None,
+                        delay=np.array(plant.input_delays), estimator=estimator,
+                        output_dt=self.output_dt, labels=LABELS)
+
+    @cached_property
+    def base_design(self) -> Design:
+        """The unweighted nominal design AW (needed by the weighting rule)."""
+        return nominal_design(self.loop, options=self.options)
+
+    @cached_property
+    def weights(self) -> Weights:
+        """Weights by the rules of Section IV, computed from simulations of the AW design.
+
+        "High values in Rc are chosen for the critical actuators": r_j = 1 + 9 s_j / max s,
+        with s_j the fraction of time actuator j saturates with AW (Qc = Rc = I) on the
+        Figure-7 profile. "The values in Qc weight the controller-state errors considered
+        more critical; to find them, the difference between the linear unsaturated and the
+        nonlinear saturated controller states is considered": q_i = 1 + 9 e_i / max e, with
+        e_i the RMS difference of controller state i between the unconstrained run and the
+        saturated run with AW.
+        """
+        sat_run = self.simulate(self.base_design.L)
+        free_run = self.simulate(None, saturated=False)
+        mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
+        act_in = sat_run.u_act if sat_run.u_act is not None else sat_run.u_c
+        fraction = np.mean(np.abs(act_in - sat_run.u_p) > 1e-9, axis=0)
+        return Weights(np.diag(_spread(mismatch, self.weight_span)),
+                       np.diag(_spread(fraction, self.weight_span)), mismatch, fraction)
+
+    @cached_property
+    def alpha_choice(self) -> tuple[AlphaChoice, Design]:
+        """α1 = 1 and the largest α2 of the grid whose robust design certifies
+        γ > ‖Δ̃_act‖∞ of eq. (31); if none does, the last (most robust) grid point."""
+        w = self.weights
+        target = self.bench.delta_tilde_norm[1]
+        tried = []
+        chosen = None
+        for a2 in self.alpha_grid:
+            d = robust_design(self.loop, w.Qc, w.Rc, alpha=(1.0, a2), options=self.options)
+            tried.append((a2, float(d.gamma_certified), d.h2_bound))
+            chosen = d
+            if d.gamma_certified > target:
+                return AlphaChoice((1.0, a2), True, tuple(tried)), d
+        assert chosen is not None
+        return AlphaChoice((1.0, self.alpha_grid[-1]), False, tuple(tried)), chosen
+
+    @cached_property
+    def designs(self) -> dict[str, Design]:
+        """The three designs of Table I (see the module docstring)."""
+        w = self.weights
+        return {"AW": self.base_design,
+                "AW_QcRc": nominal_design(self.loop, w.Qc, w.Rc, options=self.options),
+                "AW_QcRc_DeltaAct": self.alpha_choice[1]}
+
+    @cached_property
+    def analyses(self) -> dict[str, Analysis]:
+        """``aw.analysis.analyse`` of each design (Table I's γ is ``gamma_margin``)."""
+        return {name: analyse(self.loop, d.L, d.Qc, d.Rc, relaxed=True, options=self.options)
+                for name, d in self.designs.items()}
+
+    @cached_property
+    def uio(self) -> BenchUIO:
+        """The UIO for the robust bench design: the smallest grid weight for which the
+        saturated loop with the UIO (Fig. 5, no actuator uncertainty) is certified by the
+        circle criterion (11); the largest weight if none is. Also the allowable uncertainty
+        of the extended loop (multiplier 20) by LMI and by its frequency-domain twin."""
+        loop = self.loop
+        L = self.designs["AW_QcRc_DeltaAct"].L
+        tried = []
+        uio, ok = None, False
+        for noise in self.uio_noise_grid:
+            uio = design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=noise)
+            ok = extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None
+            tried.append((noise, ok))
+            if ok:
+                break
+        assert uio is not None
+        return BenchUIO(uio, ok, extended_loop_margin(loop, L, uio, options=self.options),
+                        allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value,
+                        tuple(tried))
+
+    @cached_property
+    def uio_runs(self) -> tuple[SimulationResult, SimulationResult]:
+        """Figure-8 runs of the robust gain with the measured plant input and with the UIO."""
+        L = self.designs["AW_QcRc_DeltaAct"].L
+        measured = self.simulate(L, actuator=True, profile="fig8")
+        with_uio = self.simulate(L, actuator=True, profile="fig8",
+                                 estimator=self.uio.uio.estimator())
+        return measured, with_uio
+
+    @property
+    def uio_iae_ratio(self) -> float:
+        """Total IAE of AW_UIO over that of the robust design with measured input (Fig. 8)."""
+        measured, with_uio = self.uio_runs
+        return float(iae(with_uio).sum() / iae(measured).sum())
+
+    def table1(self) -> dict:
+        """Table I: allowable ‖Δ̃_act‖∞ of each design (ours and the paper's), in the JSON
+        shape of ``python -m aw table1 --json``."""
+        designs, analyses = self.designs, self.analyses
+        rows = []
+        for name in DESIGNS:
+            a = analyses[name]
+            rows.append({"design": name, "L": designs[name].L.tolist(),
+                         "gamma_margin": a.gamma_margin.value,
+                         "gamma_margin_frequency": a.gamma_margin_frequency,
+                         "gamma_margin_relaxed": a.gamma_margin_relaxed.value
+                         if a.gamma_margin_relaxed else None,
+                         "h2_bound": designs[name].h2_bound,
+                         "sector_margin": a.sector_margin.value,
+                         "circle_certified": a.circle_certified,
+                         "verified": bool(designs[name].verified and a.circle_certified),
+                         "paper_gamma": PAPER_TABLE_I[name]})
+        u = self.uio
+        uio = {"L_uio": u.uio.L_uio.tolist(),
+               "observer_poles": [[float(z.real), float(z.imag)] for z in u.uio.poles],
+               "input_noise": u.uio.input_noise,
+               "extended_loop_verified": u.circle_certified,
+               "extended_loop_gamma_margin": u.margin.value,
+               "extended_loop_gamma_margin_frequency": u.margin_frequency,
+               "iae_ratio_vs_measured": self.uio_iae_ratio}
+        return {"system": self.bench.system, "rows": rows,
+                "actuator_uncertainty_hinf": self.bench.delta_tilde_norm[1],
+                "robust_alpha": list(self.alpha_choice[0].alpha), "uio": uio}

@@ -1,6 +1,6 @@
 """The bench study (aw.study) and ``python -m aw table1``: shapes, consistency, certificates.
 
-These run the three bench designs once (cached per process, ~20 s).
+These run the three bench designs once (one ``Study`` per module, ~20 s).
 """
 
 from __future__ import annotations
@@ -12,15 +12,22 @@ import sys
 import numpy as np
 import pytest
 
-from aw import bench, study
 from aw.analysis import allowable_uncertainty
+from aw.bench import Bench
 from aw.cli import main
+from aw.cli_bench import format_table1
 from aw.frequency import allowable_uncertainty_frequency
 from aw.io import read_system, write_json
+from aw.study import DESIGNS, PAPER_TABLE_I, WEIGHT_SPAN, Study
 
 
 @pytest.fixture(scope="module")
-def table():
+def study() -> Study:
+    return Study(Bench.default())
+
+
+@pytest.fixture(scope="module")
+def table(study):
     return study.table1()
 
 
@@ -44,41 +51,41 @@ def test_table1_uio_entry(table):
     assert 0 < u["iae_ratio_vs_measured"] < 10
 
 
-def test_table1_shape(table):
+def test_table1_shape(table, study):
     assert set(table) >= {"system", "rows", "actuator_uncertainty_hinf", "uio"}
-    assert [r["design"] for r in table["rows"]] == list(study.DESIGNS)
-    loop = study.bench_loop()
+    assert [r["design"] for r in table["rows"]] == list(DESIGNS)
+    loop = study.loop
     for row in table["rows"]:
         L = np.array(row["L"])
         assert L.shape == (loop.n_controller, loop.m)
-        assert row["paper_gamma"] == study.PAPER_TABLE_I[row["design"]]
+        assert row["paper_gamma"] == PAPER_TABLE_I[row["design"]]
         assert row["verified"] is True
     json.dumps(table, allow_nan=False)
 
 
-def test_table1_system_is_the_loop_the_lmis_used(table, tmp_path):
+def test_table1_system_is_the_loop_the_lmis_used(table, study, tmp_path):
     """Re-reading the printed SYSTEM and re-analysing the printed L gives the printed γ."""
     path = tmp_path / "bench.json"
     write_json(path, table["system"])
     loop = read_system(path)
-    np.testing.assert_allclose(loop.A, study.bench_loop().A, rtol=0, atol=0)
+    np.testing.assert_allclose(loop.A, study.loop.A, rtol=0, atol=0)
     row = table["rows"][2]
     g = allowable_uncertainty(loop, np.array(row["L"])).value
     assert abs(g - row["gamma_margin"]) <= 1e-6 * max(g, 1e-12)
 
 
-def test_table1_gamma_agrees_with_frequency_twin(table):
-    loop = study.bench_loop()
+def test_table1_gamma_agrees_with_frequency_twin(table, study):
+    loop = study.loop
     for row in table["rows"]:
-        f = allowable_uncertainty_frequency(loop, np.array(row["L"])).value
+        f = allowable_uncertainty_frequency(loop.lure(np.array(row["L"]))).value
         if f == 0.0:
             assert row["gamma_margin"] == 0.0
         else:
             assert abs(row["gamma_margin"] - f) < 1e-3 * f
 
 
-def test_actuator_uncertainty_norm_matches_notes(table):
-    # NOTES §8: ‖Δ_act − I‖∞ ≈ 1.655 for ζ = 0.4 (independent of ωn)
+def test_actuator_uncertainty_norm_matches_closed_form(table):
+    # book appendix, app-bench-assumptions: ‖Δ_act − I‖∞ ≈ 1.655 for ζ = 0.4 (any ωn)
     assert abs(table["actuator_uncertainty_hinf"] - 1.655) < 5e-4
     zeta = 0.4
     w = np.logspace(-2, 2, 200_001)  # in units of ωn
@@ -91,26 +98,31 @@ def test_robust_design_is_most_robust(table):
     assert gam["AW_QcRc_DeltaAct"] > max(gam["AW"], gam["AW_QcRc"])
 
 
-def test_section_iv_weights_follow_the_rule():
-    w = study.section_iv_weights()
+def test_section_iv_weights_follow_the_rule(study):
+    w = study.weights
     q, r = np.diag(w.Qc), np.diag(w.Rc)
-    assert q.min() >= 1.0 and q.max() == pytest.approx(study.WEIGHT_SPAN)
+    assert q.min() >= 1.0 and q.max() == pytest.approx(WEIGHT_SPAN)
     assert int(np.argmax(q)) == int(np.argmax(w.state_mismatch_rms))
-    assert r[int(np.argmax(w.saturation_fraction))] == pytest.approx(study.WEIGHT_SPAN)
+    assert r[int(np.argmax(w.saturation_fraction))] == pytest.approx(WEIGHT_SPAN)
 
 
-def test_table1_cli(capsys):
-    assert main(["table1"]) == 0
-    out = capsys.readouterr().out
+def test_table1_text(table):
+    out = format_table1(table)
     assert "AW_QcRc_DeltaAct" in out and "1.6550" in out
+    assert len(out.splitlines()) == 2 + len(DESIGNS) + 1
+
+
+def test_table1_cli(capsys, table):
     assert main(["table1", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert len(data["rows"]) == 3
+    # a fresh Study in the command gives the same table as the module's Study
+    assert data["rows"] == json.loads(json.dumps(table["rows"]))
 
 
-def test_simulate_cli_csv_header(tmp_path):
+def test_simulate_cli_csv_header(tmp_path, study):
     path = tmp_path / "bench.json"
-    write_json(path, bench.bench_system())
+    write_json(path, study.bench.system)
     csv = tmp_path / "out.csv"
     proc = subprocess.run([sys.executable, "-m", "aw", "simulate", str(path), "--step", "0.1,0.05",
                            "--duration", "2", "--csv", str(csv)], capture_output=True, text=True)

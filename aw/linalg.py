@@ -1,0 +1,149 @@
+"""Small linear-algebra helpers shared by the package: input validation of matrices and
+weights, the one Hurwitz check, and square-root balancing.
+
+Balancing (book appendix, :ref:`app-balancing`): every figure an LMI certifies (κ*, γ, an
+H2 bound) is invariant under a state transformation ``x = T x̃``, while interior-point
+accuracy is not; the solvers therefore see balanced coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
+
+__all__ = ["GRAMIAN_FLOOR", "as_matrix", "as_vector", "balancing_transformation",
+           "check_hurwitz", "format_eigenvalues", "sym", "weight_matrix"]
+
+#: relative floor on the Gramians in ``balancing_transformation``.
+GRAMIAN_FLOOR = 1e-8
+
+
+def as_matrix(value: ArrayLike, name: str, shape: tuple[int | None, int | None] | None = None,
+              ) -> np.ndarray:
+    """Return ``value`` as a finite 2-D float array, or raise naming ``name``.
+
+    ``shape`` entries that are not ``None`` are enforced.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise AWInputError(f"{name} is not a numeric matrix: {exc}") from None
+    if arr.ndim == 0:
+        arr = arr.reshape(1, 1)
+    if arr.ndim == 1:
+        arr = arr.reshape(1, -1) if arr.size else arr.reshape(0, 0)
+    if arr.ndim != 2:
+        raise DimensionError(f"{name} must be a matrix (2-D), got {arr.ndim} dimensions")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise NonFiniteError(f"{name} has a non-finite entry at {tuple(int(i) for i in bad)}")
+    if shape is not None:
+        for axis, (want, have) in enumerate(zip(shape, arr.shape, strict=True)):
+            if want is not None and want != have:
+                rows = "*" if shape[0] is None else shape[0]
+                cols = "*" if shape[1] is None else shape[1]
+                raise DimensionError(f"{name} has shape {arr.shape}; expected {rows}×{cols} "
+                                     f"(axis {axis}: {have} ≠ {want})")
+    return arr
+
+
+def as_vector(value: ArrayLike, name: str, length: int) -> np.ndarray:
+    """``value`` as a 1-D float vector of ``length`` entries without NaN (±inf allowed)."""
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise AWInputError(f"{name} is not a numeric vector: {exc}") from None
+    if arr.size != length:
+        raise DimensionError(f"{name} has {arr.size} entries; the plant has {length} inputs")
+    if np.any(np.isnan(arr)):
+        raise NonFiniteError(f"{name} contains NaN")
+    return arr
+
+
+def weight_matrix(value: ArrayLike | None, size: int, name: str) -> np.ndarray:
+    """A symmetric positive-definite weight (Qc or Rc of eq. 13).
+
+    ``None`` gives the identity; a vector gives ``diag(value)``; a matrix is checked to be
+    symmetric positive definite.
+    """
+    if value is None:
+        return np.eye(size)
+    arr = np.array(value, dtype=float)
+    if arr.ndim <= 1:
+        vec = as_vector(arr, name, size) if arr.ndim == 1 else np.full(size, float(arr))
+        if not np.all(np.isfinite(vec)):
+            raise NonFiniteError(f"{name} has a non-finite entry")
+        arr = np.diag(vec)
+    arr = as_matrix(arr, name, (size, size))
+    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise AWInputError(f"{name} must be symmetric")
+    eigs = np.linalg.eigvalsh(arr)
+    if eigs.min() <= 0:
+        raise AWInputError(
+            f"{name} must be positive definite; its smallest eigenvalue is {eigs.min():.3g}"
+        )
+    return arr
+
+
+def format_eigenvalues(eigs: np.ndarray, limit: int = 6) -> str:
+    """``a+bj, c-dj, …`` for an error message (at most ``limit`` values)."""
+    listed = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in eigs[:limit])
+    more = f" (and {eigs.size - limit} more)" if eigs.size > limit else ""
+    return listed + more
+
+
+def check_hurwitz(A: np.ndarray, what: str, err: type[AWInputError] = UnstablePlantError,
+                  ) -> np.ndarray:
+    """The eigenvalues of A, or raise ``err`` naming ``what`` and every eigenvalue with
+    Re ≥ 0. The one Hurwitz check of the package."""
+    A = np.asarray(A, dtype=float)
+    if A.size == 0:
+        return np.zeros(0, dtype=complex)
+    eigs = np.linalg.eigvals(A)
+    bad = eigs[eigs.real >= 0]
+    if bad.size:
+        raise err(f"{what} is not Hurwitz: eigenvalue(s) with Re ≥ 0: {format_eigenvalues(bad)}")
+    return eigs
+
+
+def sym(F):
+    """Symmetric part ``(F + Fᵀ)/2`` for numpy arrays and cvxpy expressions."""
+    return (F + F.T) / 2
+
+
+def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
+                             ) -> tuple[np.ndarray, str]:
+    """Square-root balancing ``x = T x̃`` of a stable ``(A, Bb, Cb)``: both Gramians become
+    the diagonal of Hankel singular values.
+
+    A floor of ``GRAMIAN_FLOOR`` × the largest entry keeps T well-defined when some states
+    are (nearly) uncontrollable or unobservable; any invertible T leaves the LMIs' figures
+    unchanged, so this only bounds cond(T). Falls back to a diagonal (row/column-norm)
+    balancing of A (``scipy.linalg.matrix_balance``) when the Hankel singular values are
+    nearly singular or T is ill-conditioned.
+
+    Returns
+    -------
+    T : (n, n) transformation, ``x = T x̃``.
+    method : ``"square-root balancing"`` or ``"diagonal balancing of A"``.
+    """
+    try:
+        Wc = scipy.linalg.solve_continuous_lyapunov(A, -Bb @ Bb.T)
+        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -Cb.T @ Cb)
+        Wc = (Wc + Wc.T) / 2 + GRAMIAN_FLOOR * np.abs(Wc).max() * np.eye(A.shape[0])
+        Wo = (Wo + Wo.T) / 2 + GRAMIAN_FLOOR * np.abs(Wo).max() * np.eye(A.shape[0])
+        Lc = np.linalg.cholesky(Wc)
+        Lo = np.linalg.cholesky(Wo)
+        _, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
+        if hsv.min() <= 1e-12 * hsv.max():
+            raise np.linalg.LinAlgError("nearly singular Hankel singular values")
+        T = Lc @ Vt.T @ np.diag(hsv ** -0.5)
+        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
+            raise np.linalg.LinAlgError("ill-conditioned balancing transformation")
+        return T, "square-root balancing"
+    except (np.linalg.LinAlgError, ValueError):
+        _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        return np.diag(scale), "diagonal balancing of A"

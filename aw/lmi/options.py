@@ -1,0 +1,59 @@
+"""Solver settings, given once: which SDP solver, the strictness δ and how often to escalate it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from aw.errors import AWInputError
+
+__all__ = ["DEFAULT_STRICTNESS", "SOLVERS", "SolverOptions"]
+
+SOLVERS = ("clarabel", "scs")
+#: strictness δ of ``F ⪯ −δ I`` per solver (SCS is a first-order method and less accurate).
+DEFAULT_STRICTNESS = {"clarabel": 1e-6, "scs": 1e-4}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How every LMI problem of the package is solved and re-checked.
+
+    Parameters
+    ----------
+    solver : ``"clarabel"`` (interior point, default) or ``"scs"`` (first order).
+    strictness : δ of ``F ⪯ −δ I``; ``None`` takes the solver's default of
+        ``DEFAULT_STRICTNESS`` (book appendix, :ref:`app-balancing`).
+    attempts : how many strictness levels δ, 10δ, 100δ, … are tried when the numpy
+        re-check of a solution fails (1 = no escalation).
+
+    Examples
+    --------
+    >>> SolverOptions().delta, SolverOptions("scs").delta
+    (1e-06, 0.0001)
+    """
+
+    solver: str = "clarabel"
+    strictness: float | None = None
+    attempts: int = 3
+
+    def __post_init__(self) -> None:
+        name = str(self.solver).lower()
+        if name not in SOLVERS:
+            raise AWInputError(f"unknown solver '{self.solver}'; choose one of "
+                               f"{', '.join(SOLVERS)}")
+        object.__setattr__(self, "solver", name)
+        if self.strictness is not None:
+            try:
+                d = float(self.strictness)
+            except (TypeError, ValueError):
+                raise AWInputError(f"strictness must be a positive number, got "
+                                   f"{self.strictness!r}") from None
+            if not d > 0 or d == float("inf"):
+                raise AWInputError(f"strictness must be positive, got {self.strictness}")
+            object.__setattr__(self, "strictness", d)
+        if not isinstance(self.attempts, int) or self.attempts < 1:
+            raise AWInputError(f"attempts must be a positive integer, got {self.attempts!r}")
+
+    @property
+    def delta(self) -> float:
+        """The strictness δ in force."""
+        return DEFAULT_STRICTNESS[self.solver] if self.strictness is None else self.strictness

@@ -1,0 +1,259 @@
+"""One LMI problem abstraction: every synthesis, analysis and observer problem of the package
+is stated as an ``LMIProblem`` — variables, inequalities registered once, an objective — and
+``LMIProblem.solve`` does the rest in one place:
+
+1. each registered inequality is imposed on the cvxpy variables with the strictness δ
+   (``F ⪯ −δ I``, ``F ⪰ δ I``, ``f ≥ δ``);
+2. the SDP is solved (``SolverOptions``: Clarabel or SCS);
+3. the same builders are evaluated in numpy at the returned values and each block's extreme
+   eigenvalue is re-checked against its margin (``aw.lmi.certificate``);
+4. when the re-check fails, δ is raised ×10 and the problem solved again, up to
+   ``SolverOptions.attempts`` levels;
+5. the result carries the ``Certificate``.
+
+A builder takes ``(v, ops)``: ``v`` holds the variables by name (cvxpy variables while
+solving, numpy arrays while re-checking) and ``ops`` the operations that differ between the
+two (``ops.bmat`` is ``cvxpy.bmat`` or ``numpy.block``; ``ops.trace``, ``ops.diag``), so the
+inequality that is verified is the one that was imposed. A solver's status is never taken as
+proof (book appendix, :ref:`app-balancing`).
+
+Examples
+--------
+>>> import numpy as np
+>>> prob = LMIProblem("Lyapunov")
+>>> prob.symmetric("P", 1)
+>>> prob.add("A'P + PA < 0", lambda v, ops: ops.bmat([[-2.0 * v.P]]))
+>>> prob.add("P > I", lambda v, ops: v.P - np.eye(1), ">0")
+>>> sol = prob.solve()
+>>> sol.certificate.verified, bool(sol.values.P[0, 0] > 1)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import cvxpy as cp
+import numpy as np
+
+from aw.errors import CertificateError, LMIInfeasibleError
+from aw.linalg import sym
+from aw.lmi.certificate import Certificate, LMICheck, check_matrix, check_scalar
+from aw.lmi.options import SolverOptions
+
+__all__ = ["CVXPY_OPS", "NUMPY_OPS", "Inequality", "LMIProblem", "Solution"]
+
+#: operations for builders while the SDP is built
+CVXPY_OPS = SimpleNamespace(bmat=cp.bmat, trace=cp.trace, diag=cp.diag, backend="cvxpy")
+#: operations for builders while the solution is re-checked
+NUMPY_OPS = SimpleNamespace(bmat=np.block, trace=np.trace, diag=np.diag, backend="numpy")
+
+_INFEASIBLE = {cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE}
+_SCS_SETTINGS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200_000}
+
+Builder = Callable[[SimpleNamespace, SimpleNamespace], object]
+
+
+@dataclass(frozen=True)
+class Inequality:
+    """One registered inequality ``F(v) ≺ 0`` (``sense="<0"``) or ``F(v) ≻ 0`` (``">0"``).
+
+    Attributes
+    ----------
+    name : shown in the certificate and in error messages.
+    builder : ``(v, ops) -> F``, a matrix (or a scalar for ``scalar=True``).
+    sense : ``"<0"`` or ``">0"``.
+    imposed : imposed with strictness δ while solving; ``False`` for an inequality that is
+        implied by the others and only re-checked (e.g. X ≻ 0 from a Lyapunov LMI).
+    strict : the re-check margin uses δ (``max(δ/10, rounding)``); ``False`` checks it
+        against the rounding level only (margin of δ = 0).
+    scalar : a scalar inequality ``f ≷ 0`` (imposed ``f ≥ δ`` / ``f ≤ −δ``).
+    """
+
+    name: str
+    builder: Builder
+    sense: str = "<0"
+    imposed: bool = True
+    strict: bool = True
+    scalar: bool = False
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solved and re-checked LMI problem: the variables' values and the certificate."""
+
+    values: SimpleNamespace
+    certificate: Certificate
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate.verified
+
+
+class LMIProblem:
+    """An LMI problem stated once: variables, inequalities, bounds and an objective.
+
+    Parameters
+    ----------
+    name : the problem's name in certificates and messages, e.g. ``"nominal AW design (14)"``.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._vars = SimpleNamespace()
+        # inequalities and plain bounds, in the order they are imposed
+        self._items: list[Inequality | Callable[[SimpleNamespace, float], list]] = []
+        self._objective: Callable[[SimpleNamespace], object] | None = None
+        self._sense = "min"
+
+    # ------------------------------------------------------------------ statement
+
+    def _new(self, name: str, var: cp.Variable) -> cp.Variable:
+        if hasattr(self._vars, name):
+            raise ValueError(f"{self.name}: variable {name!r} declared twice")
+        setattr(self._vars, name, var)
+        return var
+
+    def symmetric(self, name: str, n: int) -> None:
+        """Declare a symmetric n × n variable."""
+        self._new(name, cp.Variable((n, n), symmetric=True, name=name))
+
+    def matrix(self, name: str, shape: tuple[int, int]) -> None:
+        """Declare a full matrix variable."""
+        self._new(name, cp.Variable(shape, name=name))
+
+    def vector(self, name: str, k: int) -> None:
+        """Declare a vector variable of k entries."""
+        self._new(name, cp.Variable(k, name=name))
+
+    def scalar(self, name: str) -> None:
+        """Declare a scalar variable."""
+        self._new(name, cp.Variable(name=name))
+
+    @property
+    def variables(self) -> SimpleNamespace:
+        """The cvxpy variables by name (for objectives written by the caller)."""
+        return self._vars
+
+    def add(self, name: str, builder: Builder, sense: str = "<0", *, imposed: bool = True,
+            strict: bool = True, scalar: bool = False) -> None:
+        """Register an inequality (see ``Inequality``)."""
+        if sense not in ("<0", ">0"):
+            raise ValueError(f"sense must be '<0' or '>0', got {sense!r}")
+        self._items.append(Inequality(name, builder, sense, imposed, strict, scalar))
+
+    def bound(self, builder: Callable[[SimpleNamespace, float], list]) -> None:
+        """A plain constraint that is not part of the certificate (a cap that keeps the
+        problem bounded, a positivity imposed elementwise): ``builder(v, δ) -> [constraints]``,
+        in order among the registered inequalities."""
+        self._items.append(builder)
+
+    def minimise(self, objective: Callable[[SimpleNamespace], object]) -> None:
+        """The objective ``v -> expression`` (omit for a feasibility problem)."""
+        self._objective = objective
+
+    # ------------------------------------------------------------------ solution
+
+    def _constraints(self, delta: float) -> list:
+        v = self._vars
+        out: list = []
+        for ineq in self._items:
+            if not isinstance(ineq, Inequality):
+                out.extend(ineq(v, delta))
+                continue
+            if not ineq.imposed:
+                continue
+            F = ineq.builder(v, CVXPY_OPS)
+            if ineq.scalar:
+                out.append(F >= delta if ineq.sense == ">0" else F <= -delta)
+            else:
+                eye = delta * np.eye(F.shape[0])
+                out.append(sym(F) << -eye if ineq.sense == "<0" else sym(F) >> eye)
+        return out
+
+    def _values(self) -> SimpleNamespace:
+        vals = SimpleNamespace()
+        for key, var in vars(self._vars).items():
+            if var.value is None:
+                raise LMIInfeasibleError(f"{self.name}: solver returned no value for {key}")
+            setattr(vals, key, np.array(var.value, dtype=float))
+        return vals
+
+    def _checks(self, vals: SimpleNamespace, delta: float) -> list[LMICheck]:
+        checks = []
+        for ineq in self._items:
+            if not isinstance(ineq, Inequality):
+                continue
+            F = ineq.builder(vals, NUMPY_OPS)
+            d = delta if ineq.strict else 0.0
+            if ineq.scalar:
+                checks.append(check_scalar(ineq.name, float(F), ineq.sense, d))
+            else:
+                checks.append(check_matrix(ineq.name, F, ineq.sense, d))
+        return checks
+
+    def _solve_once(self, options: SolverOptions, delta: float) -> tuple[str, float]:
+        objective = cp.Minimize(0) if self._objective is None else cp.Minimize(
+            self._objective(self._vars))
+        prob = cp.Problem(objective, self._constraints(delta))
+        kwargs = _SCS_SETTINGS if options.solver == "scs" else {}
+        t0 = time.perf_counter()
+        try:
+            with warnings.catch_warnings():
+                # an "inaccurate" status is kept in the certificate; the numpy re-check decides
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=cp.CLARABEL if options.solver == "clarabel" else cp.SCS,
+                           **kwargs)
+        except cp.error.SolverError as exc:
+            raise LMIInfeasibleError(f"{self.name}: solver {options.solver} failed "
+                                     f"({exc})") from None
+        elapsed = time.perf_counter() - t0
+        status = prob.status
+        if status in _INFEASIBLE or status is None or status == cp.SOLVER_ERROR:
+            raise LMIInfeasibleError(f"{self.name}: infeasible (solver {options.solver}, "
+                                     f"status '{status}')")
+        return str(status), elapsed
+
+    def solve(self, options: SolverOptions | None = None, *, escalate: bool = True,
+              ) -> Solution:
+        """Solve, re-check in numpy, escalate δ when the re-check fails.
+
+        At the optimum an LMI sits on its margin ``−δ I``; interior-point accuracy is
+        relative to the size of the variables, so for large variables the re-check can miss
+        by a little. A larger δ moves the solution inside, at the price of a slightly more
+        conservative figure (the certificate records the δ used). Only a failed re-check is
+        retried: an infeasible problem stays infeasible with a larger δ.
+
+        Parameters
+        ----------
+        options : solver settings (default ``SolverOptions()``).
+        escalate : try δ, 10δ, … up to ``options.attempts`` levels (``False``: δ only).
+
+        Returns
+        -------
+        Solution with verified certificate.
+
+        Raises
+        ------
+        LMIInfeasibleError : the solver reports infeasibility or fails.
+        CertificateError : (a subclass) the re-check failed at every strictness tried.
+        """
+        options = SolverOptions() if options is None else options
+        attempts = options.attempts if escalate else 1
+        last: CertificateError | None = None
+        for k in range(attempts):
+            delta = options.delta * 10.0**k
+            status, elapsed = self._solve_once(options, delta)
+            vals = self._values()
+            cert = Certificate(self.name, options.solver, status, elapsed, delta,
+                               tuple(self._checks(vals, delta)))
+            try:
+                return Solution(vals, cert.require())
+            except CertificateError as exc:
+                last = exc
+        assert last is not None
+        raise last

@@ -1,0 +1,376 @@
+"""The loops of the study: the anti-windup loop of eq. (9)/(16) and the Lur'e loop type that
+every condition, frequency twin and the simulator consume.
+
+Sign conventions (book appendix, :ref:`app-signs`). Plant ``ẋp = Ap xp + Bp up``,
+``y = Cp xp``; controller on ``e = r − y``: ``ẋc = Ac xc + Bc e + L (up − uc)``,
+``uc = Cc xc + Dc e``; ``up = sat(uc) = uc − dz(uc)``. With ``x = [xp; xc]`` and ``r = 0``::
+
+    ẋ = A x + (Bw + BL L) w1,   z1 = uc = C x,   w1 = dz(z1)              (9)
+    A  = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]],   C = [−Dc Cp, Cc]
+    Bw = −[Bp; 0],   BL = −[0; I]   so   Bw + BL L = −[Bp; L].
+
+The performance channel of eqs. (12)–(13) is
+``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` with ``Cp_c = [0 I]`` (the paper writes
+it ``C_p``; here ``Cp_c`` to keep it apart from the plant's output matrix).
+
+Two types:
+
+* ``AWLoop`` — the validated plant/controller pair with its saturation, in which the AW gain
+  L is still free (it enters the input matrix affinely). Design, analysis and simulation
+  all take it.
+* ``LureLoop`` — one Lur'e system with L fixed (numeric, or a cvxpy expression while an SDP
+  is built): ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C1 x`` (uncertainty channel,
+  ``w1 = Δ̃ z1``), ``v = C2 x + D21 w1 + D22 w2`` (dead-zone input, ``w2 = dz(v)``),
+  ``zp = Cz x`` (performance), with the sector matrix K. ``AWLoop.lure(L)`` gives the loop
+  (16); ``aw.uio.extended_loop`` the loop closed through the UIO. D22 is the room left for
+  a direct-feedthrough gain, the ``states`` partition for appended actuator or weight
+  states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.errors import AWInputError, DimensionError, UnstablePlantError
+from aw.linalg import as_matrix, as_vector, balancing_transformation, check_hurwitz, weight_matrix
+
+__all__ = [
+    "AWLoop",
+    "BalancedLoop",
+    "LureLoop",
+    "Saturation",
+    "assemble_loop",
+    "closed_loop_matrices",
+    "mismatch_system",
+]
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """Elementwise magnitude saturation ``sat(u)_i = min(max(u_i, lower_i), upper_i)``.
+
+    The limits must contain 0 strictly (``lower < 0 < upper``): the dead-zone then lies in
+    the sector [0, 1] whatever the asymmetry (book appendix, :ref:`app-signs`).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @classmethod
+    def from_limits(cls, lower: ArrayLike, upper: ArrayLike, m: int) -> Saturation:
+        """Validate and build from the two limit vectors for ``m`` inputs."""
+        lo = as_vector(lower, "saturation lower limit", m)
+        hi = as_vector(upper, "saturation upper limit", m)
+        for i in range(m):
+            if not lo[i] < 0 < hi[i]:
+                raise AWInputError(
+                    f"saturation limits of input {i + 1} are [{lo[i]:g}, {hi[i]:g}]; they must "
+                    "contain 0 strictly (lower < 0 < upper)"
+                )
+        return cls(lo, hi)
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(u, self.lower, self.upper)
+
+
+def closed_loop_matrices(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.ndarray,
+                         Bc: np.ndarray, Cc: np.ndarray, Dc: np.ndarray,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, C)`` of eq. (9): the unsaturated loop of a strictly proper plant and a controller
+    acting on ``e = r − y``, state ``[xp; xc]``, output ``uc``.
+
+    ``A = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]]``, ``C = [−Dc Cp, Cc]``. The one closed-loop
+    assembly of the package (the bench's H∞ design, the UIO loop and the simulator use it).
+    """
+    A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
+    C = np.hstack([-Dc @ Cp, Cc])
+    return A, C
+
+
+@dataclass(frozen=True, eq=False)
+class LureLoop:
+    """A Lur'e loop with the uncertainty channel of eq. (16) and the dead-zone::
+
+        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x
+        v = C2 x + D21 w1 + D22 w2,   w2 = dz(v) in the sector [0, K]
+        zp = Cz x                      (performance output, eq. 12)
+
+    Matrices may be cvxpy expressions affine in a decision variable (the AW gain while an
+    SDP is built); ``transform`` and the conditions of ``aw.lmi.conditions`` work on both.
+
+    Attributes
+    ----------
+    A, B1, B2, C1, C2, D21, D22, Cz : as above; m1 = rows of C1, m = rows of C2.
+    sector : the sector matrix K_κ of eq. (10), diagonal (m × m).
+    states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
+    """
+
+    A: np.ndarray
+    B1: object
+    B2: object
+    C1: np.ndarray
+    C2: np.ndarray
+    D21: np.ndarray
+    D22: object
+    sector: np.ndarray
+    Cz: np.ndarray
+    states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Number of dead-zone channels."""
+        return self.sector.shape[0]
+
+    @property
+    def m1(self) -> int:
+        """Number of uncertainty channels."""
+        return self.C1.shape[0]
+
+    def transform(self, T: np.ndarray) -> LureLoop:
+        """The same loop in coordinates ``x = T x̃``."""
+        Ti = np.linalg.inv(T)
+        return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
+                       C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
+
+    def balanced(self, Bb: np.ndarray, Cb: np.ndarray) -> tuple[LureLoop, np.ndarray, str]:
+        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``."""
+        T, method = balancing_transformation(self.A, Bb, Cb)
+        return self.transform(T), T, method
+
+
+@dataclass(frozen=True, eq=False)
+class AWLoop:
+    """The validated anti-windup loop of eq. (9) (without the AW gain, which enters B
+    linearly). Built by ``assemble_loop``; taken by design, analysis and simulation.
+
+    Attributes
+    ----------
+    Ap, Bp, Cp : plant matrices (eq. 1).
+    Ac, Bc, Cc, Dc : controller matrices (eq. 2).
+    A : closed-loop state matrix of eq. (9), states ``[xp; xc]``.
+    C : ``z1 = uc = C x`` of eq. (9).
+    Bw, BL : input matrices of eq. (9); ``B(L) = Bw + BL L = −[Bp; L]``.
+    Cp_c : ``[0 I]``, the controller-state selector of eq. (12).
+    sector : the sector matrix K_κ of eq. (10) (default I).
+    saturation : limits, when given.
+    """
+
+    Ap: np.ndarray
+    Bp: np.ndarray
+    Cp: np.ndarray
+    Ac: np.ndarray
+    Bc: np.ndarray
+    Cc: np.ndarray
+    Dc: np.ndarray
+    A: np.ndarray
+    C: np.ndarray
+    Bw: np.ndarray
+    BL: np.ndarray
+    Cp_c: np.ndarray
+    sector: np.ndarray
+    saturation: Saturation | None
+
+    @property
+    def n_plant(self) -> int:
+        return self.Ap.shape[0]
+
+    @property
+    def n_controller(self) -> int:
+        return self.Ac.shape[0]
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.Bp.shape[1]
+
+    @property
+    def p(self) -> int:
+        return self.Cp.shape[0]
+
+    def gain(self, L: ArrayLike | None) -> np.ndarray:
+        """Validate an AW gain: ``None`` means ``L = 0`` (no anti-windup)."""
+        if L is None:
+            return np.zeros((self.n_controller, self.m))
+        return as_matrix(L, "AW gain L", (self.n_controller, self.m))
+
+    def B(self, L):
+        """``Bw + BL L = −[Bp; L]`` of eq. (9); ``L`` numeric (validated; ``None`` = 0) or a
+        cvxpy expression."""
+        if L is None or isinstance(L, np.ndarray | list | tuple):
+            L = self.gain(L)
+        return self.Bw + self.BL @ L
+
+    def lure(self, L) -> LureLoop:
+        """The Lur'e loop (16) for the gain L (numeric or cvxpy)::
+
+            B1 = −B(L) = [Bp; L],  B2 = B(L),  C1 = C2 = C,  D21 = I,  D22 = 0,  Cz = Cp_c.
+
+        With ``w1 = Δ̃ uc`` the actuator output is ``uc + w1``, the dead-zone input
+        ``v = z1 + w1`` and the plant input ``uc + w1 − w2`` (eqs. 16–17); without actuator
+        uncertainty (w1 = 0) it is the loop (9).
+        """
+        B = self.B(L)
+        m = self.m
+        return LureLoop(A=self.A, B1=-B, B2=B, C1=self.C, C2=self.C, D21=np.eye(m),
+                        D22=np.zeros((m, m)), sector=self.sector, Cz=self.Cp_c,
+                        states=(("plant", self.n_plant), ("controller", self.n_controller)))
+
+    @cached_property
+    def balanced(self) -> BalancedLoop:
+        """The same loop in balanced state coordinates, for the LMI solvers.
+
+        The LMIs and every figure they certify (κ*, γ, the H2 bound) are invariant under a
+        state transformation ``x = T x̃`` (A → T⁻¹AT, B → T⁻¹B, C → CT, and the
+        congruence X → T⁻¹XT⁻ᵀ), while interior-point accuracy is not. ``T`` balances the
+        Gramians of the map from ``[w1, L-channel]`` (inputs ``[Bw, BL]``) to ``[z1; xc]``
+        (outputs ``[C; Cp_c]``) (``aw.linalg.balancing_transformation``). Memoised on the
+        loop.
+        """
+        T, method = balancing_transformation(self.A, np.hstack([self.Bw, self.BL]),
+                                             np.vstack([self.C, self.Cp_c]))
+        return BalancedLoop(self.transform(T), T, method)
+
+    def transform(self, T: np.ndarray) -> AWLoop:
+        """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged)."""
+        Ti = np.linalg.inv(T)
+        return replace(self, A=Ti @ self.A @ T, C=self.C @ T, Bw=Ti @ self.Bw,
+                       BL=Ti @ self.BL, Cp_c=self.Cp_c @ T)
+
+    @cached_property
+    def plant(self) -> control.StateSpace:
+        """The plant (Ap, Bp, Cp, 0) as a ``control.StateSpace``."""
+        return control.ss(self.Ap, self.Bp, self.Cp, np.zeros((self.p, self.m)))
+
+    @cached_property
+    def controller(self) -> control.StateSpace:
+        """The controller (Ac, Bc, Cc, Dc) as a ``control.StateSpace``."""
+        return control.ss(self.Ac, self.Bc, self.Cc, self.Dc)
+
+
+@dataclass(frozen=True, eq=False)
+class BalancedLoop:
+    """A loop in balanced coordinates ``x = T x̃`` with the conditioning of the change."""
+
+    loop: AWLoop
+    T: np.ndarray
+    method: str
+
+    @property
+    def condition_T(self) -> float:
+        return float(np.linalg.cond(self.T))
+
+
+def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: str,
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    if isinstance(sys, control.StateSpace):
+        mats = (sys.A, sys.B, sys.C, sys.D)
+    elif isinstance(sys, control.TransferFunction):
+        raise AWInputError(f"{name} must be given in state space (control.ss), not as a transfer "
+                           "function")
+    else:
+        try:
+            mats = tuple(sys)
+        except TypeError:
+            raise AWInputError(f"{name} must be a control.StateSpace or (A, B, C, D)") from None
+        if len(mats) != 4:
+            raise AWInputError(f"{name} must have four matrices A, B, C, D; got {len(mats)}")
+    A = as_matrix(mats[0], f"{name} A")
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise DimensionError(f"{name} A must be square; it is {A.shape[0]}×{A.shape[1]}")
+    if n == 0:  # a static gain: B and C are empty, D gives the sizes
+        D = as_matrix(mats[3], f"{name} D")
+        return A.reshape(0, 0), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D
+    B = as_matrix(mats[1], f"{name} B", (n, None))
+    C = as_matrix(mats[2], f"{name} C", (None, n))
+    D = as_matrix(mats[3], f"{name} D", (C.shape[0], B.shape[1]))
+    return A, B, C, D
+
+
+def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
+                  controller: control.StateSpace | Sequence[ArrayLike], *,
+                  sector: ArrayLike | None = None,
+                  saturation: tuple[ArrayLike, ArrayLike] | None = None) -> AWLoop:
+    """Validate plant and controller and build the closed loop of eq. (9).
+
+    Parameters
+    ----------
+    plant : the stable plant P of eq. (1), ``(Ap, Bp, Cp, Dp)`` with ``Dp = 0``.
+    controller : the linear controller of eq. (2) acting on ``e = r − y``.
+    sector : K_κ of eq. (10), m × m diagonal with entries in (0, 1]; default I.
+    saturation : ``(lower, upper)`` limit vectors, optional.
+
+    Returns
+    -------
+    AWLoop
+
+    Raises
+    ------
+    UnstablePlantError : the plant is not Hurwitz (naming the eigenvalues), or the
+        controller does not stabilise the unsaturated loop.
+    DimensionError, NonFiniteError, AWInputError : malformed data.
+
+    Examples
+    --------
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]), saturation=([-1], [1]))
+    >>> loop.n, loop.m, loop.B([[0.5]]).ravel().tolist()
+    (2, 1, [-1.0, -0.5])
+    """
+    Ap, Bp, Cp, Dp = _statespace_matrices(plant, "plant")
+    Ac, Bc, Cc, Dc = _statespace_matrices(controller, "controller")
+    n_p, m, p = Ap.shape[0], Bp.shape[1], Cp.shape[0]
+    if n_p == 0:
+        raise DimensionError("plant has no states")
+    if np.any(Dp != 0):
+        raise AWInputError("plant D must be zero (the paper's setting, eq. 1): a direct "
+                           "feedthrough would make the loop through the saturation algebraic")
+    if Bc.shape[1] != p:
+        raise DimensionError(f"controller has {Bc.shape[1]} inputs but the plant has {p} outputs "
+                             "(the controller acts on e = r − y)")
+    if Cc.shape[0] != m:
+        raise DimensionError(f"controller has {Cc.shape[0]} outputs but the plant has {m} inputs")
+    check_hurwitz(Ap, "plant A (the paper assumes a stable plant, Section II)",
+                  UnstablePlantError)
+    n_c = Ac.shape[0]
+    A, C = closed_loop_matrices(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
+    check_hurwitz(A, "the unsaturated closed loop (the controller must stabilise the plant)",
+                  UnstablePlantError)
+    Bw = -np.vstack([Bp, np.zeros((n_c, m))])
+    BL = -np.vstack([np.zeros((n_p, n_c)), np.eye(n_c)])
+    Cp_c = np.hstack([np.zeros((n_c, n_p)), np.eye(n_c)])
+    if sector is None:
+        K = np.eye(m)
+    else:
+        K = as_matrix(sector, "sector matrix K", (m, m))
+        if np.any(K != np.diag(np.diag(K))) or np.any(np.diag(K) <= 0) or np.any(np.diag(K) > 1):
+            raise AWInputError("sector matrix K must be diagonal with entries in (0, 1]: the "
+                               "dead-zone of a saturation lies in the sector [0, 1]")
+    sat = None if saturation is None else Saturation.from_limits(saturation[0], saturation[1], m)
+    return AWLoop(Ap=Ap, Bp=Bp, Cp=Cp, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, A=A, C=C, Bw=Bw, BL=BL,
+                  Cp_c=Cp_c, sector=K, saturation=sat)
+
+
+def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = None,
+                    Rc: ArrayLike | None = None) -> control.StateSpace:
+    """``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` of eq. (13) as a state-space system.
+
+    It maps the dead-zone output w1 to the weighted controller-state mismatch z_p of eq. (12).
+    """
+    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
+    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    B = loop.B(L) @ Rc_m
+    return control.ss(loop.A, B, Qc_m @ loop.Cp_c, np.zeros((loop.n_controller, loop.m)))

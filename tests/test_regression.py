@@ -1,0 +1,108 @@
+"""The study's figures did not change in the structure refactor.
+
+``tests/data/regression_baseline.json`` was written by the code before the refactor (commit
+recorded in the file): Table I, the Section-IV weights and the α rule's trials, the
+small-gain margins, the UIO figures, the IAE of every trace of Figures 7 and 8, the bench
+report, and the chapter-3 and chapter-4 examples. The independent reason for each expected
+value is that earlier code, which the book's chapters checked against frequency-domain twins,
+python-control and closed forms when it was written; this test pins the refactored code to
+it at 1e-6 relative.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aw.analysis import allowable_uncertainty, sector_margin, small_gain_margin
+from aw.bench import Bench
+from aw.examples import distillation_loop, servo_loop
+from aw.frequency import sector_margin_frequency
+from aw.study import Study, iae, peak_to_peak
+from aw.synthesis import best_small_gain, nominal_design, robust_design
+from aw.uio import extended_loop
+
+RTOL = 1e-6
+BASE = json.loads((Path(__file__).parent / "data" / "regression_baseline.json").read_text())
+
+
+def close(new, old, rtol: float = RTOL) -> None:
+    np.testing.assert_allclose(np.asarray(new, dtype=float), np.asarray(old, dtype=float),
+                               rtol=rtol, atol=0)
+
+
+@pytest.fixture(scope="module")
+def study() -> Study:
+    return Study(Bench.default())
+
+
+def test_table1(study):
+    tab = study.table1()
+    for row in tab["rows"]:
+        old = BASE["table1"][row["design"]]
+        for key, value in old.items():
+            close(row[key], value)
+        L_old = np.array(BASE["table1"]["L"][row["design"]])
+        assert np.abs(np.array(row["L"]) - L_old).max() <= RTOL * np.abs(L_old).max()
+    close(tab["actuator_uncertainty_hinf"], BASE["actuator_uncertainty_hinf"])
+    assert tab["robust_alpha"] == BASE["robust_alpha"]
+    for key in ("input_noise", "extended_loop_gamma_margin",
+                "extended_loop_gamma_margin_frequency", "iae_ratio_vs_measured"):
+        close(tab["uio"][key], BASE["uio"][key])
+    close(tab["uio"]["observer_poles"], BASE["uio"]["observer_poles"])
+
+
+def test_weights_alpha_and_uio(study):
+    close(np.diag(study.weights.Qc), BASE["weights"]["Qc"])
+    close(np.diag(study.weights.Rc), BASE["weights"]["Rc"])
+    close(np.array(study.alpha_choice[0].tried), np.array(BASE["alpha_tried"]))
+    ext = extended_loop(study.loop, study.designs["AW_QcRc_DeltaAct"].L, study.uio.uio)
+    close(sector_margin_frequency(ext).value, BASE["uio"]["kappa_ext"])
+
+
+def test_small_gain(study):
+    for name, d in study.designs.items():
+        close(small_gain_margin(study.loop, d.L), BASE["small_gain"][name])
+    close(small_gain_margin(study.loop, None), BASE["small_gain"]["none"])
+    close(best_small_gain(study.loop)[0], BASE["small_gain"]["best"])
+    close(study.bench.delta_tilde_norm[0], BASE["delta_tilde_grid"])
+
+
+def test_iae_of_figures_7_and_8(study):
+    d = study.designs
+    fig7 = {"unconstrained": study.simulate(None, saturated=False),
+            "AW": study.simulate(d["AW"].L), "AW_QcRc": study.simulate(d["AW_QcRc"].L)}
+    fig8 = {"unconstrained": study.simulate(None, saturated=False, actuator=True,
+                                            profile="fig8"),
+            "AW_QcRc": study.simulate(d["AW_QcRc"].L, actuator=True, profile="fig8"),
+            "AW_QcRc_DeltaAct": study.uio_runs[0], "AW_UIO": study.uio_runs[1]}
+    for name, run in fig7.items():
+        close(iae(run), BASE["iae_fig7"][name])
+    for name, run in fig8.items():
+        close(iae(run), BASE["iae_fig8"][name])
+        close(peak_to_peak(run, 0, 3.0), BASE["p2p_fig8"][name])
+
+
+def test_bench_report(study):
+    report = study.bench.report
+    for key, value in BASE["bench_report"].items():
+        close(report[key], value)
+
+
+def test_chapter_examples():
+    sl = servo_loop()
+    d = nominal_design(sl)
+    close(d.h2_bound, BASE["servo"]["h2_bound"])
+    close(sector_margin(sl, d.L).value, BASE["servo"]["kappa"])
+    close(nominal_design(sl, h2_form="paper").h2_bound, BASE["servo"]["h2_bound_paper_form"])
+    close(nominal_design(sl, Rc=np.diag([10.0, 1.0])).h2_bound, BASE["servo"]["h2_bound_Rc"])
+    dl = distillation_loop()
+    for ratio, old in BASE["distillation"].items():
+        r = robust_design(dl, alpha=(float(ratio), 1.0))
+        close(r.gamma_certified, old["gamma_certified"])
+        close(r.h2_bound, old["h2_bound"])
+        close(allowable_uncertainty(dl, r.L).value, old["gamma_lmi"])
+        close(allowable_uncertainty(dl, r.L, multiplier="relaxed").value, old["gamma_relaxed"])
