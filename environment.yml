@@ -7,4 +7,7 @@ dependencies:
   - pip
   - pip:
       - -r requirements.lock
+      # Imported by aw.recording; also pinned in requirements.lock and pyproject.toml.
+      - pyarrow==26.0.1
+      - PyYAML==6.0.4
       - -e .

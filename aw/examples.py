@@ -90,12 +90,12 @@ def thirty_state_loop() -> tuple:
 
     Plant 6 states, controller 20 (an inverse-DC-gain PI controller followed by a 9th-order
     Butterworth low-pass at 300 rad/s per channel), the actuator dynamics of eq. (31)
-    (``aw.bench.actuator_uncertainty``, 4 states), asymmetric limits, an AW gain 0.5 I on
+    (``aw.bench.Bench.actuator_uncertainty``, 4 states), asymmetric limits, an AW gain 0.5 I on
     the PI states, and a reference step. Returns ``(P, K, actuator, L, lower, upper, r)``.
     """
     from scipy.signal import butter
 
-    from aw.bench import actuator_uncertainty
+    from aw.bench import Bench
 
     A = np.diag([-1.0, -2.0, -0.5, -3.0, -1.5, -4.0])
     A[0, 1], A[2, 3], A[4, 5], A[1, 4] = 1.0, 2.0, 3.0, 0.5
@@ -116,4 +116,4 @@ def thirty_state_loop() -> tuple:
     L = np.zeros((K.nstates, 2))
     L[pi_states, :] = 0.5 * np.eye(2)
     lower, upper = np.array([-0.8, -0.6]), np.array([1.2, 0.9])
-    return P, K, actuator_uncertainty(), L, lower, upper, np.array([1.0, -0.8])
+    return P, K, Bench.default().actuator_uncertainty, L, lower, upper, np.array([1.0, -0.8])

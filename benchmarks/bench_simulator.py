@@ -1,4 +1,4 @@
-"""Benchmark: aw.simulate.simulate_loop against control.input_output_response.
+"""Benchmark: aw.sim.simulate against control.input_output_response.
 
 The loop: a 6-state 2×2 plant, a 20-state controller (PI with integral action and a
 9th-order low-pass per channel), the actuator dynamics of eq. (31) (4 states, 500 and
@@ -14,8 +14,8 @@ is coarser).
 
 ``control.input_output_response`` integrates one ``control.nlsys`` holding the same
 right-hand side, with its ``solve_ivp`` method and tolerances swept; for each accuracy
-target the fastest setting that reaches it is compared with the fastest ``simulate_loop``
-step that reaches it.
+target the fastest setting that reaches it is compared with the fastest ``simulate`` step
+that reaches it.
 
 Run: ``.venv/bin/python benchmarks/bench_simulator.py`` (about two minutes).
 """
@@ -31,7 +31,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from aw.examples import thirty_state_loop
-from aw.simulate import simulate_loop
+from aw.loop import assemble_loop
+from aw.sim import simulate
 
 DURATION = 10.0
 GRID = np.round(np.arange(0.0, DURATION + 1e-9, 1e-3), 12)
@@ -125,20 +126,21 @@ def main() -> None:
 
     rows: list[tuple[str, str, float, tuple[float, float]]] = []
 
-    # --- simulate_loop: default step and coarser ones
-    simulate_loop(P, K, (lo, hi), reference=r, duration=0.1, L=L, actuator=act)  # warm-up
+    # --- aw.sim.simulate on the loop object: default step and coarser ones
+    loop = assemble_loop(P, K, saturation=(lo, hi))
+    simulate(loop, L, reference=r, duration=0.1, actuator=act)  # warm-up
     for dt in (None, 8e-3, 4e-3, 2e-3, 5e-4, 2.5e-4):
         stride = 1 if dt is None else max(1, round(dt / 1e-3))
 
         def run(dt=dt, stride=stride):
-            return simulate_loop(P, K, (lo, hi), reference=r, duration=DURATION, L=L,
-                                 actuator=act, dt=dt, output_dt=stride * 1e-3)
+            return simulate(loop, L, reference=r, duration=DURATION, actuator=act, dt=dt,
+                            output_dt=stride * 1e-3)
 
         tm, res = best_time(run)
         assert res.t.size == GRID[::stride].size
         tr = {k: getattr(res, k).T for k in ("y", "u_c", "u_act", "u_p", "x_c")}
         label = f"default (h = {res.t[1] * 1e3:g} ms)" if dt is None else f"dt = {dt * 1e3:g} ms"
-        rows.append(("simulate_loop", label, error(tr, ref, stride), tm))
+        rows.append(("aw.sim.simulate", label, error(tr, ref, stride), tm))
 
     # --- control.input_output_response on one nlsys with the whole right-hand side
     def updfcn(t, x, u, params):
@@ -176,11 +178,11 @@ def main() -> None:
         print(f"| {name} | {setting} | {err:.1e} | {cpu:.3f} | {wall:.3f} |")
 
     print("\nAt matched accuracy (fastest setting of each that reaches the target):\n")
-    print("| target | simulate_loop (error) | CPU [s] | input_output_response (error) | "
+    print("| target | aw.sim.simulate (error) | CPU [s] | input_output_response (error) | "
           "CPU [s] | speed ratio |")
     print("| ---: | --- | ---: | --- | ---: | ---: |")
     for target in TARGETS:
-        ours = [row for row in rows if row[0].startswith("simulate") and row[2] <= target]
+        ours = [row for row in rows if row[0].startswith("aw.sim") and row[2] <= target]
         theirs = [row for row in rows if row[0].startswith("input") and row[2] <= target]
         if not ours or not theirs:
             best = min(ours, key=lambda x: x[3][1])[1] if ours else "not reached"

@@ -23,7 +23,7 @@ Loops (fixed seeds ``1000 N + k``, the first k that is accepted):
 * controller, ``n_c = n_p + 2`` states: LQG with integral action — LQR (``control.lqr``) on
   the plant augmented with the integrals of the tracking error e = r − y, and a Kalman
   observer (``control.lqe``); ``ẋc = Ac xc + Bc e``, ``uc = Cc xc`` with xc = [x̂; ∫e].
-  So N = n_p + n_c = 2 n_p + 2. ``aw.system.assemble_loop`` checks that it stabilises the
+  So N = n_p + n_c = 2 n_p + 2. ``aw.loop.assemble_loop`` checks that it stabilises the
   unsaturated loop (a seed it rejects is skipped).
 
 Every design runs in a separate worker process with a hard time budget (``--budget``,
@@ -66,8 +66,8 @@ import scipy.linalg  # noqa: E402
 
 from aw import synthesis  # noqa: E402
 from aw.errors import LMIInfeasibleError, UnstablePlantError  # noqa: E402
-from aw.lmi import DEFAULT_STRICTNESS  # noqa: E402
-from aw.system import assemble_loop, mismatch_system  # noqa: E402
+from aw.lmi import DEFAULT_STRICTNESS, SolverOptions  # noqa: E402
+from aw.loop import assemble_loop, mismatch_system  # noqa: E402
 
 SIZES = (10, 20, 40, 80)
 QUICK_SIZES = (10, 20)
@@ -80,7 +80,8 @@ REPEAT_MAX_SECONDS = 10.0
 M = P = 2
 DEFAULT_OUTPUT = Path(__file__).resolve().parent / "results_synthesis.md"
 #: the modules a design runs through (hashed, so that a result names the code it timed)
-DESIGN_MODULES = ("synthesis.py", "lmi.py", "conditions.py", "system.py", "errors.py")
+DESIGN_MODULES = ("synthesis.py", "lmi/problem.py", "lmi/conditions.py", "lmi/certificate.py",
+                  "lmi/options.py", "loop.py", "linalg.py", "errors.py")
 
 
 # --------------------------------------------------------------------------- random loops
@@ -184,7 +185,7 @@ def _run_design(task: dict) -> dict:
     design_fn = DESIGNS[task["design"]]
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     try:
-        d = design_fn(loop, solver=task["solver"], **task.get("kwargs", {}))
+        d = design_fn(loop, options=SolverOptions(task["solver"]), **task.get("kwargs", {}))
     except LMIInfeasibleError as exc:
         return {"outcome": "failed", "wall": time.perf_counter() - t_wall,
                 "cpu": time.process_time() - t_cpu, "error": f"{type(exc).__name__}: {exc}"}
@@ -541,8 +542,9 @@ def main(argv: list[str] | None = None) -> int:
         + ("" if code_hash_end == code_hash else
            f" at start; {code_hash_end} on disk at the end (the runs used the code imported "
            "at the start)"),
-        f"- design call: `nominal_design(loop, solver=...)` / `robust_design(loop, "
-        f"solver=...)`{''.join(f', {k}={v!r}' for k, v in args.design_kwargs.items())}",
+        f"- design call: `nominal_design(loop, options=SolverOptions(...))` / "
+        f"`robust_design(loop, options=SolverOptions(...))`"
+        f"{''.join(f', {k}={v!r}' for k, v in args.design_kwargs.items())}",
         f"- per-run budget {args.budget:g} s, skip larger N after a run > {args.skip_after:g} s, "
         f"deadline {args.deadline:g} s; total time "
         f"{elapsed:.0f} s",

@@ -1,23 +1,39 @@
-"""Tests of the engine test bench (aw.bench, aw.hinf): model, trim, linearisation, controller."""
+"""Tests of the engine test bench (aw.bench): parameters, model, trim, linearisation,
+controller, uncertainty, references, and the ``Bench`` value itself."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
+import pickle
+from pathlib import Path
 
 import control
 import numpy as np
 import pytest
 import scipy.linalg
 
-from aw import bench, hinf
+from aw.bench import Bench, ScaledBench, TorqueMap, hinf, lowpass_deviation_peak, pade_realisation
+from aw.bench.parameters import RPM_PER_RAD_S, data_directory
+from aw.bench.references import ReferenceProfile
+from aw.bench.torque_map import generate_torque_map, read_torque_map, write_torque_map
 from aw.errors import AWInputError, UnstablePlantError
+from aw.loop import AWLoop, assemble_loop, closed_loop_matrices
 from aw.nonlinear import NonlinearPlant
+
+BASELINE = json.loads((Path(__file__).parent / "data" / "regression_baseline.json").read_text())
 
 # ----------------------------------------------------------------------------- helpers
 
 
-def _fd_jacobians(plant: bench.ScaledBench, x: np.ndarray, u: np.ndarray, h: float = 1e-6):
+@pytest.fixture(scope="module")
+def bench() -> Bench:
+    """One default bench for the module (the design runs once)."""
+    return Bench.default()
+
+
+def _fd_jacobians(plant: ScaledBench, x: np.ndarray, u: np.ndarray, h: float = 1e-6):
     n, m = plant.n_states, plant.n_inputs
     A = np.zeros((n, n))
     B = np.zeros((n, m))
@@ -34,11 +50,12 @@ def _fd_jacobians(plant: bench.ScaledBench, x: np.ndarray, u: np.ndarray, h: flo
     return A, B, C
 
 
-def _simulate_fig(profile: bench.ReferenceProfile, dt: float = 5e-4) -> dict[str, np.ndarray]:
+def _simulate_fig(bench: Bench, profile: ReferenceProfile,
+                  dt: float = 5e-4) -> dict[str, np.ndarray]:
     """Nonlinear bench, true pedal dead time, saturation, linear controller (no AW)."""
-    plant = bench.ScaledBench()
+    plant = bench.scaled
     sat = plant.saturation
-    K = bench.bench_controller().K
+    K = bench.controller.K
     Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
     nc = Ac.shape[0]
     # exact ZOH step of the controller (it has a lightly damped copy of the shaft mode)
@@ -65,11 +82,21 @@ def _simulate_fig(profile: bench.ReferenceProfile, dt: float = 5e-4) -> dict[str
     return out
 
 
+def _shaft_mode(bench: Bench) -> complex:
+    """The lightly damped shaft pole (upper half-plane) of the linearisation: the pole
+    nearest to the two-inertia formula, −d k/2 + j √(c k − (d k/2)²), k = 1/θ_E + 1/θ_D."""
+    p = bench.parameters
+    k = 1.0 / p.theta_E + 1.0 / p.theta_D
+    want = complex(-p.d * k / 2, math.sqrt(p.c * k - (p.d * k / 2) ** 2))
+    poles = bench.linear.poles
+    return complex(poles[np.argmin(np.abs(poles - want))])
+
+
 # ----------------------------------------------------------------------------- parameters
 
 
-def test_parameters_json_every_entry_documented() -> None:
-    data = bench.load_parameters()
+def test_parameters_json_every_entry_documented(bench: Bench) -> None:
+    data = bench.raw
     count = 0
     for section, entries in data.items():
         if not isinstance(entries, dict):
@@ -83,13 +110,47 @@ def test_parameters_json_every_entry_documented() -> None:
             assert "source" in entry or ("assumption" in entry and "reason" in entry), \
                 f"{section}.{key} has neither a source nor an assumption with a reason"
     assert count >= 30
+    # reasons cite only what ships with the repository (the book appendix), no outside notes
+    text = (data_directory() / "bench_parameters.json").read_text(encoding="utf-8")
+    assert "NOTES" not in text
+
+
+def test_package_data_read_independently_of_the_working_directory(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    b = Bench.default()
+    assert "package data" in b.source
+    assert b.torque_map.shape == (21, 11)
+    assert Path(str(data_directory())).resolve().parent.name == "aw"
+
+
+def test_malformed_parameters_raise_naming_the_entry(bench: Bench) -> None:
+    d = copy.deepcopy(bench.raw)
+    d["mechanics"]["c"]["value"] = -1.0
+    with pytest.raises(AWInputError, match="mechanics.c"):
+        Bench.from_dict(d)
+    d = copy.deepcopy(bench.raw)
+    del d["actuators"]["pedal_wn"]
+    with pytest.raises(AWInputError, match="actuators.pedal_wn"):
+        Bench.from_dict(d)
+    with pytest.raises(AWInputError, match="mechanics.nope"):
+        bench.with_values({("mechanics", "nope"): 1.0})
+
+
+def test_raw_is_a_deep_copy(bench: Bench) -> None:
+    d = copy.deepcopy(bench.raw)
+    b = Bench.from_dict(d)
+    d["mechanics"]["c"]["value"] = 1.0
+    assert b.raw["mechanics"]["c"]["value"] == 5000.0
+    assert b.parameters.c == 5000.0
 
 
 # ----------------------------------------------------------------------------- torque map
 
 
-def test_torque_map_csv_shape_and_monotone_in_pedal() -> None:
-    tmap = bench.load_torque_map(bench.TORQUE_MAP_PATH)
+def test_torque_map_csv_shape_and_monotone_in_pedal(bench: Bench) -> None:
+    tmap = read_torque_map(data_directory() / "torque_map.csv")
+    np.testing.assert_array_equal(tmap.table, bench.torque_map.table)  # the CSV is what's read
     assert tmap.shape == (21, 11)
     assert tmap.speeds[0] == 700 and tmap.speeds[-1] == 4700
     assert tmap.pedals[0] == 0 and tmap.pedals[-1] == 100
@@ -98,12 +159,21 @@ def test_torque_map_csv_shape_and_monotone_in_pedal() -> None:
     assert np.all(np.diff(tmap.table[:, 0]) < 0), "friction grows with speed"
     assert tmap.table[:, -1].max() == pytest.approx(280.0)
     # the committed CSV is the documented rule
-    _, _, table = bench.generate_torque_map()
+    _, _, table = generate_torque_map(bench.torque_map_rule)
     np.testing.assert_allclose(tmap.table, table, atol=1e-5)
 
 
-def test_torque_map_bilinear_interpolation() -> None:
-    tmap = bench.torque_map()
+def test_torque_map_write_read_round_trip(bench: Bench, tmp_path: Path) -> None:
+    path = write_torque_map(tmp_path / "map.csv", bench.torque_map_rule)
+    tmap = read_torque_map(path)
+    _, _, table = generate_torque_map(bench.torque_map_rule)
+    np.testing.assert_allclose(tmap.table, table, atol=5e-7)
+    with pytest.raises(AWInputError, match="cannot read"):
+        read_torque_map(tmp_path / "missing.csv")
+
+
+def test_torque_map_bilinear_interpolation(bench: Bench) -> None:
+    tmap = bench.torque_map
     i, j = 6, 4
     assert tmap(tmap.speeds[i], tmap.pedals[j]) == pytest.approx(tmap.table[i, j], abs=1e-12)
     n = 0.25 * tmap.speeds[i] + 0.75 * tmap.speeds[i + 1]
@@ -117,27 +187,26 @@ def test_torque_map_bilinear_interpolation() -> None:
     # clamped outside the grid
     assert tmap(100.0, 150.0) == pytest.approx(tmap.table[0, -1])
     with pytest.raises(AWInputError):
-        bench.TorqueMap(np.array([0.0, 1.0, 3.0]), np.array([0.0, 1.0]), np.zeros((3, 2)))
+        TorqueMap(np.array([0.0, 1.0, 3.0]), np.array([0.0, 1.0]), np.zeros((3, 2)))
 
 
 # ----------------------------------------------------------------------------- trim, scaling
 
 
-def test_operating_point_trim() -> None:
-    op = bench.operating_point()
-    plant = bench.PhysicalBench()
-    f = plant.derivative(op.x, op.u)
-    scale = np.array(bench.bench_parameters().x_range)
+def test_operating_point_trim(bench: Bench) -> None:
+    op = bench.operating_point
+    f = bench.physical.derivative(op.x, op.u)
+    scale = np.array(bench.parameters.x_range)
     assert np.max(np.abs(f / scale)) < 1e-12
     assert op.y[0] == pytest.approx(100.0) and op.y[1] == pytest.approx(2000.0)
     assert 0.0 < op.alpha0 < 100.0 and op.T_D0 == pytest.approx(100.0)
-    assert bench.torque_map()(2000.0, op.alpha0) == pytest.approx(100.0, abs=1e-9)
+    assert bench.torque_map(2000.0, op.alpha0) == pytest.approx(100.0, abs=1e-9)
     rep = op.report()
     assert rep["alpha0_pct"] == pytest.approx(op.alpha0) and rep["residual"] < 1e-9
 
 
-def test_scaled_plant_at_x0_has_zero_derivative_and_output() -> None:
-    plant = bench.ScaledBench()
+def test_scaled_plant_at_x0_has_zero_derivative_and_output(bench: Bench) -> None:
+    plant = bench.scaled
     assert isinstance(plant, NonlinearPlant)
     assert plant.x0.shape == (8,)
     np.testing.assert_array_equal(plant.derivative(plant.x0, np.zeros(2)), np.zeros(8))
@@ -146,24 +215,27 @@ def test_scaled_plant_at_x0_has_zero_derivative_and_output() -> None:
     assert np.max(np.abs(plant.derivative(plant.x0, np.array([0.1, 0.0])))) > 1.0
 
 
-def test_scaled_plant_matches_physical_model() -> None:
-    plant = bench.ScaledBench()
+def test_scaled_plant_matches_physical_model(bench: Bench) -> None:
+    plant = bench.scaled
     rng = np.random.default_rng(1)
     x, u = 0.2 * rng.standard_normal(8), 0.2 * rng.standard_normal(2)
     xp, up = plant.to_physical_state(x), plant.to_physical_input(u)
-    f_phys = plant.physical.derivative(xp, up)
+    f_phys = bench.physical.derivative(xp, up)
     np.testing.assert_allclose(plant.derivative(x, u) * np.array(plant.p.x_range), f_phys,
                                rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(plant.to_physical_output(plant.output(x)),
-                               plant.physical.output(xp), rtol=1e-12)
+                               bench.physical.output(xp), rtol=1e-12)
+    np.testing.assert_allclose(plant.from_physical_output(plant.to_physical_output(x[:2])),
+                               x[:2], rtol=1e-12)
+    np.testing.assert_allclose(plant.from_physical_input(up), u, rtol=1e-12)
 
 
-def test_saturation_limits_contain_zero_and_are_asymmetric() -> None:
-    plant = bench.ScaledBench()
+def test_saturation_limits_contain_zero_and_are_asymmetric(bench: Bench) -> None:
+    plant = bench.scaled
     sat = plant.saturation
     assert np.all(sat.lower < 0) and np.all(sat.upper > 0)
     assert not np.allclose(-sat.lower, sat.upper)
-    op = bench.operating_point()
+    op = bench.operating_point
     np.testing.assert_allclose(sat.lower, [-op.alpha0 / 100, (-295 - op.T_D0) / 295])
     np.testing.assert_allclose(sat.upper, [(100 - op.alpha0) / 100, (295 - op.T_D0) / 295])
     np.testing.assert_allclose(plant.to_physical_input(sat.lower), [0.0, -295.0], atol=1e-12)
@@ -175,15 +247,15 @@ def test_saturation_limits_contain_zero_and_are_asymmetric() -> None:
 
 
 @pytest.mark.parametrize("where", ["trim", "off_trim"])
-def test_jacobians_match_finite_differences(where: str) -> None:
-    plant = bench.ScaledBench()
+def test_jacobians_match_finite_differences(bench: Bench, where: str) -> None:
+    plant = bench.scaled
     if where == "trim":
         x, u = plant.x0, np.zeros(2)
     else:  # inside a map cell, away from the grid lines; T_E off its static value
         x = np.array([0.1, 0.8, 0.63, -0.2, 0.13, 0.3, 0.05, -0.4])
         u = np.array([0.07, -0.2])
         xp = plant.to_physical_state(x)
-        n_rpm = xp[2] * bench.RPM_PER_RAD_S
+        n_rpm = xp[2] * RPM_PER_RAD_S
         assert abs((n_rpm - 700) / 200 - round((n_rpm - 700) / 200)) > 0.05
     A, B, C = plant.jacobians(x, u)
     Af, Bf, Cf = _fd_jacobians(plant, x, u)
@@ -192,17 +264,18 @@ def test_jacobians_match_finite_differences(where: str) -> None:
     np.testing.assert_allclose(C, Cf, rtol=1e-6, atol=1e-9)
 
 
-def test_linear_bench_hurwitz_and_slowest_pole() -> None:
-    lb = bench.linear_bench()
-    p = bench.bench_parameters()
+def test_linear_bench_hurwitz_and_slowest_pole(bench: Bench) -> None:
+    lb = bench.linear
+    p = bench.parameters
     assert lb.A.shape == (8 + p.pade_order,) * 2
     assert lb.B.shape == (8 + p.pade_order, 2) and lb.C.shape == (2, 8 + p.pade_order)
     assert np.max(lb.poles.real) < 0
     assert lb.slowest_pole.real == pytest.approx(np.max(np.linalg.eigvals(lb.A).real))
-    # rigid-body mode: real, slow, set by dT_E,Stat/domega_E < 0 (NOTES 6)
+    # rigid-body mode: real, slow, set by dT_E,Stat/domega_E < 0 (book appendix,
+    # app-plant-stability)
     assert abs(lb.slowest_pole.imag) < 1e-12 and -1.0 < lb.slowest_pole.real < -0.01
     # delay-free part equals the Jacobian, the Pade part has the DC gain 1
-    np.testing.assert_allclose(lb.A[:8, :8], bench.ScaledBench().jacobians()[0])
+    np.testing.assert_allclose(lb.A[:8, :8], bench.scaled.jacobians()[0])
     G = control.ss(lb.A, lb.B, lb.C, 0)
     G8 = control.ss(lb.A8, lb.B8, lb.C8, 0)
     np.testing.assert_allclose(control.dcgain(G), control.dcgain(G8), rtol=1e-9, atol=1e-9)
@@ -211,14 +284,20 @@ def test_linear_bench_hurwitz_and_slowest_pole() -> None:
     assert abs(control.dcgain(G)[0, 0]) < 1e-9
 
 
-def test_check_hurwitz_raises_naming_eigenvalues() -> None:
-    with pytest.raises(UnstablePlantError, match="0.5"):
-        bench.check_hurwitz(np.diag([-1.0, 0.5]))
-    bench.check_hurwitz(np.diag([-1.0, -0.5]))
+def test_unstable_linearisation_raises_naming_eigenvalues(bench: Bench) -> None:
+    """A map that rises with speed at n0 (friction falling with speed) gives an unstable
+    rigid-body mode; the design model refuses it and names the eigenvalue."""
+    b = bench.with_values({("engine", "friction_coefficients"): [8.0, -10.0, 0.0]})
+    assert b.torque_map(2100.0, 40.0) > b.torque_map(1900.0, 40.0)
+    eig = np.linalg.eigvals(b.scaled.jacobians()[0])  # the Pade block is stable, triangular
+    bad = eig[eig.real >= 0]
+    assert bad.size == 1
+    with pytest.raises(UnstablePlantError, match=f"{bad[0].real:.4g}"):
+        _ = b.linear
 
 
 def test_pade_realisation() -> None:
-    A, B, C, D = bench.pade_realisation(0.04, 3)
+    A, B, C, D = pade_realisation(0.04, 3)
     sys = control.ss(A, B, C, D)
     w = 10.0
     np.testing.assert_allclose(abs(sys(1j * w)), 1.0, rtol=1e-9)  # all-pass
@@ -228,40 +307,40 @@ def test_pade_realisation() -> None:
 # ----------------------------------------------------------------------------- controller
 
 
-def test_controller_stabilises_linear_loop() -> None:
-    lb = bench.linear_bench()
-    bc = bench.bench_controller()
-    Acl = hinf.closed_loop_matrix(lb.A, lb.B, lb.C, bc.K)
+def test_controller_stabilises_linear_loop(bench: Bench) -> None:
+    lb = bench.linear
+    bc = bench.controller
+    K = bc.K
+    Acl, _ = closed_loop_matrices(lb.A, lb.B, lb.C, K.A, K.B, K.C, K.D)
     eig = np.linalg.eigvals(Acl)
     assert np.max(eig.real) < -0.1
     assert np.max(np.abs(eig)) < 1e4
     assert bc.report["closed_loop_hurwitz"] is True
     assert 10 <= bc.report["controller_order"] <= 25
     # the unsaturated loop also tolerates the actuator dynamics of eq. (31)
-    G = control.ss(lb.A, lb.B, lb.C, 0) * bench.actuator_uncertainty()
-    cl = control.feedback(G * bc.K, np.eye(2))
+    G = control.ss(lb.A, lb.B, lb.C, 0) * bench.actuator_uncertainty
+    cl = control.feedback(G * K, np.eye(2))
     assert np.max(np.linalg.eigvals(cl.A).real) < 0
 
 
-def test_integral_action() -> None:
-    lb = bench.linear_bench()
-    K = bench.bench_controller().K
+def test_integral_action(bench: Bench) -> None:
+    lb = bench.linear
+    K = bench.controller.K
     Ak = np.asarray(K.A)
     assert np.count_nonzero(np.abs(np.linalg.eigvals(Ak)) == 0.0) == 2
     np.testing.assert_array_equal(Ak[:2, :], 0.0)  # exact integrator block
     T = hinf.tracking_loop(lb.A, lb.B, lb.C, K)
     S0 = np.eye(2) - np.asarray(T.C) @ np.linalg.solve(-np.asarray(T.A), np.asarray(T.B))
     assert np.max(np.abs(S0)) < 1e-9
-    assert bench.bench_controller().report["steady_state_error_max"] < 1e-9
+    assert bench.controller.report["steady_state_error_max"] < 1e-9
     # the replaced poles were W1's near-integrator poles -wb A
-    h = bench.load_parameters()["hinf"]
+    h = bench.raw["hinf"]
     want = sorted(-v["value"]["wb"] * v["value"]["A"] for v in (h["W1_torque"], h["W1_speed"]))
-    np.testing.assert_allclose(sorted(bench.bench_controller().replaced_poles.real), want,
-                               rtol=1e-3)
+    np.testing.assert_allclose(sorted(bench.controller.replaced_poles.real), want, rtol=1e-3)
 
 
-def test_realisation_conditioning() -> None:
-    r = bench.bench_report()
+def test_realisation_conditioning(bench: Bench) -> None:
+    r = bench.report
     assert r["controller_max_abs_pole_rad_s"] < 1e4
     assert r["controller_stable_part_A_cond"] < 1e3
     assert r["closed_loop_A_cond"] < 1e5
@@ -269,11 +348,12 @@ def test_realisation_conditioning() -> None:
     assert r["closed_loop_max_abs_eig_rad_s"] < 1e4
 
 
-def test_bandwidths() -> None:
-    lb = bench.linear_bench()
-    K = bench.bench_controller().K
+def test_bandwidths(bench: Bench) -> None:
+    """control.bandwidth at −3.0103 dB: |T_ii(j ω_b)| = |T_ii(0)|/√2, checked on T itself."""
+    lb = bench.linear
+    K = bench.controller.K
     T = hinf.tracking_loop(lb.A, lb.B, lb.C, K)
-    r = bench.bench_report()
+    r = bench.report
     for ch, key in ((0, "bandwidth_torque_rad_s"), (1, "bandwidth_speed_rad_s")):
         bw = r[key]
         assert abs(np.asarray(T(1j * bw))[ch, ch]) == pytest.approx(1 / math.sqrt(2), rel=1e-6)
@@ -281,17 +361,17 @@ def test_bandwidths() -> None:
     assert 1.0 < r["bandwidth_speed_rad_s"] < r["bandwidth_torque_rad_s"] < 100.0
 
 
-def test_optimal_gamma_agrees_with_hinfsyn() -> None:
-    lb = bench.linear_bench()
+def test_optimal_gamma_agrees_with_hinfsyn(bench: Bench) -> None:
+    lb = bench.linear
     W1, W2, Wd = bench.hinf_weights()
     P = hinf.generalised_plant(control.ss(lb.A, lb.B, lb.C, 0), W1, W2, Wd)
     _, _, gam, _ = control.hinfsyn(P, 2, 2)
     assert hinf.optimal_gamma(P, 2, 2) == pytest.approx(gam, rel=1e-3)
-    assert bench.bench_controller().gamma_opt == pytest.approx(gam, rel=1e-3)
+    assert bench.controller.gamma_opt == pytest.approx(gam, rel=1e-3)
 
 
-def test_bench_system_shape_and_determinism() -> None:
-    s1 = bench.bench_system()
+def test_bench_system_shape_and_determinism(bench: Bench) -> None:
+    s1 = bench.system
     assert set(s1) == {"plant", "controller", "saturation"}
     assert set(s1["plant"]) == set(s1["controller"]) == {"A", "B", "C", "D"}
     assert set(s1["saturation"]) == {"lower", "upper"}
@@ -307,27 +387,42 @@ def test_bench_system_shape_and_determinism() -> None:
     assert np.shape(s1["controller"]["D"]) == (2, 2)
     np.testing.assert_array_equal(s1["plant"]["D"], np.zeros((2, 2)))
     json.dumps(s1)
-    s1["plant"]["A"][0][0] = 123.0  # a fresh copy each call
-    s2 = bench.bench_system()
+    s1["plant"]["A"][0][0] = 123.0  # a fresh copy each access
+    s2 = bench.system
     assert s2["plant"]["A"][0][0] != 123.0
-    # deterministic: a fresh design reproduces the same numbers
-    bench.bench_controller.cache_clear()
-    bench._bench_system_json.cache_clear()
-    s3 = bench.bench_system()
+    # deterministic: a fresh bench designs again and reproduces the same numbers
+    s3 = Bench.default().system
     np.testing.assert_array_equal(s3["controller"]["A"], s2["controller"]["A"])
     np.testing.assert_array_equal(s3["controller"]["C"], s2["controller"]["C"])
+
+
+def test_loop_is_assembled_from_the_arrays(bench: Bench) -> None:
+    loop = bench.loop
+    assert isinstance(loop, AWLoop)
+    assert bench.loop is loop  # memoised on the bench
+    s = bench.system
+    ref = assemble_loop(tuple(s["plant"][k] for k in "ABCD"),
+                        tuple(s["controller"][k] for k in "ABCD"),
+                        saturation=(s["saturation"]["lower"], s["saturation"]["upper"]))
+    np.testing.assert_array_equal(loop.A, ref.A)
+    np.testing.assert_array_equal(loop.C, ref.C)
+    np.testing.assert_array_equal(loop.saturation.lower, bench.scaled.saturation.lower)
+    np.testing.assert_array_equal(loop.saturation.upper, bench.scaled.saturation.upper)
+    assert loop.n == bench.report["closed_loop_order"]
 
 
 # ----------------------------------------------------------------------------- uncertainty
 
 
-def test_delta_tilde_norm_grid_vs_analytic() -> None:
-    grid, analytic = bench.delta_tilde_norm()
-    assert abs(grid - analytic) <= 1e-6 * analytic
+def test_delta_tilde_norm_numerical_vs_analytic(bench: Bench) -> None:
+    numerical, analytic = bench.delta_tilde_norm
+    assert abs(numerical - analytic) <= 1e-6 * analytic
     assert analytic == pytest.approx(1.655, abs=5e-4)
-    D = bench.actuator_uncertainty()
+    D = bench.actuator_uncertainty
     assert (D.ninputs, D.noutputs, D.nstates) == (2, 2, 4)
     np.testing.assert_allclose(control.dcgain(D), np.eye(2))
+    # the states are (output, rate): C picks the first state of each channel
+    np.testing.assert_array_equal(np.asarray(D.C), [[1, 0, 0, 0], [0, 0, 1, 0]])
 
 
 @pytest.mark.parametrize("zeta", [0.1, 0.4, 0.7, 1.5])
@@ -335,13 +430,13 @@ def test_lowpass_deviation_peak_brute_force(zeta: float) -> None:
     x = np.logspace(-3, 4, 400_001)
     s = 1j * x
     brute = np.max(np.abs(1.0 / (s * s + 2 * zeta * s + 1.0) - 1.0))
-    assert bench.lowpass_deviation_peak(zeta) == pytest.approx(brute, rel=1e-7)
+    assert lowpass_deviation_peak(zeta) == pytest.approx(brute, rel=1e-7)
 
 
 # ----------------------------------------------------------------------------- references
 
 
-def test_reference_profiles() -> None:
+def test_reference_profiles(bench: Bench) -> None:
     assert {"fig7", "fig8"} <= set(bench.reference_profile_names())
     prof = bench.reference_profile("fig7")
     assert prof.duration > 8.0
@@ -353,14 +448,19 @@ def test_reference_profiles() -> None:
     assert prof.physical(1.25)[1] == pytest.approx(2150.0)
     ts = np.linspace(0, prof.duration, 7)
     np.testing.assert_allclose(prof(ts), np.array([prof(t) for t in ts]))
+    # the profile carries its own scaling: the bench's operating point and output ranges
+    np.testing.assert_array_equal(prof.y0, bench.operating_point.y)
+    assert prof.y_range == bench.parameters.y_range
+    np.testing.assert_allclose(prof(3.0), bench.scaled.from_physical_output(prof.physical(3.0)),
+                               rtol=1e-12)
     with pytest.raises(AWInputError):
         bench.reference_profile("nope")
 
 
-def test_fig7_profile_saturates_pedal_with_linear_controller() -> None:
+def test_fig7_profile_saturates_pedal_with_linear_controller(bench: Bench) -> None:
     prof = bench.reference_profile("fig7")
-    sim = _simulate_fig(prof)
-    plant = bench.ScaledBench()
+    sim = _simulate_fig(bench, prof)
+    plant = bench.scaled
     dt = sim["t"][1] - sim["t"][0]
     alpha_cmd = plant.to_physical_input(sim["uc"])[:, 0]
     y = plant.to_physical_output(sim["y"])
@@ -368,3 +468,99 @@ def test_fig7_profile_saturates_pedal_with_linear_controller() -> None:
     assert y[:, 1].min() > 1000.0, "the engine must not stall"
     r_end = prof.physical(prof.duration)
     assert abs(y[-1, 0] - r_end[0]) < 2.0 and abs(y[-1, 1] - r_end[1]) < 20.0
+
+
+# ----------------------------------------------------------------------------- the value
+
+
+def test_report_matches_the_pre_refactor_baseline(bench: Bench) -> None:
+    """Every numeric report value of the code before the refactor, at 1e-6 relative (values
+    at rounding level, |v| < 1e-12, to 1e-12 absolute); the timing is not compared."""
+    rep = bench.report
+    old = BASELINE["bench_report"]
+    assert set(old) <= set(rep)
+    for key, value in old.items():
+        new = rep[key]
+        if isinstance(value, bool):
+            assert new is value, key
+        elif isinstance(value, int):
+            assert new == value, key
+        else:
+            assert new == pytest.approx(value, rel=1e-6, abs=1e-12), key
+    assert rep["design_seconds"] > 0
+    np.testing.assert_allclose(bench.delta_tilde_norm,
+                               [BASELINE["delta_tilde_grid"],
+                                BASELINE["actuator_uncertainty_hinf"]], rtol=1e-6)
+
+
+def test_two_benches_with_different_shafts_in_one_process(bench: Bench) -> None:
+    """Two parameter sets coexist; each linearisation has its own first shaft mode, at the
+    two-inertia frequency √(c (1/θ_E + 1/θ_D)); the default bench is unaffected."""
+    before = bench.report
+    d = copy.deepcopy(bench.raw)
+    d["mechanics"]["c"]["value"] = 4000.0
+    soft = Bench.from_dict(d)
+    stiff = Bench.from_dict(bench.raw, torque_map=bench.torque_map)
+    for b, c in ((stiff, 5000.0), (soft, 4000.0)):
+        p = b.parameters
+        assert p.c == c
+        wn = math.sqrt(c * (1.0 / p.theta_E + 1.0 / p.theta_D))
+        lam = _shaft_mode(b)
+        assert abs(lam) == pytest.approx(wn, rel=1e-3)
+        assert -lam.real / abs(lam) < 0.1  # lightly damped
+        # the trim reflects c too: the shaft twist is T_S0 / c
+        assert b.operating_point.x[0] == pytest.approx(p.T_S0 / c, rel=1e-12)
+    assert abs(_shaft_mode(stiff)) - abs(_shaft_mode(soft)) > 15.0
+    r_soft, r_stiff = soft.report, stiff.report
+    assert r_soft["op_dphi"] != r_stiff["op_dphi"]
+    assert r_soft["gamma"] != r_stiff["gamma"]
+    assert r_soft["bandwidth_torque_rad_s"] != r_stiff["bandwidth_torque_rad_s"]
+    assert r_soft["closed_loop_hurwitz"] is True  # the soft bench's own design
+    # same parameters, same numbers; and the default bench did not change
+    for key, value in r_stiff.items():
+        if key != "design_seconds":
+            assert before[key] == value, key
+    after = bench.report
+    assert {k: v for k, v in after.items() if k != "design_seconds"} == \
+        {k: v for k, v in before.items() if k != "design_seconds"}
+    # with_values is the same as editing the dict
+    soft2 = bench.with_values({("mechanics", "c"): 4000.0})
+    np.testing.assert_array_equal(soft2.linear.A, soft.linear.A)
+
+
+def test_from_file_reads_the_csv_beside_the_parameters(bench: Bench, tmp_path: Path) -> None:
+    d = copy.deepcopy(bench.raw)
+    d["engine"]["torque_map_file"]["value"] = "my_map.csv"
+    path = tmp_path / "params.json"
+    path.write_text(json.dumps(d), encoding="utf-8")
+    with pytest.raises(AWInputError, match="my_map.csv"):
+        Bench.from_file(path)
+    # a map scaled by 1.1: the trim pedal must move accordingly
+    tmap = bench.torque_map
+    with open(tmp_path / "my_map.csv", "w", encoding="utf-8") as f:
+        f.write("n_rpm\\alpha_pct," + ",".join(f"{p:g}" for p in tmap.pedals) + "\n")
+        for n, row in zip(tmap.speeds, 1.1 * tmap.table, strict=True):
+            f.write(f"{n:g}," + ",".join(f"{v:.9f}" for v in row) + "\n")
+    b = Bench.from_file(path)
+    assert b.source == str(path)
+    np.testing.assert_allclose(b.torque_map.table, 1.1 * tmap.table, atol=1e-8)
+    assert b.torque_map(2000.0, b.operating_point.alpha0) == pytest.approx(100.0, abs=1e-9)
+    assert b.operating_point.alpha0 != pytest.approx(bench.operating_point.alpha0, rel=1e-3)
+
+
+def test_pickle_round_trip(bench: Bench) -> None:
+    fresh = pickle.loads(pickle.dumps(Bench.default()))
+    assert isinstance(fresh, Bench)
+    _ = bench.report, bench.loop, bench.actuator_uncertainty  # memoised StateSpace inside
+    clone = pickle.loads(pickle.dumps(bench))
+    assert clone is not bench and clone.source == bench.source
+    assert clone.raw == bench.raw
+    np.testing.assert_array_equal(clone.torque_map.table, bench.torque_map.table)
+    for b in (fresh, clone):
+        rep = b.report
+        for key, value in bench.report.items():
+            if key != "design_seconds":
+                assert rep[key] == value, key
+        np.testing.assert_array_equal(b.loop.A, bench.loop.A)
+    with pytest.raises(AttributeError):
+        bench.source = "x"  # type: ignore[misc]  # frozen

@@ -1,7 +1,8 @@
-"""Tests of aw.simulate.simulate_loop against independent references.
+"""Tests of the simulator (aw.sim.simulate_system, aw.sim.simulate) against independent
+references.
 
 The references are written here from the loop equations (eq. 2 with AW, Fig. 4 actuator,
-eq. 26 UIO), not from simulate.py's internals:
+eq. 26 UIO), not from aw.sim's internals:
 
 * saturating loops: ``scipy.integrate.solve_ivp`` (LSODA, rtol 1e-10, atol 1e-12, small
   ``max_step``) on the stacked right-hand side;
@@ -26,7 +27,8 @@ from scipy.integrate import solve_ivp
 
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 from aw.examples import thirty_state_loop
-from aw.simulate import simulate_loop
+from aw.loop import assemble_loop
+from aw.sim import simulate, simulate_system
 from aw.traces import SimulationResult
 
 TOL = 1e-3  # the brief's requirement, relative to each signal's range
@@ -217,8 +219,8 @@ def assert_saturates(res: SimulationResult, signal: np.ndarray) -> None:
 
 def test_saturating_with_actuator31_and_L_matches_solve_ivp():
     T = 4.0
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
     ref = Reference(actuator=actuator31(), L=L_AW).solve(res.t)
     err = rel_errors(res, ref)
     print("actuator + L:", err)
@@ -234,8 +236,8 @@ def test_time_varying_reference_both_limits_matches_solve_ivp():
                          -0.8 * (t < 3.0) + 0.8 * (t >= 3.0)])
 
     T = 6.0
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=r, duration=T,
-                        L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=r, duration=T,
+                          L=L_AW, actuator=actuator31(), output_dt=1e-3)
     ref = Reference(actuator=actuator31(), L=L_AW, reference=r).solve(res.t, breaks=(3.0,))
     err = rel_errors(res, ref)
     print("time-varying r:", err)
@@ -246,9 +248,9 @@ def test_time_varying_reference_both_limits_matches_solve_ivp():
 def test_estimator_matches_solve_ivp():
     T = 4.0
     est = uio()
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=T, L=L_AW, actuator=actuator31(), estimator=est,
-                        output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=T, L=L_AW, actuator=actuator31(), estimator=est,
+                          output_dt=1e-3)
     assert res.u_hat is not None and res.u_hat.shape == (res.t.size, 2)
     ref = Reference(actuator=actuator31(), estimator=est, L=L_AW).solve(res.t)
     err = rel_errors(res, ref)
@@ -260,8 +262,8 @@ def test_estimator_matches_solve_ivp():
 def test_estimator_without_actuator_matches_solve_ivp():
     T = 3.0
     est = uio()
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=T, L=L_AW, estimator=est, output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=T, L=L_AW, estimator=est, output_dt=1e-3)
     ref = Reference(estimator=est, L=L_AW).solve(res.t)
     err = rel_errors(res, ref)
     assert max(err.values()) < TOL, err
@@ -271,15 +273,15 @@ def test_estimator_without_actuator_matches_solve_ivp():
 def test_delay_matches_method_of_steps(tau):
     tau = np.array(tau)
     T = 3.0
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=T, L=L_AW, actuator=actuator31(), delay=tau, output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=T, L=L_AW, actuator=actuator31(), delay=tau, output_dt=1e-3)
     ref = Reference(actuator=actuator31(), L=L_AW).solve_delayed(res.t, tau)
     err = rel_errors(res, ref)
     print("delay", tau.tolist(), err)
     assert max(err.values()) < TOL, err
     # the dead time matters: without it the traces are far off the delayed reference
-    plain = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                          duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    plain = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                            duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
     assert rel_errors(plain, ref)["y"] > 10 * TOL
 
 
@@ -287,8 +289,8 @@ def test_delay_shorter_than_step_and_multiple_of_step():
     """τ < dt uses the predictor's u_p; τ = k·dt needs no interpolation."""
     for tau, dt, T in (([2e-4, 0.0], 5e-4, 0.4), ([0.04, 0.02], 5e-4, 2.0)):
         tau = np.array(tau)
-        res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                            duration=T, L=L_AW, actuator=actuator31(), delay=tau, dt=dt)
+        res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                              duration=T, L=L_AW, actuator=actuator31(), delay=tau, dt=dt)
         ref = Reference(actuator=actuator31(), L=L_AW).solve_delayed(res.t[::4], tau)
         sub = SimulationResult(t=res.t[::4], r=res.r[::4], y=res.y[::4], u_c=res.u_c[::4],
                                u_p=res.u_p[::4], x_c=res.x_c[::4], u_act=res.u_act[::4])
@@ -305,8 +307,8 @@ def test_error_shrinks_with_step():
     T = 3.0
     errs = []
     for dt in (4e-3, 2e-3, 1e-3):
-        res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=r,
-                            duration=T, L=L_AW, dt=dt, output_dt=4e-3)
+        res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=r,
+                              duration=T, L=L_AW, dt=dt, output_dt=4e-3)
         if not errs:
             ref = Reference(L=L_AW, reference=r).solve(res.t)
         errs.append(rel_errors(res, ref)["y"])
@@ -320,7 +322,7 @@ def test_error_shrinks_with_step():
 def test_unconstrained_equals_feedback_forced_response():
     P, K = plant(), pi_controller()
     T = 5.0
-    res = simulate_loop(P, K, None, reference=R_STEP, duration=T, L=L_AW, output_dt=1e-2)
+    res = simulate_system(P, K, None, reference=R_STEP, duration=T, L=L_AW, output_dt=1e-2)
     I2 = control.ss([], [], [], np.eye(2))
     ry = control.feedback(P * K, I2)
     ru = K * control.feedback(I2, P * K)
@@ -346,8 +348,8 @@ def test_unconstrained_with_actuator_and_L_equals_interconnect():
     sys = control.interconnect([P, act, Kaw, err], inplist=["r[0]", "r[1]"],
                                outlist=["y[0]", "y[1]", "uc[0]", "uc[1]", "up[0]", "up[1]"])
     T = 2.0
-    res = simulate_loop(plant(), pi_controller(), None, reference=R_STEP, duration=T,
-                        L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), None, reference=R_STEP, duration=T,
+                          L=L_AW, actuator=actuator31(), output_dt=1e-3)
     R = np.tile(R_STEP[:, None], (1, res.t.size))
     out = control.forced_response(sys, res.t, R).outputs.T
     for sim, col in ((res.y, slice(0, 2)), (res.u_c, slice(2, 4)), (res.u_p, slice(4, 6))):
@@ -380,8 +382,8 @@ def test_nonlinear_adapter_equals_statespace(delay):
     kw = dict(reference=lambda t: R_STEP * (1 + 0.2 * np.sin(t)), duration=2.0, L=L_AW,
               actuator=actuator31(), estimator=uio(), dt=1e-3, output_dt=2e-3, x0_plant=x0,
               delay=delay)
-    a = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), **kw)
-    b = simulate_loop(LinearAdapter(plant()), pi_controller(), (LOWER, UPPER), **kw)
+    a = simulate_system(plant(), pi_controller(), (LOWER, UPPER), **kw)
+    b = simulate_system(LinearAdapter(plant()), pi_controller(), (LOWER, UPPER), **kw)
     np.testing.assert_array_equal(a.t, b.t)
     for name in ("y", "u_c", "u_p", "x_c", "u_act", "u_hat"):
         sa, sb = getattr(a, name), getattr(b, name)
@@ -400,8 +402,8 @@ def test_nonlinear_plant_matches_solve_ivp():
 
     nl = Cubic(plant())
     T = 4.0
-    res = simulate_loop(nl, pi_controller(), (LOWER, UPPER), reference=0.6 * R_STEP,
-                        duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    res = simulate_system(nl, pi_controller(), (LOWER, UPPER), reference=0.6 * R_STEP,
+                          duration=T, L=L_AW, actuator=actuator31(), output_dt=1e-3)
     ref_model = Reference(actuator=actuator31(), L=L_AW, reference=0.6 * R_STEP)
     sizes = ref_model.sizes
 
@@ -428,8 +430,8 @@ def test_nonlinear_plant_matches_solve_ivp():
 
 
 def test_result_shapes_labels_and_sampling():
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=1.0, output_dt=0.01, labels={"y": ["speed", "torque"]})
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=1.0, output_dt=0.01, labels={"y": ["speed", "torque"]})
     assert res.t.shape == (101,)
     np.testing.assert_allclose(res.t[-1], 1.0)
     np.testing.assert_allclose(np.diff(res.t), 0.01)
@@ -442,20 +444,20 @@ def test_result_shapes_labels_and_sampling():
 
 
 def test_output_dt_not_a_multiple_of_dt_reduces_the_step():
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=1.0, dt=3e-3, output_dt=0.01)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=1.0, dt=3e-3, output_dt=0.01)
     np.testing.assert_allclose(np.diff(res.t), 0.01)
-    fine = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                         duration=1.0, dt=2.5e-3)
+    fine = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                           duration=1.0, dt=2.5e-3)
     np.testing.assert_allclose(res.y, fine.y[::4], atol=1e-14)
 
 
 def test_estimator_initial_state():
     est = uio()
     x0e = np.array([0.0, 0.0, 0.0, 0.0, 0.3, -0.2])  # a wrong initial input estimate
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=3.0, L=L_AW, estimator=est, x0_estimator=x0e,
-                        output_dt=1e-3)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=3.0, L=L_AW, estimator=est, x0_estimator=x0e,
+                          output_dt=1e-3)
     np.testing.assert_allclose(res.u_hat[0], [0.3, -0.2])
     ref = Reference(estimator=est, L=L_AW)
     X = solve_ivp(ref.rhs, (0, 3.0), np.r_[np.zeros(6), x0e], method="LSODA", t_eval=res.t,
@@ -465,30 +467,30 @@ def test_estimator_initial_state():
 
 def test_default_step_follows_fastest_eigenvalue():
     # actuator at 1000 rad/s: h = 1 / 1000.x s, rounded to 1 ms
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=1.0, actuator=actuator31())
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=1.0, actuator=actuator31())
     assert res.t[1] == 1e-3 and res.t.size == 1001
     np.testing.assert_allclose(res.t[-1], 1.0)
     # a duration that is not a multiple of the rounded step still ends on it
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=1.0123, actuator=actuator31())
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=1.0123, actuator=actuator31())
     assert 0.9e-3 < res.t[1] <= 1e-3
     np.testing.assert_allclose(res.t[-1], 1.0123)
     # slow loop only: capped at duration / 1000
-    res = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=50.0)
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=50.0)
     np.testing.assert_allclose(res.t[1], 0.05)
 
 
 def test_stiff_controller_pole_is_integrated_exactly():
-    """A controller pole at −1e7 (NOTES §7) must neither blow up nor force a tiny step."""
+    """A controller pole at −1e7 must neither blow up nor force a tiny step."""
     K = control.ss(np.diag([0.0, 0.0, -1e7]), np.vstack([KI, [[1e7, 0.0]]]),
                    np.hstack([np.eye(2), np.zeros((2, 1))]), KP)
     t0 = time.perf_counter()
-    res = simulate_loop(plant(), K, (LOWER, UPPER), reference=R_STEP, duration=2.0)
+    res = simulate_system(plant(), K, (LOWER, UPPER), reference=R_STEP, duration=2.0)
     assert time.perf_counter() - t0 < 5.0
-    ref = simulate_loop(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
-                        duration=2.0, dt=res.t[1])
+    ref = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=2.0, dt=res.t[1])
     np.testing.assert_allclose(res.y, ref.y, atol=1e-9)
     assert np.isfinite(res.x_c).all()
 
@@ -496,16 +498,16 @@ def test_stiff_controller_pole_is_integrated_exactly():
 def test_static_controller_and_scalar_limits():
     """n_c = 0 (P-only controller): x_c is (N, 0), L is (0, m); scalar limits broadcast."""
     K = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), KP)
-    res = simulate_loop(plant(), K, (-0.5, 0.7), reference=R_STEP, duration=2.0,
-                        L=np.zeros((0, 2)), output_dt=1e-3)
+    res = simulate_system(plant(), K, (-0.5, 0.7), reference=R_STEP, duration=2.0,
+                          L=np.zeros((0, 2)), output_dt=1e-3)
     assert res.x_c.shape == (res.t.size, 0)
     Kfull = control.ss(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), KP)
     ref = Reference(lower=np.full(2, -0.5), upper=np.full(2, 0.7), Ki=np.zeros((2, 2)))
     out = ref.solve(res.t)
     del out["x_c"]  # the reference carries two idle integrator states
     assert max(rel_errors(res, out).values()) < TOL
-    same = simulate_loop(plant(), Kfull, ([-0.5, -0.5], [0.7, 0.7]), reference=R_STEP,
-                         duration=2.0, output_dt=1e-3)
+    same = simulate_system(plant(), Kfull, ([-0.5, -0.5], [0.7, 0.7]), reference=R_STEP,
+                           duration=2.0, output_dt=1e-3)
     np.testing.assert_allclose(res.y, same.y, atol=1e-12)
 
 
@@ -513,14 +515,14 @@ def test_divergent_loop_warns_and_returns():
     """Loss of stability is a result to show, not an input error."""
     K = control.ss(np.zeros((2, 2)), -50 * KI, np.eye(2), -50 * KP)
     with pytest.warns(RuntimeWarning, match="diverged"):
-        res = simulate_loop(plant(), K, None, reference=R_STEP, duration=100.0)
+        res = simulate_system(plant(), K, None, reference=R_STEP, duration=100.0)
     assert not np.isfinite(res.y[-1]).all()
 
 
 def test_zero_initial_plant_state_and_x0():
     x0 = np.array([0.5, 0.0, -0.3, 0.0])
-    res = simulate_loop(plant(), pi_controller(), None, reference=np.zeros(2), duration=1.0,
-                        x0_plant=x0, output_dt=0.1)
+    res = simulate_system(plant(), pi_controller(), None, reference=np.zeros(2), duration=1.0,
+                          x0_plant=x0, output_dt=0.1)
     np.testing.assert_allclose(res.y[0], CP @ x0)
 
 
@@ -531,9 +533,10 @@ def test_30_state_loop_is_fast():
     it flaky; the wall time is printed, and the benchmark reports it too.
     """
     P, K, act, L, lo, hi, r = thirty_state_loop()
-    simulate_loop(P, K, (lo, hi), reference=r, duration=0.1, L=L, actuator=act)  # warm-up
+    loop = assemble_loop(P, K, saturation=(lo, hi))
+    simulate(loop, L, reference=r, duration=0.1, actuator=act)  # warm-up
     t0, c0 = time.perf_counter(), time.process_time()
-    res = simulate_loop(P, K, (lo, hi), reference=r, duration=10.0, L=L, actuator=act)
+    res = simulate(loop, L, reference=r, duration=10.0, actuator=act)
     elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"30-state 10 s: {elapsed:.3f} s wall, {cpu:.3f} s CPU, h = {res.t[1]:g} s")
     assert res.x_c.shape[1] == 20 and res.u_act.shape[1] == 2
@@ -607,7 +610,7 @@ GOOD = dict(reference=R_STEP, duration=1.0)
 def test_bad_input_raises(args, kwargs, exc, match):
     kw = {**GOOD, **kwargs}
     with pytest.raises(exc, match=match):
-        simulate_loop(*args, **kw)
+        simulate_system(*args, **kw)
 
 
 def test_bad_nonlinear_plant_raises():
@@ -616,12 +619,93 @@ def test_bad_nonlinear_plant_raises():
             return np.zeros(3)
 
     with pytest.raises(DimensionError, match="plant.output"):
-        simulate_loop(Bad(plant()), K0, (LOWER, UPPER), **GOOD)
+        simulate_system(Bad(plant()), K0, (LOWER, UPPER), **GOOD)
     with pytest.raises(DimensionError, match="x0_plant"):
-        simulate_loop(LinearAdapter(plant()), K0, (LOWER, UPPER), x0_plant=np.zeros(2), **GOOD)
+        simulate_system(LinearAdapter(plant()), K0, (LOWER, UPPER), x0_plant=np.zeros(2), **GOOD)
 
 
 def test_errors_are_value_errors():
     assert issubclass(AWInputError, ValueError)
     with pytest.raises(ValueError):
-        simulate_loop(P0, K0, (LOWER, UPPER), reference=R_STEP, duration=-1.0)
+        simulate_system(P0, K0, (LOWER, UPPER), reference=R_STEP, duration=-1.0)
+
+
+# ------------------------------------------------------------- simulate(loop, L)
+
+AW_LOOP = assemble_loop(plant(), pi_controller(), saturation=(LOWER, UPPER))
+FIELDS = ("t", "r", "y", "u_c", "u_p", "x_c", "u_act", "u_hat")
+
+
+def assert_same(a: SimulationResult, b: SimulationResult) -> None:
+    for name in FIELDS:
+        sa, sb = getattr(a, name), getattr(b, name)
+        if sa is None or sb is None:
+            assert sa is None and sb is None, name
+        else:
+            np.testing.assert_array_equal(sa, sb, err_msg=name)
+    assert a.labels == b.labels
+
+
+@pytest.mark.parametrize("extra", [
+    {},
+    dict(actuator=actuator31(), estimator=uio(), delay=[0.0373, 4e-4], dt=1e-3,
+         reference=lambda t: R_STEP * (1 + 0.2 * np.sin(t)), x0_plant=[0.1, -0.2, 0.05, 0.3]),
+])
+def test_simulate_loop_object_equals_simulate_system(extra):
+    """simulate(loop, L) is simulate_system on the loop's plant, controller and limits."""
+    kw = {**dict(reference=R_STEP, duration=2.0, output_dt=2e-3), **extra}
+    a = simulate(AW_LOOP, L_AW, **kw)
+    b = simulate_system(plant(), pi_controller(), (LOWER, UPPER), L=L_AW, **kw)
+    assert_same(a, b)
+    assert np.any(a.u_p == UPPER) or np.any(a.u_p == LOWER)  # the limits are the loop's
+
+
+def test_simulate_unsaturated():
+    """saturated=False, and a loop without limits, simulate the unconstrained controller."""
+    kw = dict(reference=R_STEP, duration=2.0, actuator=actuator31(), output_dt=1e-3)
+    a = simulate(AW_LOOP, L_AW, saturated=False, **kw)
+    b = simulate_system(plant(), pi_controller(), None, L=L_AW, **kw)
+    assert_same(a, b)
+    assert np.any(a.u_p > UPPER + 1e-3)  # the limits would have acted
+    bare = assemble_loop(plant(), pi_controller())
+    assert_same(simulate(bare, L_AW, **kw), b)
+
+
+def test_simulate_default_gain_is_zero():
+    kw = dict(reference=R_STEP, duration=1.0)
+    assert_same(simulate(AW_LOOP, **kw),
+                simulate_system(plant(), pi_controller(), (LOWER, UPPER), **kw))
+
+
+def test_simulate_nonlinear_plant_override():
+    """plant= replaces the loop's linear plant (here by the same plant as a NonlinearPlant)."""
+    kw = dict(reference=R_STEP, duration=1.0, output_dt=1e-3, x0_plant=[0.1, 0, 0, -0.1])
+    nl = LinearAdapter(plant())
+    a = simulate(AW_LOOP, L_AW, plant=nl, **kw)
+    assert_same(a, simulate_system(nl, pi_controller(), (LOWER, UPPER), L=L_AW, **kw))
+    lin = simulate(AW_LOOP, L_AW, **kw)
+    np.testing.assert_allclose(a.y, lin.y, atol=1e-7 * np.ptp(lin.y))
+
+
+@pytest.mark.parametrize(("nl", "match"), [
+    (LinearAdapter(control.ss(AP, BP[:, :1], CP, 0)), "plant has 1 inputs and 2 outputs"),
+    (LinearAdapter(control.ss(AP, BP, np.vstack([CP, CP[:1]]), 0)),
+     "plant has 2 inputs and 3 outputs"),
+])
+def test_simulate_nonlinear_plant_with_wrong_sizes_raises(nl, match):
+    with pytest.raises(AWInputError, match=match) as info:
+        simulate(AW_LOOP, L_AW, plant=nl, **GOOD)
+    assert "the loop's plant has 2 inputs and 2 outputs" in str(info.value)
+
+
+@pytest.mark.parametrize(("args", "kwargs", "exc", "match"), [
+    ((AW_LOOP, np.ones((3, 2))), {}, DimensionError, "L"),
+    ((AW_LOOP, np.ones((2, 1))), {}, DimensionError, "L"),
+    ((AW_LOOP, np.full((2, 2), np.nan)), {}, NonFiniteError, "L"),
+    ((AW_LOOP, L_AW), dict(plant=plant()), AWInputError, "NonlinearPlant"),
+    (((plant(), pi_controller()), L_AW), {}, AWInputError, "AWLoop"),
+    ((AW_LOOP, L_AW), dict(duration=0.0), AWInputError, "duration"),
+])
+def test_simulate_bad_input_raises(args, kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        simulate(*args, **{**GOOD, **kwargs})

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.errors import AWInputError
-from aw.linalg import as_matrix
+from aw.linalg import as_matrix, check_hurwitz
 
 __all__ = ["UIO", "design_uio", "extended_plant"]
 
@@ -235,12 +235,8 @@ def design_uio(Ap: ArrayLike, Bp: ArrayLike, Cp: ArrayLike, *, input_noise: floa
             "Kalman design of the UIO (eq. 26): the Riccati equation is solved only to a "
             f"relative residual {np.linalg.norm(residual) / scale:.3g}; the noise weights "
             f"(input {qu:g}, state {qx:g}, measurement {rn:g}) are too far apart")
-    poles = np.linalg.eigvals(A_ext - L_uio @ C_ext)
-    bad = poles[poles.real >= 0]
-    if bad.size:
-        raise AWInputError(
-            "the UIO error dynamics A_ext − L_uio C_ext (eq. 27) are not Hurwitz: eigenvalue(s) "
-            f"{', '.join(_fmt(z) for z in bad[:6])}; the input estimate (28) would not converge")
+    poles = check_hurwitz(A_ext - L_uio @ C_ext, "the UIO error dynamics A_ext − L_uio C_ext "
+                          "(eq. 27; the input estimate (28) would not converge)", AWInputError)
     poles = poles[np.lexsort((poles.imag, -poles.real))]
     return UIO(L_uio=L_uio, A_ext=A_ext, C_ext=C_ext, C_up=C_up, poles=poles,
                input_noise=qu, state_noise=qx, measurement_noise=rn)

@@ -1,8 +1,10 @@
 """Mixed-sensitivity H∞ design with exact integral action, and a well-conditioned realisation.
 
 Used for the engine test bench's "unconstrained H∞-controller of order 20 with integral
-action" (Section VII.A); the bench-specific weights live in ``aw.bench``. Conventions as in
-NOTES §1: the controller acts on e = r − y and returns u_c (no sign flip): u_c = K(s) e.
+action" (Section VII.A); the bench-specific weights and checks are in ``aw.bench.controller``.
+The machinery itself is generic. Sign conventions as in the book appendix,
+:ref:`app-signs`: the controller acts on e = r − y and returns u_c (no sign flip):
+u_c = K(s) e.
 
 Design (``mixed_sensitivity``): the generalised plant
 
@@ -16,16 +18,16 @@ plant's rigid-body pole at about −0.11 rad/s). W1 is integrator-like, W1(s) = 
 replaced by exact integrators afterwards (``exact_integrators``), which leaves K(jω) unchanged
 for ω ≫ ω_b A and makes the steady-state error to steps exactly 0.
 
-Numerics (NOTES §7): the optimal γ is found by bisection on SLICOT SB10FD (``slycot.sb10fd``;
-python-control's ``hinfsyn`` wraps the sibling routine SB10AD) with the admissibility test of
-SB10AD (the central controller stabilises the generalised plant); ``control.hinfsyn`` gives
-the same γ_opt (checked in the tests) but its γ iteration takes seconds. The controller is
-then computed at the suboptimal level γ = factor · γ_opt, because controllers at γ ≈ γ_opt
-have poles near −1e4…−1e8 and huge entries. The stable part is put into a balanced
-realisation (``control.balred``, square-root method, full order) and modes faster than a
-threshold are residualised (DC gain kept: K_f(s) ≈ D_f − C_f A_f⁻¹ B_f); the integrator
-block is kept exact and in its own coordinates, scaled by the SVD of its residue R = C_i B_i
-(B_i = Σ^½ Vᵀ, C_i = U Σ^½) so that B and C have comparable size.
+Numerics (book appendix, :ref:`app-balancing`): the optimal γ is found by bisection on SLICOT
+SB10FD (``slycot.sb10fd``; python-control's ``hinfsyn`` wraps the sibling routine SB10AD) with
+the admissibility test of SB10AD (the central controller stabilises the generalised plant);
+``control.hinfsyn`` gives the same γ_opt (checked in the tests) but its γ iteration takes
+seconds. The controller is then computed at the suboptimal level γ = factor · γ_opt, because
+controllers at γ ≈ γ_opt have poles near −1e4…−1e8 and huge entries. The stable part is put
+into a balanced realisation (``control.balred``, square-root method, full order) and modes
+faster than a threshold are residualised (DC gain kept: K_f(s) ≈ D_f − C_f A_f⁻¹ B_f); the
+integrator block is kept exact and in its own coordinates, scaled by the SVD of its residue
+R = C_i B_i (B_i = Σ^½ Vᵀ, C_i = U Σ^½) so that B and C have comparable size.
 """
 
 from __future__ import annotations
@@ -37,19 +39,28 @@ import numpy as np
 import scipy.linalg
 
 from aw.errors import AWInputError, UnstablePlantError
+from aw.loop import closed_loop_matrices
+
+__all__ = ["HinfDesign", "PostProcessed", "exact_integrators", "generalised_plant",
+           "mixed_sensitivity", "optimal_gamma", "split_modes", "tracking_loop"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HinfDesign:
     """Result of ``mixed_sensitivity``.
 
     Attributes
     ----------
-    K : the raw central controller of SB10FD (u = K e), before post-processing.
-    gamma_opt : the (near-)optimal γ of SB10AD.
-    gamma : the γ at which K was computed (γ_factor · γ_opt).
-    rcond : SB10FD reciprocal condition estimates.
-    P : the generalised plant (inputs [r, d, u], outputs [z1, z2, e]).
+    K : control.StateSpace
+        The raw central controller of SB10FD (u = K e), before post-processing.
+    gamma_opt : float
+        The (near-)optimal γ (SB10AD's criterion, ``optimal_gamma``).
+    gamma : float
+        The γ at which K was computed (γ_factor · γ_opt).
+    rcond : numpy.ndarray
+        SB10FD reciprocal condition estimates.
+    P : control.StateSpace
+        The generalised plant (inputs [r, d, u], outputs [z1, z2, e]).
     """
 
     K: control.StateSpace
@@ -71,7 +82,26 @@ def generalised_plant(G: control.StateSpace, W1: control.StateSpace, W2: control
                       Wd: np.ndarray) -> control.StateSpace:
     """The generalised plant of the module docstring (states [x_G, x_W1, x_W2]).
 
-    Inputs ``[r (p), d (m), u (m)]``, outputs ``[W1 e (p), W2 u (m), e (p)]``; D(G) must be 0.
+    Parameters
+    ----------
+    G : control.StateSpace
+        The plant, p outputs, m inputs, D = 0.
+    W1 : control.StateSpace
+        Sensitivity weight, p × p (a static matrix is accepted too).
+    W2 : control.StateSpace
+        Control-effort weight, m × m (a static matrix is accepted too).
+    Wd : numpy.ndarray
+        Static input-disturbance weight, m × m.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``[r (p), d (m), u (m)]``, outputs ``[W1 e (p), W2 u (m), e (p)]``.
+
+    Raises
+    ------
+    AWInputError
+        G has a feedthrough, or the weights have the wrong size.
     """
     G = control.ss(G)
     p, m = G.noutputs, G.ninputs
@@ -127,7 +157,9 @@ def _admissible(P: control.StateSpace, nmeas: int, ncon: int, gamma: float) -> b
         return False
     A, B, C = np.asarray(P.A), np.asarray(P.B), np.asarray(P.C)
     B2, C2 = B[:, -ncon:], C[-nmeas:, :]
-    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    # P's measurement is v = +C2 x (the generalised plant already contains e = r − y), so the
+    # loop is eq. (9)'s assembly with Cp = −C2: [[A + B2 Dk C2, B2 Ck], [Bk C2, Ak]]
+    Acl, _ = closed_loop_matrices(A, B2, -C2, Ak, Bk, Ck, Dk)
     eig = np.linalg.eigvals(Acl)
     return bool(np.all(np.isfinite(eig)) and np.max(eig.real) < 0)
 
@@ -138,7 +170,28 @@ def optimal_gamma(P: control.StateSpace, nmeas: int, ncon: int, rtol: float = 1e
 
     This is SB10AD's criterion (``control.hinfsyn``: "decrease γ until the closed loop leaves
     stability") at a fraction of its cost (SB10FD takes milliseconds, SB10AD seconds here).
-    Returns the upper end of the final bracket (admissible), relative width ``rtol``.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalised plant; its last ``nmeas`` outputs are measured, its last ``ncon`` inputs
+        are the control.
+    nmeas, ncon : int
+        Number of measurements and controls.
+    rtol : float
+        Relative width of the final bracket.
+    gamma_max : float
+        Give up above this γ.
+
+    Returns
+    -------
+    float
+        The upper end of the final bracket (admissible).
+
+    Raises
+    ------
+    AWInputError
+        No admissible controller up to ``gamma_max``.
     """
     hi = 1.0
     while not _admissible(P, nmeas, ncon, hi):
@@ -160,7 +213,24 @@ def mixed_sensitivity(G: control.StateSpace, W1: control.StateSpace, W2: control
                       Wd: np.ndarray, gamma_factor: float = 1.1) -> HinfDesign:
     """H∞ design on ``generalised_plant``: γ_opt by ``optimal_gamma`` (the criterion of
     ``control.hinfsyn``), K by SB10FD at γ = gamma_factor · γ_opt (suboptimal, well
-    conditioned; see the module docstring)."""
+    conditioned; see the module docstring).
+
+    Parameters
+    ----------
+    G, W1, W2, Wd
+        As for ``generalised_plant``.
+    gamma_factor : float
+        γ / γ_opt, >= 1.
+
+    Returns
+    -------
+    HinfDesign
+
+    Raises
+    ------
+    AWInputError
+        ``gamma_factor`` < 1, or no stabilising controller at γ.
+    """
     if gamma_factor < 1.0:
         raise AWInputError(f"gamma_factor must be >= 1, got {gamma_factor}")
     P = generalised_plant(G, W1, W2, Wd)
@@ -179,8 +249,21 @@ def split_modes(A: np.ndarray, B: np.ndarray, C: np.ndarray, select
                 ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
     """Block-diagonalise (A, B, C) into the modes where ``select(λ)`` holds and the rest.
 
-    Ordered real Schur form, then a Sylvester equation removes the coupling block. Returns
-    ``((A1, B1, C1), (A2, B2, C2))`` with K = C1 (sI − A1)⁻¹ B1 + C2 (sI − A2)⁻¹ B2.
+    Ordered real Schur form, then a Sylvester equation removes the coupling block.
+
+    Parameters
+    ----------
+    A, B, C : numpy.ndarray
+        A realisation (real).
+    select : callable
+        ``select(λ: complex) -> bool``, True for the modes of the first block (must not
+        split a complex-conjugate pair).
+
+    Returns
+    -------
+    tuple
+        ``((A1, B1, C1), (A2, B2, C2))`` with C (sI − A)⁻¹ B = C1 (sI − A1)⁻¹ B1 +
+        C2 (sI − A2)⁻¹ B2.
     """
     T, Z, k = scipy.linalg.schur(A, output="real",
                                  sort=lambda re, im: bool(select(complex(re, im))))
@@ -192,13 +275,22 @@ def split_modes(A: np.ndarray, B: np.ndarray, C: np.ndarray, select
     return (T[:k, :k], Bt[:k], Ct[:, :k]), (T[k:, k:], Bt[k:], Ct[:, k:])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PostProcessed:
     """The controller after ``exact_integrators``: states [integrators (n_int); balanced].
 
-    ``K`` the controller; ``n_integrators``; ``replaced_poles`` the near-integrator poles of
-    the raw design that became exact zeros; ``n_residualised`` how many fast modes were
-    residualised; ``stable_part`` the balanced stable part (A nonsingular).
+    Attributes
+    ----------
+    K : control.StateSpace
+        The controller.
+    n_integrators : int
+        Number of exact integrators (the first states).
+    replaced_poles : numpy.ndarray
+        The near-integrator poles of the raw design that became exact zeros.
+    n_residualised : int
+        How many fast modes were residualised.
+    stable_part : control.StateSpace
+        The balanced stable part (A nonsingular), D = 0.
     """
 
     K: control.StateSpace
@@ -213,9 +305,28 @@ def exact_integrators(K: control.StateSpace, n_integrators: int, slow: float,
     """Replace the ``n_integrators`` poles with |λ| < ``slow`` by exact integrators, residualise
     modes with |λ| > ``fast`` (DC matched), balance the remaining stable part.
 
-    Raises ``AWInputError`` if the number of slow poles is not ``n_integrators`` and
-    ``UnstablePlantError`` if the remaining part has a pole with Re ≥ 0 (an unstable central
-    controller is not expected for this stable plant and is not supported here).
+    Parameters
+    ----------
+    K : control.StateSpace
+        The raw controller.
+    n_integrators : int
+        How many slow poles to make exact integrators.
+    slow : float
+        Poles with |λ| below this [rad/s] are the near-integrators.
+    fast : float
+        Modes with |λ| above this [rad/s] are residualised.
+
+    Returns
+    -------
+    PostProcessed
+
+    Raises
+    ------
+    AWInputError
+        The number of slow poles is not ``n_integrators``.
+    UnstablePlantError
+        The remaining part has a pole with Re ≥ 0 (an unstable central controller is not
+        expected for a stable plant and is not supported here).
     """
     A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     eig = np.linalg.eigvals(A)
@@ -250,43 +361,24 @@ def exact_integrators(K: control.StateSpace, n_integrators: int, slow: float,
                          stable_part=control.ss(Ks.A, Ks.B, Ks.C, np.zeros_like(D)))
 
 
-def closed_loop_matrix(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray,
-                       K: control.StateSpace) -> np.ndarray:
-    """A = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]] of the unsaturated loop (NOTES §1, eq. 9)."""
-    Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
-    return np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
-
-
 def tracking_loop(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, K: control.StateSpace
                   ) -> control.StateSpace:
-    """T(s) = G K (I + G K)⁻¹ from r to y, on the states [x_p; x_c] (no saturation)."""
-    Bc, Dc = np.asarray(K.B), np.asarray(K.D)
-    A = closed_loop_matrix(Ap, Bp, Cp, K)
+    """The tracking loop T(s) = G K (I + G K)⁻¹ from r to y (no saturation).
+
+    Parameters
+    ----------
+    Ap, Bp, Cp : numpy.ndarray
+        The strictly proper plant G.
+    K : control.StateSpace
+        The controller on e = r − y.
+
+    Returns
+    -------
+    control.StateSpace
+        T on the states [x_p; x_c]; its A is ``aw.loop.closed_loop_matrices``' A.
+    """
+    Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
+    A, _ = closed_loop_matrices(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
     B = np.vstack([Bp @ Dc, Bc])
     C = np.hstack([Cp, np.zeros((Cp.shape[0], K.nstates))])
     return control.ss(A, B, C, np.zeros((Cp.shape[0], Cp.shape[0])))
-
-
-def bandwidth_3db(T: control.StateSpace, channel: int, w_min: float = 1e-3,
-                  w_max: float = 1e5) -> float:
-    """First frequency [rad/s] where |T_ii(jω)| falls below |T_ii(0)|/√2 (bisection-refined).
-
-    Returns ``inf`` if it never does on [w_min, w_max].
-    """
-    def mag(w: float) -> float:
-        return float(abs(np.asarray(T(1j * w))[channel, channel]))
-
-    ref = mag(0.0) / np.sqrt(2.0)
-    grid = np.logspace(np.log10(w_min), np.log10(w_max), 1400)
-    resp = np.abs(np.asarray(T(1j * grid))[channel, channel, :])
-    below = np.nonzero(resp < ref)[0]
-    if below.size == 0:
-        return float("inf")
-    k = int(below[0])
-    if k == 0:
-        return float(grid[0])
-    lo, hi = float(grid[k - 1]), float(grid[k])
-    for _ in range(60):
-        mid = np.sqrt(lo * hi)
-        lo, hi = (mid, hi) if mag(mid) >= ref else (lo, mid)
-    return float(np.sqrt(lo * hi))

@@ -1,0 +1,343 @@
+"""Fixed-step exponential integration of the stacked loop (:class:`aw.sim.model.LoopModel`).
+
+Integration scheme
+------------------
+All states are stacked as ``z = [x_p; x_c; x_act; x_est]``. While no saturation channel
+changes between free / at-upper / at-lower, the loop is linear, ``ż = A_μ z + W w(t)``,
+with ``A_μ`` the closed loop in saturation *mode* μ (free channels pass ``u_act``, saturated
+channels hold their limit). Each fixed step of length ``h`` is an exponential (ETD2RK,
+Cox–Matthews) step on that split, μ being the mode at the start of the step:
+
+* ``Φ = e^{A_μ h}``, ``Γ₁ = h φ₁(h A_μ) W``, ``Γ₂ = h φ₂(h A_μ) W`` (first-order hold) are
+  computed once per mode (``expm`` of one block matrix, Van Loan; cached, at most 3^m);
+* ``w`` holds what is not in ``A_μ``: the reference r, the mismatch between the true
+  ``sat(u_act)`` and the mode's affine model of it, the delayed plant inputs and, for a
+  nonlinear plant, the residual of its Jacobian linearisation at ``x0``;
+* predictor ``a = Φ z_n + Γ₁ w_n + Γ₂ Δw_known`` with the change over the step of the
+  inputs known in advance: r(t_n) → r(t_{n+1}⁻) and the delayed inputs from the ring
+  buffer (when every dead time is ≥ h);
+* corrector ``z_{n+1} = a + Γ₂ (w(a, t_{n+1}) − w_n − Δw_known)``; it vanishes (and is
+  skipped) for a linear plant unless a channel switches mode inside the step, which costs
+  an O(h²) local error per switch.
+
+So the linear blocks, however stiff (the 500/1000 rad/s actuator of eq. 31, a fast
+controller pole), are integrated exactly: the scheme is exact for a linear plant, a step
+reference and no delay between saturation switches, and second order otherwise
+(first-order hold of r(t), of the delayed input and of the nonlinear residual). A callable
+reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
+step grid is taken exactly; a jump between grid points is smeared over one step.
+
+The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated linearly when
+``τ_i`` is not a multiple of ``h``; a dead time shorter than ``h`` uses the predictor's
+``u_p`` at the end of the step.
+
+Pieces
+------
+:class:`ModeCache` (the per-mode matrices), :func:`delay_line` (the ring buffer),
+:func:`nonlinear_residual` (the plant's residual terms of ``w``) and :func:`integrate`,
+whose step loop is kept in one function on local variables: it runs 10⁴–10⁵ times per
+simulation, and the helpers it calls are closures bound to locals before the loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+from aw.sim.model import LoopModel, TimeGrid
+
+__all__ = ["DelayLine", "ModeCache", "Residual", "delay_line", "foh", "integrate",
+           "nonlinear_residual"]
+
+#: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and the 0/1 vector of free channels of one saturation mode.
+Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def foh(A: np.ndarray, W: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Φ = e^{Ah}, Γ₁ = ∫₀ʰ e^{As} ds W, Γ₂ = ∫₀ʰ e^{A(h−s)} (s/h) ds W (Van Loan)."""
+    n, q = W.shape
+    big = np.zeros((n + 2 * q, n + 2 * q))
+    big[:n, :n] = A * h
+    big[:n, n : n + q] = W * h
+    big[n : n + q, n + q :] = np.eye(q)
+    F = scipy.linalg.expm(big)
+    return F[:n, :n].copy(), F[:n, n : n + q].copy(), F[:n, n + q :].copy()
+
+
+class ModeCache(dict[bytes, Mode]):
+    """The exact step matrices of each saturation mode met so far, built on first look-up.
+
+    Keyed by ``np.sign(v − sat(v)).tobytes()`` (0 free, ±1 at the upper / lower limit);
+    the value is a :data:`Mode` ``(Φ Γ₁, Φ Γ₁ Γ₂, Γ₂, free)``, stacked so that the predictor
+    is one matrix-vector product.
+    """
+
+    def __init__(self, model: LoopModel, h: float) -> None:
+        super().__init__()
+        self._model = model
+        self._W = model.W()
+        self._h = h
+
+    def __missing__(self, key: bytes) -> Mode:
+        free = (np.frombuffer(key, dtype=float) == 0).astype(float)
+        Phi, G1, G2 = foh(self._model.A_mode(free), self._W, self._h)
+        mode = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, free)
+        self[key] = mode
+        return mode
+
+
+class DelayLine(NamedTuple):
+    """The ring buffer of past u_p of the delayed channels (zero before t = 0)."""
+
+    store: Callable[[int, np.ndarray], None]  # store(k, u_p): u_p at t_k (delayed entries)
+    at: Callable[[int], np.ndarray]  # at(k): u_p,j(t_k − τ_j), interpolated linearly
+    known: bool  # every τ ≥ h: the delayed inputs over a step are known before the step
+
+
+def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
+    """The ring buffer for channels ``delayed`` with dead times ``tau`` on the step ``h``.
+
+    Flat layout: time index k, channel j -> ``(k mod n_ring) * m_d + j``.
+    """
+    m_d = delayed.size
+    q_steps = tau / h
+    K0 = np.floor(q_steps + 1e-9).astype(int)
+    frac = q_steps - K0
+    frac[frac < 1e-9] = 0.0
+    n_ring = int(K0.max()) + 3
+    ring = np.zeros(n_ring * m_d)
+    ring_size = ring.size
+    cols = np.arange(m_d)
+    base = np.concatenate([-K0 * m_d + cols, -(K0 + 1) * m_d + cols])
+    Wd = np.hstack([np.diag(1.0 - frac), np.diag(frac)])
+
+    def store(k: int, up: np.ndarray) -> None:
+        s = (k % n_ring) * m_d
+        ring[s : s + m_d] = up[delayed]
+
+    def at(k: int) -> np.ndarray:
+        return Wd @ ring[(base + k * m_d) % ring_size]
+
+    return DelayLine(store, at, bool(K0.min() >= 1))
+
+
+class Residual(NamedTuple):
+    """State-dependent terms of a nonlinear plant."""
+
+    #: signals(z, r) -> (x, δy, vz, v, u_p): δy = h(x) − C_p x, vz = Cv z, v = u_act
+    signals: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
+    #: w(x, δy, u_p, u_d) -> [δy; ν_x], ν_x = f(x, u) − A_p x − B_p u_p (the entries of w)
+    w: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
+
+
+def nonlinear_residual(model: LoopModel) -> Residual:
+    """The residual of the nonlinear plant's Jacobian linearisation, as entries of w."""
+    nl = model.nonlinear
+    assert nl is not None
+    n_p, dch = model.n_p, model.delayed
+    Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
+    Cp, Ap = model.Cp, model.Ap
+    BpND = model.Bp.copy()
+    BpND[:, dch] = 0.0
+    f, hx = nl.derivative, nl.output
+
+    def signals(z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
+        x = z[:n_p]
+        dy = np.asarray(hx(x), dtype=float) - Cp @ x
+        vz = Cv @ z
+        v = vz + Dv @ (r - dy)
+        return x, dy, vz, v, np.minimum(np.maximum(v, lo), hi)
+
+    def w(x: np.ndarray, dy: np.ndarray, up: np.ndarray, ud: np.ndarray | None) -> np.ndarray:
+        if ud is not None:
+            uplant = up.copy()
+            uplant[dch] = ud
+        else:
+            uplant = up
+        nu = np.asarray(f(x, uplant), dtype=float) - Ap @ x - BpND @ up
+        return np.concatenate((dy, nu))
+
+    return Residual(signals, w)
+
+
+def integrate(
+    model: LoopModel,
+    ref: Callable[[float], np.ndarray] | None,
+    r_const: np.ndarray,
+    grid: TimeGrid,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fixed-step ETD2RK with per-mode exact matrices (module docstring).
+
+    Parameters
+    ----------
+    model : the stacked loop.
+    ref : the reference r(t) returning a (p,) array, or ``None`` for the step ``r_const``.
+    r_const : r(0) (the step's value for ``ref=None``).
+    grid : the step and the output sampling.
+
+    Returns
+    -------
+    Z : (N, n) stacked states at the output samples.
+    R : (N, p) the reference at the output samples.
+    R_all : every value of r(t) that was evaluated (to check it for finiteness; empty for a
+        step reference).
+
+    Notes
+    -----
+    Per step, with μ the saturation mode at t_n: the predictor ``a`` integrates the loop
+    exactly for inputs that are known in advance (r(t_n), r(t_{n+1}^-), delayed inputs from
+    the ring buffer when every dead time is ≥ h) and the state-dependent terms frozen at
+    their t_n values; the corrector adds ``Γ₂ (w(a) − w_pred)`` for what changed in the
+    state-dependent terms (a saturation switch, the nonlinear residual, a dead time < h).
+    Without such a change the corrector vanishes and is skipped.
+    """
+    h, n_steps, every = grid.h, grid.n_steps, grid.every
+    n, p, m = model.n, model.p, model.m
+    Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
+    modes = ModeCache(model, h)
+
+    m_d = model.delayed.size
+    has_delay = m_d > 0
+    known_ud = True  # delayed inputs over a step known before the step (all τ >= h)
+    if has_delay:
+        line = delay_line(model.delayed, model.tau, h)
+        store, u_delayed, known_ud = line.store, line.at, line.known
+    nl = model.nonlinear
+    if nl is not None:
+        nl_sat, nl_extra = nonlinear_residual(model)
+
+    const_r = ref is None
+    # the corrector can be skipped when the mode at the predictor is unchanged
+    skip_ok = nl is None and known_ud
+    # the predictor has known end-of-step inputs to account for
+    has_slope = not const_r or (has_delay and known_ud)
+    n_out = n_steps // every + 1
+    Z = np.empty((n_out, n))
+    R_out = np.empty((n_out, p))
+    R_all = np.zeros((2 * n_steps + 1, p)) if not const_r else np.empty((0, p))
+    eps = 1e-7 * h
+    zeros_pm = np.zeros(p + m)
+    zeros_d = np.zeros(m_d)
+    zeros_rest = np.zeros(p + model.n_p) if nl is not None else None  # [δy; ν_x] of w
+
+    # --- signals at t = 0
+    z = model.z0.copy()
+    r_n = r_const if const_r else np.asarray(ref(0.0), dtype=float)
+    if not const_r:
+        R_all[0] = r_n
+    Z[0] = z
+    R_out[0] = r_n
+    ud = None
+    if has_delay:
+        ud = u_delayed(0)  # zero: the plant input before t = 0
+    if nl is None:
+        vz = Cv @ z
+        v = vz + Dv @ r_n
+        up = np.minimum(np.maximum(v, lo), hi)
+    else:
+        x, dy, vz, v, up = nl_sat(z, r_n)
+        extra = nl_extra(x, dy, up, ud)
+    if has_delay:
+        store(0, up)
+    key = np.sign(v - up).tobytes()
+
+    # --- the step loop: predictor, corrector, signals at the start of the next step
+    with np.errstate(all="ignore"):
+        for k in range(n_steps):
+            G12, G123, G2, free = modes[key]
+            du = up - free * vz
+            if const_r:
+                r_end = r_1 = r_n
+            else:
+                # left limit r(t_{n+1}^-) closes this step's first-order hold, r(t_{n+1})
+                # opens the next one: a jump of r on the grid is taken exactly
+                t1 = (k + 1) * h
+                r_end = np.asarray(ref(t1 - eps), dtype=float)
+                r_1 = np.asarray(ref(t1), dtype=float)
+                R_all[2 * k + 1] = r_end
+                R_all[2 * k + 2] = r_1
+            # w_n and the known change dw of w over the step (r, the feedthrough D_v r of
+            # the free channels, the delayed inputs); dw = 0 for a step reference, no delay
+            if const_r:
+                dw_r = zeros_pm
+            else:
+                dr = r_end - r_n
+                dw_r = np.concatenate((dr, free * (Dv @ dr)))
+            if nl is None:
+                if has_delay:
+                    w_n = np.concatenate((r_n, du, ud))
+                    if known_ud:
+                        ud_end = u_delayed(k + 1)
+                        dw = np.concatenate((dw_r, ud_end - ud))
+                    else:
+                        dw = np.concatenate((dw_r, zeros_d))
+                else:
+                    w_n = np.concatenate((r_n, du))
+                    dw = dw_r
+            else:
+                w_n = np.concatenate((r_n, du, extra))
+                dw = np.concatenate((dw_r, zeros_rest))
+            if has_slope:
+                a = G123 @ np.concatenate((z, w_n, dw))
+            else:
+                a = G12 @ np.concatenate((z, w_n))
+
+            # state-dependent terms at the predictor
+            if nl is None:
+                vz_a = Cv @ a
+                v_a = vz_a + Dv @ r_end
+                up_a = np.minimum(np.maximum(v_a, lo), hi)
+                if has_delay:
+                    store(k + 1, up_a)  # tentative, for a dead time < h
+                    if not known_ud:
+                        ud_end = u_delayed(k + 1)
+            else:
+                x, dy, vz_a, v_a, up_a = nl_sat(a, r_end)
+                ud_end = None
+                if has_delay:
+                    store(k + 1, up_a)  # tentative, for a dead time < h
+                    ud_end = u_delayed(k + 1)
+                extra_a = nl_extra(x, dy, up_a, ud_end)
+            key_a = np.sign(v_a - up_a).tobytes()
+
+            if skip_ok and key_a == key:
+                z = a
+                corrected = False
+            else:
+                du_a = up_a - free * vz_a
+                if nl is None:
+                    w_a = np.concatenate((r_end, du_a, ud_end) if has_delay else (r_end, du_a))
+                else:
+                    w_a = np.concatenate((r_end, du_a, extra_a))
+                z = a + G2 @ (w_a - w_n - dw)
+                corrected = True
+
+            # signals at the start of the next step
+            if not corrected and const_r:
+                vz, v, up, key = vz_a, v_a, up_a, key_a
+                if has_delay:
+                    ud = ud_end
+            else:
+                if nl is None:
+                    vz = Cv @ z
+                    v = vz + Dv @ r_1
+                    up = np.minimum(np.maximum(v, lo), hi)
+                    if has_delay:
+                        store(k + 1, up)
+                        ud = ud_end if known_ud else u_delayed(k + 1)
+                else:
+                    x, dy, vz, v, up = nl_sat(z, r_1)
+                    if has_delay:
+                        store(k + 1, up)
+                        ud = u_delayed(k + 1)
+                    extra = nl_extra(x, dy, up, ud)
+                key = np.sign(v - up).tobytes()
+            r_n = r_1
+            if (k + 1) % every == 0:
+                j = (k + 1) // every
+                Z[j] = z
+                R_out[j] = r_n
+    return Z, R_out, R_all

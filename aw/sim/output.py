@@ -1,0 +1,40 @@
+"""The traces of a simulation (:class:`aw.traces.SimulationResult`) from the stacked states."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aw.sim.model import LoopModel
+from aw.traces import SimulationResult
+
+__all__ = ["traces"]
+
+
+def traces(model: LoopModel, Z: np.ndarray, R: np.ndarray, t: np.ndarray,
+           labels: dict[str, list[str]]) -> SimulationResult:
+    """Every signal of Fig. 1 / Fig. 4 / Fig. 5 at the samples ``t`` of the states ``Z``
+    (N, n) and the reference ``R`` (N, p)."""
+    n_p, n_c, n_a = model.n_p, model.n_c, model.n_a
+    Xp = Z[:, :n_p]
+    Xc = Z[:, n_p : n_p + n_c]
+    if model.nonlinear is None:
+        y = Xp @ model.Cp.T
+    else:
+        y = np.array([np.asarray(model.nonlinear.output(x), dtype=float) for x in Xp])
+        y = y.reshape(Z.shape[0], model.p)
+    u_c = Xc @ model.Cc.T + (R - y) @ model.Dc.T
+    if model.Ca is not None:
+        Xa = Z[:, n_p + n_c : n_p + n_c + n_a]
+        u_act = Xa @ model.Ca.T + u_c @ model.Da.T
+        v = u_act
+    else:
+        u_act = None
+        v = u_c
+    u_p = np.minimum(np.maximum(v, model.lower), model.upper)
+    if model.Ce is not None:
+        Xe = Z[:, n_p + n_c + n_a :]
+        u_hat = Xe @ model.Ce.T + y @ model.De.T
+    else:
+        u_hat = None
+    return SimulationResult(t=t, r=R.copy(), y=y, u_c=u_c, u_p=u_p, x_c=Xc.copy(),
+                            u_act=u_act, u_hat=u_hat, labels=labels)
