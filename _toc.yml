@@ -9,4 +9,5 @@ chapters:
   - file: book/04_robust_design
   - file: book/05_engine_bench
   - file: book/06_uio_extension
+  - file: book/appendix
   - file: book/references
