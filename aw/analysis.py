@@ -108,6 +108,9 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     relaxed = multiplier == "relaxed"
+    if relaxed and np.any(lp.D22):
+        raise AWInputError("the relaxed multiplier is not linear with a feedthrough D22 ≠ 0 "
+                           "(robust_lmi with a free V); use multiplier='paper'")
     prob = LMIProblem(name)
     prob.symmetric("X", lp.n)
     prob.scalar("gamma_Delta")

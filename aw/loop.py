@@ -209,7 +209,7 @@ class AWLoop:
     def B(self, L):
         """``Bw + BL L = −[Bp; L]`` of eq. (9); ``L`` numeric (validated; ``None`` = 0) or a
         cvxpy expression."""
-        if L is None or isinstance(L, np.ndarray | list | tuple):
+        if not hasattr(L, "curvature"):  # anything but a cvxpy expression is validated
             L = self.gain(L)
         return self.Bw + self.BL @ L
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aw.system import LoopData, assemble_loop
+from aw.loop import AWLoop, assemble_loop
 
 
 def random_parts(seed: int = 4):
@@ -26,7 +26,7 @@ def random_parts(seed: int = 4):
     return (Ap, Bp, Cp, np.zeros((2, 2))), (np.zeros((2, 2)), np.eye(2), Ki, Kp)
 
 
-def random_loop(seed: int = 4) -> LoopData:
+def random_loop(seed: int = 4) -> AWLoop:
     """``random_parts(seed)`` assembled into the loop of eq. (9)."""
     plant, controller = random_parts(seed)
     return assemble_loop(plant, controller)

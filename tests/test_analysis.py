@@ -1,8 +1,9 @@
 """Tests of aw.analysis: sector margin (11), allowable uncertainty (21)/(22) with L fixed,
 H2 bound (14) with L fixed, and ``analyse``.
 
-Cross-checks: the KYP twins of aw.frequency, and an own numpy implementation of NOTES §4
-(one generalised eigenvalue problem per frequency), written here from the multiplier (20):
+Cross-checks: the KYP twins of aw.frequency (on ``AWLoop.lure(L)``), and an own numpy
+implementation of the KYP condition (book appendix, section app-kyp; one generalised
+eigenvalue problem per frequency), written here from the multiplier (20):
 with z1 = uc, w1 = Δ̃ z1 (‖Δ̃‖∞ < γ), w2 = dz(z1 + w1) in the sector [0, K],
 
     γ² |z1|² − |w1|²  +  2 w2ᵀ K (z1 + w1) − 2 |w2|²  ≥ 0,
@@ -26,8 +27,8 @@ from aw.analysis import allowable_uncertainty, analyse, h2_bound, sector_margin
 from aw.errors import AWInputError
 from aw.examples import distillation_loop
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.loop import mismatch_system
 from aw.synthesis import nominal_design, robust_design
-from aw.system import mismatch_system
 
 LOOPS = {"distillation": distillation_loop, "random4": lambda: random_loop(4)}
 
@@ -71,7 +72,7 @@ def own_gamma(loop, L, omegas) -> np.ndarray:
 def test_allowable_uncertainty_matches_frequency(case):
     loop, L = case
     lmi = allowable_uncertainty(loop, L)
-    freq = allowable_uncertainty_frequency(loop, L)
+    freq = allowable_uncertainty_frequency(loop.lure(L))
     assert lmi.verified and lmi.value > 0
     assert lmi.value == pytest.approx(freq.value, rel=1e-3)
 
@@ -79,7 +80,7 @@ def test_allowable_uncertainty_matches_frequency(case):
 def test_sector_margin_matches_frequency(case):
     loop, L = case
     lmi = sector_margin(loop, L)
-    freq = sector_margin_frequency(loop, L)
+    freq = sector_margin_frequency(loop.lure(L))
     assert lmi.verified and lmi.value > 1.0      # designs certify the saturation
     assert lmi.value == pytest.approx(freq.value, rel=1e-3)
 
@@ -100,7 +101,7 @@ def test_own_gamma_agrees_with_aw_frequency_pointwise(case):
 
     loop, L = case
     omegas = np.array([0.0, 0.01, 0.3, 2.0, 50.0])
-    np.testing.assert_allclose(own_gamma(loop, L, omegas), robust_condition(loop, L, omegas),
+    np.testing.assert_allclose(own_gamma(loop, L, omegas), robust_condition(loop.lure(L), omegas),
                                rtol=1e-8)
 
 
@@ -145,10 +146,10 @@ def test_no_antiwindup_on_distillation():
     sm = sector_margin(loop, None)
     assert sm.value <= 1.0
     assert sm.value > 0.999 and sm.verified       # every κ < 1 is certifiable
-    assert sector_margin_frequency(loop, None).value == pytest.approx(1.0, rel=1e-6)
+    assert sector_margin_frequency(loop.lure(None)).value == pytest.approx(1.0, rel=1e-6)
     au = allowable_uncertainty(loop, None)
     assert au.value == 0.0
-    assert allowable_uncertainty_frequency(loop, None).value == 0.0
+    assert allowable_uncertainty_frequency(loop.lure(None)).value == 0.0
     assert own_gamma(loop, np.zeros((2, 2)), [0.0])[0] == 0.0
     # the relaxed multiplier is no better at ω = 0: with a diagonal W the w2 block of N(0) is
     # −2W + KW + WK = 0 for K = I, so it fails for every W as well
@@ -219,3 +220,55 @@ def test_small_gain_bounds_every_certificate(make):
     for w in (0.0, 0.1, 1.0, 10.0):
         G = loop.C @ np.linalg.solve(1j * w * np.eye(loop.n) - loop.A, B)
         assert np.linalg.svd(G, compute_uv=False)[0] <= (1 / best) * (1 + 1e-6)
+
+
+def own_hinf_norm(A, B, C, points: int = 4000) -> tuple[float, float]:
+    """sup_ω σmax(C (jωI − A)⁻¹ B) on a dense log grid (plus ω = 0) with numpy SVDs,
+    refined on a fine linear grid around the best point: ``(peak, ω)``. A grid maximum is a
+    lower bound of the H∞ norm."""
+    n = A.shape[0]
+    mags = np.abs(np.linalg.eigvals(A))
+    grid = np.concatenate([[0.0], np.logspace(np.log10(mags.min()) - 4,
+                                              np.log10(mags.max()) + 3, points)])
+
+    def sig(omegas):
+        return np.array([np.linalg.svd(C @ np.linalg.solve(1j * w * np.eye(n) - A, B),
+                                       compute_uv=False)[0] for w in omegas])
+
+    vals = sig(grid)
+    k = int(np.argmax(vals))
+    best, wbest = float(vals[k]), float(grid[k])
+    for _ in range(2):  # two rounds of local refinement
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        grid = np.linspace(lo, hi, 2001)
+        vals = sig(grid)
+        k = int(np.argmax(vals))
+        if vals[k] > best:
+            best, wbest = float(vals[k]), float(grid[k])
+    return best, wbest
+
+
+@pytest.mark.parametrize("make", [distillation_loop, lambda: random_loop(4),
+                                  lambda: random_loop(1)],
+                         ids=["distillation", "random4", "random1"])
+@pytest.mark.parametrize("kind", ["none", "nominal", "robust"])
+def test_small_gain_margin_against_own_hinf_norm(make, kind):
+    """``small_gain_margin`` (via ``control.linfnorm``) is 1/‖C (sI − A)⁻¹ [Bp; L]‖∞: checked
+    against an own dense-grid H∞ norm from the plant/controller matrices (w1 enters the
+    plant input, ``B1 = [Bp; L]`` of eq. 16)."""
+    from aw.analysis import small_gain_margin
+
+    loop = make()
+    L = {"none": lambda: np.zeros((loop.n_controller, loop.m)),
+         "nominal": lambda: nominal_design(loop).L,
+         "robust": lambda: robust_design(loop).L}[kind]()
+    B1 = np.vstack([loop.Bp, L])
+    peak, _ = own_hinf_norm(loop.A, B1, loop.C)
+    sg = small_gain_margin(loop, L)
+    assert np.isfinite(sg) and sg > 0
+    # the grid peak is a lower bound of the norm and, refined, reaches it
+    assert peak <= (1.0 / sg) * (1 + 1e-6)
+    assert peak >= (1.0 / sg) * (1 - 1e-5)
+    if kind == "none":
+        assert small_gain_margin(loop, None) == sg
+

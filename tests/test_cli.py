@@ -68,7 +68,8 @@ def run(capsys, *argv):
 
 
 def h2_norm(obj: dict, L: np.ndarray, Qc=None, Rc=None) -> float:
-    """‖Qc [0 I] (sI − A)⁻¹ (−[Bp; L]) Rc‖₂ from the SYSTEM object (NOTES §1–§2)."""
+    """‖Qc [0 I] (sI − A)⁻¹ (−[Bp; L]) Rc‖₂ from the SYSTEM object (book appendix, sections
+    app-signs and app-h2)."""
     Ap, Bp, Cp = (np.array(obj["plant"][k]) for k in "ABC")
     Ac, Bc, Cc, Dc = (np.array(obj["controller"][k]) for k in "ABCD")
     A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])

@@ -3,8 +3,8 @@
 The LMI variables are not returned, so the tests check the *consequences* of the
 certificates with independent numpy/scipy code:
 
-* the H2 bound γ is never below ‖T_{zp,w1}‖₂ at the returned L (NOTES §2), computed by
-  ``control.norm`` and by our own Lyapunov equation;
+* the H2 bound γ is never below ‖T_{zp,w1}‖₂ at the returned L (book appendix, section
+  app-h2), computed by ``control.norm`` and by our own Lyapunov equation;
 * the circle criterion holds for the returned L on a dense frequency grid (our own
   frequency response, not aw.frequency);
 * when the circle constraint is inactive, the optimum of (14) is the unconstrained H2
@@ -13,24 +13,23 @@ certificates with independent numpy/scipy code:
 Closed form. With ``B = −[Bp; L]`` and ``Wo`` the observability Gramian of
 ``(A, Qc Cp_c)``, ``‖T‖₂² = tr(Rcᵀ Bᵀ Wo B Rc)``; it is a strictly convex quadratic in L
 whose gradient ``2 (Wcp Bp + Wcc L) Rc Rcᵀ`` vanishes at ``L* = −Wcc⁻¹ Wcp Bp`` — independent
-of Rc. (14) is tight for fixed L (NOTES §2), so if L* meets the circle criterion, the design
-must return L ≈ L* and γ ≈ ‖T_{L*}‖₂.
+of Rc. (14) is tight for fixed L (book appendix, section app-h2), so if L* meets the circle
+criterion, the design must return L ≈ L* and γ ≈ ‖T_{L*}‖₂.
 """
 
 from __future__ import annotations
 
 import control
-import cvxpy as cp
 import numpy as np
 import pytest
 import scipy.linalg
 from loops import random_loop
 
-from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError
 from aw.examples import distillation_loop
-from aw.lmi import LMICheck, certify, solve
+from aw.lmi import SolverOptions
+from aw.loop import assemble_loop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
-from aw.system import assemble_loop, mismatch_system
 
 # ----------------------------------------------------------------------------- loops
 
@@ -114,7 +113,7 @@ def test_nominal_bound_above_h2_norm(loop, Qc, Rc):
     h2_lyap = h2_lyapunov(loop, d.L, Qc, Rc)
     assert h2_control == pytest.approx(h2_lyap, rel=1e-6)
     assert d.h2_bound >= h2_lyap
-    # and the bound is essentially attained for fixed L (NOTES §2)
+    # and the bound is essentially attained for fixed L (book appendix, section app-h2)
     assert d.h2_bound <= h2_lyap * (1 + 1e-3)
 
 
@@ -251,52 +250,43 @@ def test_robust_bad_alpha(alpha):
 def test_scs_selectable():
     loop = random_loop(4)
     ref = nominal_design(loop)
-    d = nominal_design(loop, solver="scs")
+    d = nominal_design(loop, options=SolverOptions("scs"))
     assert d.verified and d.certificate.solver == "scs"
     assert d.h2_bound == pytest.approx(ref.h2_bound, rel=1e-2)
     assert d.h2_bound >= h2_lyapunov(loop, d.L)
     assert circle_peak(loop, d.L) < 2.0
 
 
-@pytest.mark.parametrize("name", ["mosek", "", "clarabel2"])
-def test_unknown_solver(name):
+def test_options_reach_the_certificate():
+    """The strictness δ of ``SolverOptions`` is the one imposed and recorded; with room to
+    spare (δ = 1e-5 on this loop) no escalation is needed, for either design."""
     loop = random_loop(4)
-    with pytest.raises(AWInputError, match="unknown solver"):
-        nominal_design(loop, solver=name)
-    with pytest.raises(AWInputError, match="unknown solver"):
-        robust_design(loop, solver=name)
+    opts = SolverOptions(strictness=1e-5, attempts=1)
+    d = nominal_design(loop, options=opts)
+    assert d.verified and d.certificate.strictness == 1e-5
+    assert d.certificate.solver == "clarabel"
+    r = robust_design(loop, options=opts)
+    assert r.verified and r.certificate.strictness == 1e-5
+    # the default is the solver's δ
+    assert nominal_design(loop).certificate.strictness == SolverOptions().delta == 1e-6
 
 
-@pytest.mark.parametrize("strictness", [0.0, -1e-6])
-def test_bad_strictness(strictness):
-    with pytest.raises(AWInputError, match="strictness"):
-        nominal_design(random_loop(4), strictness=strictness)
+def test_paper_h2_form_agrees_with_gramian_form():
+    """``h2_form="paper"`` (the H2 LMIs of (14) as printed) and the default Gramian form
+    bound the same norm (book appendix, section app-h2): same optimum, both above
+    ‖T_{zp,w1}‖₂ of their own L."""
+    loop = random_loop(4)
+    g = nominal_design(loop)
+    p = nominal_design(loop, h2_form="paper")
+    assert p.verified and g.verified
+    assert p.h2_bound == pytest.approx(g.h2_bound, rel=1e-3)
+    assert p.h2_bound >= h2_lyapunov(loop, p.L)
+    names = [c.name for c in p.certificate.checks]
+    assert "H2 Gramian LMI of (14)" in names and "H2 input LMI of (14)" in names
+    with pytest.raises(AWInputError, match="h2_form"):
+        nominal_design(loop, h2_form="kalman")
 
 
 def test_bad_weight_rejected_before_solving():
     with pytest.raises(AWInputError, match="Rc"):
         nominal_design(random_loop(4), Rc=[1.0, -1.0])
-
-
-# ----------------------------------------------------------------------------- lmi helpers
-
-
-def test_certificate_failure_names_lmi():
-    ok = LMICheck("X > 0", ">0", 1.0, 1e-7)
-    bad = LMICheck("circle LMI of (14)", "<0", 0.25, 1e-7)
-    cert = certify("toy problem", "clarabel", "optimal", 0.0, 1e-6, [ok, bad])
-    assert not cert.verified and cert.worst is bad
-    with pytest.raises(CertificateError, match=r"toy problem.*'optimal'.*circle LMI of \(14\)"):
-        cert.require()
-    assert certify("toy", "clarabel", "optimal", 0.0, 1e-6, [ok]).require().verified
-    # a value inside the margin does not pass; NaN never passes; no checks is not a proof
-    assert not LMICheck("F", "<0", -1e-8, 1e-7).passed
-    assert not LMICheck("F", "<0", float("nan"), 1e-7).passed
-    assert not certify("toy", "clarabel", "optimal", 0.0, 1e-6, []).verified
-
-
-@pytest.mark.parametrize("solver", ["clarabel", "scs"])
-def test_solve_infeasible_toy(solver):
-    X = cp.Variable((2, 2), symmetric=True)
-    with pytest.raises(LMIInfeasibleError, match=r"toy SDP: infeasible.*status 'infeasible"):
-        solve("toy SDP", cp.Minimize(0), [X >> np.eye(2), X << 0], solver)

@@ -97,11 +97,10 @@ def check_matrix(name: str, F: np.ndarray, sense: str, strictness: float) -> LMI
     """Re-check ``F ≺ 0`` (``sense="<0"``: largest eigenvalue of the symmetric part) or
     ``F ≻ 0`` (``">0"``: smallest eigenvalue) against the margin for ``strictness``."""
     F = sym(np.asarray(F, dtype=float))
-    if np.all(np.isfinite(F)):
-        eigs = np.linalg.eigvalsh(F)
-        value = float(eigs.max() if sense == "<0" else eigs.min())
-    else:
-        value = float("nan")
+    if not np.all(np.isfinite(F)):  # a failed check, not an exception
+        return LMICheck(name, sense, float("nan"), strictness / 10.0)
+    eigs = np.linalg.eigvalsh(F)
+    value = float(eigs.max() if sense == "<0" else eigs.min())
     return LMICheck(name, sense, value, _margin(F, strictness))
 
 

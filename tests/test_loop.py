@@ -1,9 +1,10 @@
-"""Tests of aw.system: closed-loop assembly (eq. 9), the mismatch system (eq. 13), input
-validation and the balanced coordinates.
+"""Tests of aw.loop (and the helpers of aw.linalg it uses): closed-loop assembly (eq. 9),
+the Lur'e loop (16) of ``AWLoop.lure``, the mismatch system (eq. 13), input validation and
+the balanced coordinates.
 
-References are independent of aw.system: python-control's ``interconnect``/``feedback`` for
+References are independent of aw.loop: python-control's ``interconnect``/``feedback`` for
 the loop, and direct numpy evaluation of the transfer matrices from the plant and controller
-matrices (NOTES §1–§2).
+matrices (book appendix, sections app-signs and app-h2).
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ from loops import random_parts
 
 from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
 from aw.examples import distillation_system
-from aw.system import assemble_loop, mismatch_system, weight_matrix
+from aw.linalg import weight_matrix
+from aw.loop import assemble_loop, closed_loop_matrices, mismatch_system
 
 OMEGAS = np.array([0.0, 1e-3, 0.05, 0.3, 1.0, 4.0, 30.0])
 
@@ -313,3 +315,63 @@ def test_balanced_loop_same_system(name):
     # the plant/controller data and sector are untouched
     np.testing.assert_array_equal(bl.Bp, loop.Bp)
     np.testing.assert_array_equal(bl.sector, loop.sector)
+
+
+# ----------------------------------------------------------------- the Lur'e loop (16)
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_lure_loop_of_eq16(name):
+    """``AWLoop.lure(L)``: B1 = −B(L) = [Bp; L], B2 = B(L), C1 = C2 = C, D21 = I, D22 = 0,
+    Cz = Cp_c, the sector and the state partition [plant; controller]; and
+    ``closed_loop_matrices`` is the (A, C) of the assembly."""
+    plant, ctrl = SYSTEMS[name]()
+    loop = assemble_loop(plant, ctrl)
+    L = gain_for(ctrl, plant, seed=5)
+    lp = loop.lure(L)
+    m = plant.ninputs
+    np.testing.assert_array_equal(lp.A, loop.A)
+    np.testing.assert_array_equal(lp.B1, np.vstack([plant.B, L]))
+    np.testing.assert_array_equal(lp.B2, -np.vstack([plant.B, L]))
+    np.testing.assert_array_equal(lp.C1, loop.C)
+    np.testing.assert_array_equal(lp.C2, loop.C)
+    np.testing.assert_array_equal(lp.D21, np.eye(m))
+    np.testing.assert_array_equal(lp.D22, np.zeros((m, m)))
+    np.testing.assert_array_equal(lp.Cz, loop.Cp_c)
+    np.testing.assert_array_equal(lp.sector, loop.sector)
+    assert lp.states == (("plant", plant.nstates), ("controller", ctrl.nstates))
+    assert (lp.n, lp.m, lp.m1) == (loop.n, m, m)
+    A, C = closed_loop_matrices(plant.A, plant.B, plant.C, ctrl.A, ctrl.B, ctrl.C, ctrl.D)
+    np.testing.assert_array_equal(A, loop.A)
+    np.testing.assert_array_equal(C, loop.C)
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_lure_loop_transform_same_system(name):
+    """``LureLoop.transform(T)`` changes coordinates only: every channel's transfer matrix
+    (own numpy evaluation) is unchanged."""
+    plant, ctrl = SYSTEMS[name]()
+    loop = assemble_loop(plant, ctrl)
+    lp = loop.lure(gain_for(ctrl, plant, seed=2))
+    rng = np.random.default_rng(1)
+    T = np.eye(lp.n) + 0.3 * rng.standard_normal((lp.n, lp.n))
+    tl = lp.transform(T)
+    for w in OMEGAS:
+        for B in ("B1", "B2"):
+            for C in ("C1", "C2", "Cz"):
+                np.testing.assert_allclose(
+                    tf_eval(tl.A, getattr(tl, B), getattr(tl, C), w),
+                    tf_eval(lp.A, getattr(lp, B), getattr(lp, C), w), rtol=1e-7, atol=1e-10)
+    np.testing.assert_array_equal(tl.D21, lp.D21)
+    np.testing.assert_array_equal(tl.D22, lp.D22)
+
+
+def test_scalar_gain_is_validated_everywhere():
+    """A scalar AW gain of a SISO loop is accepted by ``gain``, ``B``, ``lure`` and
+    ``mismatch_system`` alike (B(L) = −[Bp; L] by eq. 9)."""
+    loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+                         ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
+    np.testing.assert_array_equal(loop.B(0.5), [[-1.0], [-0.5]])
+    np.testing.assert_array_equal(loop.lure(0.5).B1, [[1.0], [0.5]])
+    assert mismatch_system(loop, 0.5).nstates == 2
+    with pytest.raises(DimensionError):
+        loop.B([[1.0, 2.0]])

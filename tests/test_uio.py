@@ -1,10 +1,11 @@
-"""Tests of aw.observer: the unknown input observer of Section VI (eqs. 24–28) and the
-stability of the loop it closes (Fig. 5) with the robust AW gain of (22) fixed.
+"""Tests of aw.uio: the unknown input observer of Section VI (eqs. 24–28, ``aw.uio.observer``)
+and the stability of the loop it closes (Fig. 5, ``aw.uio.extended``) with the robust AW gain
+of (22) fixed.
 
-Independent checks: the extended-loop matrices against a direct simulation of the loop with
-the UIO (``aw.simulate.simulate_loop`` with ``estimator=``), the LMI margin against its
-solver-free KYP twin, and the limit of a very fast observer against the measured-input
-margin of ``aw.analysis.allowable_uncertainty``.
+Independent checks: the extended Lur'e loop against a direct simulation of the loop with
+the UIO (``aw.sim.simulate_system`` with ``estimator=``), the LMI margin against its
+solver-free KYP twin (``aw.frequency`` on ``extended_loop(...)``), and the limit of a very
+fast observer against the measured-input margin of ``aw.analysis.allowable_uncertainty``.
 """
 
 from __future__ import annotations
@@ -16,14 +17,18 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from aw import conditions
-from aw import observer as ob
+from aw import uio as ob
 from aw.analysis import allowable_uncertainty
 from aw.errors import AWInputError, UnstablePlantError
 from aw.examples import servo_loop, servo_system
-from aw.frequency import robust_condition_blocks
-from aw.lmi import check_negative, check_positive
-from aw.simulate import simulate_loop
+from aw.frequency import (
+    allowable_uncertainty_frequency,
+    robust_condition,
+    sector_margin_frequency,
+)
+from aw.lmi import conditions
+from aw.lmi.certificate import check_matrix
+from aw.sim import simulate_system
 from aw.synthesis import robust_design
 
 
@@ -156,27 +161,28 @@ def test_bad_shapes_and_nan():
     loop, L = servo()
     other = ob.design_uio(-np.eye(1), np.ones((1, 1)), np.ones((1, 1)))
     with pytest.raises(AWInputError, match="UIO is for a plant"):
-        ob.extended_loop_matrices(loop, L, other)
+        ob.extended_loop(loop, L, other)
     with pytest.raises(AWInputError, match="AW gain L"):
-        ob.extended_loop_matrices(loop, L[:3], ob.design_uio(loop.Ap, loop.Bp, loop.Cp))
+        ob.extended_loop(loop, L[:3], ob.design_uio(loop.Ap, loop.Bp, loop.Cp))
 
 
 # ------------------------------------------------------------------------- extended loop
 
 
 def test_extended_loop_matrices_match_the_simulator():
-    """The linear part of the loop with the UIO, as assembled by simulate_loop, has the
+    """The linear part of the loop with the UIO, as assembled by simulate_system, has the
     state matrix A of the derivation (same state order [xp; xc; x̂], no saturation)."""
     loop, L = servo()
     uio = ob.design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=1e12)
-    A, B1, B2, C = ob.extended_loop_matrices(loop, L, uio)
+    lp = ob.extended_loop(loop, L, uio)
+    A, B1, B2, C = lp.A, lp.B1, lp.B2, lp.C1
     plant, controller, _ = servo_system()
-    x0 = np.zeros(A.shape[0])  # simulate_loop starts the controller at 0
+    x0 = np.zeros(A.shape[0])  # simulate_system starts the controller at 0
     x0[[0, 2, 11, 15]] = [0.3, -0.2, 0.1, 0.05]
     dt = 1e-3
-    res = simulate_loop(plant, controller, None, reference=np.zeros(2), duration=2.0, L=L,
-                        estimator=uio.estimator(), x0_plant=x0[:4], x0_estimator=x0[10:],
-                        dt=dt, output_dt=dt)
+    res = simulate_system(plant, controller, None, reference=np.zeros(2), duration=2.0, L=L,
+                          estimator=uio.estimator(), x0_plant=x0[:4], x0_estimator=x0[10:],
+                          dt=dt, output_dt=dt)
     lin = control.ss(A, np.zeros((A.shape[0], 1)), np.vstack([C, np.eye(A.shape[0])]), 0.0)
     out = control.forced_response(lin, res.t, 0.0, X0=x0).outputs
     uc, x = out[:2], out[2:]
@@ -188,6 +194,14 @@ def test_extended_loop_matrices_match_the_simulator():
     np.testing.assert_array_equal(B1[:4], loop.Bp)
     np.testing.assert_array_equal(B1[4:], 0.0)
     np.testing.assert_array_equal(B2, -B1)
+    # the Lur'e form of eq. (16): the dead-zone sees z1 + w1, the performance output is xc
+    np.testing.assert_array_equal(lp.C2, C)
+    np.testing.assert_array_equal(lp.D21, np.eye(2))
+    np.testing.assert_array_equal(lp.D22, np.zeros((2, 2)))
+    np.testing.assert_array_equal(lp.Cz, np.hstack([np.zeros((6, 4)), np.eye(6),
+                                                    np.zeros((6, 6))]))
+    np.testing.assert_array_equal(lp.sector, loop.sector)
+    assert lp.states == (("plant", 4), ("controller", 6), ("observer", 6))
 
 
 def test_unstable_extended_loop_is_reported():
@@ -195,8 +209,10 @@ def test_unstable_extended_loop_is_reported():
     saturation): a clear UnstablePlantError, not a silent zero margin."""
     loop, L = servo()
     uio = ob.design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=1e4)
-    with pytest.raises(UnstablePlantError, match="unsaturated extended loop .* unstable"):
+    with pytest.raises(UnstablePlantError, match=r"unsaturated extended loop .* not Hurwitz"):
         ob.extended_loop_margin(loop, L, uio)
+    with pytest.raises(UnstablePlantError, match=r"unsaturated extended loop .* not Hurwitz"):
+        ob.extended_loop(loop, L, uio)
 
 
 def test_extended_margin_certificate_and_frequency_twin():
@@ -205,25 +221,25 @@ def test_extended_margin_certificate_and_frequency_twin():
     mg = ob.extended_loop_margin(loop, L, uio)
     assert mg.verified and mg.value > 0
     assert all(c.passed for c in mg.certificate.checks)
-    fr = ob.extended_loop_margin_frequency(loop, L, uio)
+    lp = ob.extended_loop(loop, L, uio)
+    fr = allowable_uncertainty_frequency(lp)
     assert abs(mg.value - fr.value) <= 1e-3 * fr.value, (mg.value, fr.value)
     # the frequency condition at γ slightly above the LMI value fails somewhere (tightness)
-    A, B1, B2, C = ob.extended_loop_matrices(loop, L, uio)
     w = np.array([fr.omega])
-    assert robust_condition_blocks(A, B1, B2, C, loop.sector, w)[0] < 1.01 * mg.value
+    assert robust_condition(lp, w)[0] < 1.01 * mg.value
     # independently verify the certificate: a feasible X in the original coordinates
-    ext = ob.extended_loop(loop, L, uio)
-    assert ext.method == "square-root balancing"
+    ext, T, method = ob.balanced_extended_loop(lp)
+    assert method == "square-root balancing"
     n, m = ext.n, ext.m
     X = cp.Variable((n, n), symmetric=True)
     gd = 1.0 / (0.99 * mg.value) ** 2
-    F = conditions.robust_lmi_blocks(ext.A, ext.B1, ext.B2, ext.C, ext.K, X, gd, cp.bmat)
+    F = conditions.robust_lmi(ext, X, gd, cp.bmat)
     cp.Problem(cp.Minimize(0), [(F + F.T) / 2 << -1e-6 * np.eye(n + 3 * m),
                                 X >> 1e-6 * np.eye(n)]).solve(solver=cp.CLARABEL)
-    Xo = ext.T @ X.value @ ext.T.T  # back to x = T x̃: X → T X Tᵀ
-    Fo = conditions.robust_lmi_blocks(A, B1, B2, C, loop.sector, Xo, gd, np.block)
-    assert check_negative("robust LMI, original coordinates", Fo, 0.0).value < 0
-    assert check_positive("X > 0", Xo, 0.0).value > 0
+    Xo = T @ X.value @ T.T  # back to x = T x̃: X → T X Tᵀ
+    Fo = conditions.robust_lmi(lp, Xo, gd, np.block)
+    assert check_matrix("robust LMI, original coordinates", Fo, "<0", 0.0).value < 0
+    assert check_matrix("X > 0", Xo, ">0", 0.0).value > 0
 
 
 def test_fast_observer_approaches_measured_input_margin():
@@ -252,12 +268,12 @@ def test_nominal_circle_test_of_extended_loop():
     fast = ob.design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=1e12)
     cert = ob.extended_loop_stable_nominal(loop, L, fast)
     assert cert is not None and cert.verified
-    assert ob.extended_loop_circle_frequency(loop, L, fast).value > 1.0
+    assert sector_margin_frequency(ob.extended_loop(loop, L, fast)).value > 1.0
     # a slower observer: the saturated loop is no longer certified by (11), as its KYP twin
     # (κ* < 1) confirms
     slow = ob.design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=1e2)
     assert ob.extended_loop_stable_nominal(loop, L, slow) is None
-    assert ob.extended_loop_circle_frequency(loop, L, slow).value < 1.0
+    assert sector_margin_frequency(ob.extended_loop(loop, L, slow)).value < 1.0
 
 
 def test_nonminimum_phase_plant_limits_the_input_estimate():
