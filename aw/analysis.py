@@ -23,8 +23,14 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aw.errors import AWInputError, LMIInfeasibleError
-from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
+from aw.frequency import (
+    allowable_uncertainty_frequency,
+    circle_condition,
+    extremum_over_frequency,
+    frequency_grid,
+    sector_margin_frequency,
+)
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
@@ -35,8 +41,10 @@ __all__ = [
     "GAMMA_SQ_CAP",
     "Analysis",
     "Margin",
+    "ActuatorVerdict",
     "allowable_uncertainty",
     "analyse",
+    "known_actuator",
     "circle_certificate",
     "h2_bound",
     "lure_allowable_uncertainty",
@@ -66,11 +74,19 @@ class Margin:
 # ------------------------------------------------------------------- conditions on a LureLoop
 
 
-def _circle_problem(lp: LureLoop, name: str, t: float | None, impose_x: bool) -> LMIProblem:
-    """The circle LMI (11) for the sector [0, K/t] (t a variable when ``None``)."""
+def _circle_problem(lp: LureLoop, name: str, t: float | None, impose_x: bool,
+                    relaxed: bool = False) -> LMIProblem:
+    """The circle LMI (11) for the sector [0, K/t] (t a variable when ``None``), or for the
+    sector [0, K] with the relaxed diagonal multiplier V (``relaxed``)."""
     prob = LMIProblem(name)
     prob.symmetric("X", lp.n)
-    if t is None:
+    if relaxed:
+        prob.vector("v", lp.m)
+        prob.add("circle LMI of (14), relaxed multiplier",
+                 lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, V=o.diag(v.v)))
+        prob.bound(lambda v, d: [v.v >= d])
+        prob.add("V = W^-1 > 0", lambda v, o: o.diag(v.v), ">0", imposed=False)
+    elif t is None:
         prob.scalar("t")
         label = "circle LMI of (14), sector [0, K/t]"
         prob.add(label, lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, v.t))
@@ -85,25 +101,28 @@ def _circle_problem(lp: LureLoop, name: str, t: float | None, impose_x: bool) ->
 
 def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)",
                             t: float = 1.0, impose_x: bool = False, escalate: bool = False,
-                            options: SolverOptions | None = None) -> Certificate | None:
-    """Feasibility of the circle LMI (11) for the sector [0, K/t] of a Lur'e loop: the
-    re-checked certificate, or ``None`` when none was found (infeasible, or the re-check
-    failed at every strictness tried)."""
+                            relaxed: bool = False, options: SolverOptions | None = None,
+                            ) -> Certificate | None:
+    """Feasibility of the circle LMI (11) for the sector [0, K/t] of a Lur'e loop (or, with
+    ``relaxed``, for [0, K] with a free diagonal multiplier): the re-checked certificate, or
+    ``None`` when none was found (infeasible, or the re-check failed at every strictness
+    tried)."""
     try:
-        return _circle_problem(lp, name, t, impose_x).solve(options, escalate=escalate
-                                                            ).certificate
+        return _circle_problem(lp, name, t, impose_x, relaxed).solve(
+            options, escalate=escalate).certificate
     except LMIInfeasibleError:  # includes CertificateError
         return None
 
 
 def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
-                               multiplier: str = "paper",
+                               multiplier: str = "paper", dscale: np.ndarray | None = None,
                                options: SolverOptions | None = None) -> Margin:
     """Largest γ with (21) feasible for a Lur'e loop: minimise γ_Δ = 1/γ² subject to
     ``aw.lmi.conditions.robust_lmi`` ≺ 0 and X ≻ 0 (γ² capped at ``GAMMA_SQ_CAP``).
 
-    ``multiplier="relaxed"`` adds a free diagonal ``V = W⁻¹ ≻ 0`` on the sector term. Returns
-    value 0 with no certificate when no γ > 0 is certified (the note says why).
+    ``multiplier="relaxed"`` adds a free diagonal ``V = W⁻¹ ≻ 0`` on the sector term;
+    ``dscale`` fixes diagonal D-scales ``S = D⁻¹`` of a diagonal Δ̃. Returns value 0 with no
+    certificate when no γ > 0 is certified (the note says why).
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
@@ -117,7 +136,7 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
     if relaxed:
         prob.vector("v", lp.m)
     prob.add(check_name, lambda v, o: lmis.robust_lmi(
-        lp, v.X, v.gamma_Delta, o.bmat, o.diag(v.v) if relaxed else None))
+        lp, v.X, v.gamma_Delta, o.bmat, o.diag(v.v) if relaxed else None, S=dscale))
     prob.add("X > 0", lambda v, o: v.X, ">0")
     prob.bound(lambda v, d: [v.gamma_Delta >= 1.0 / GAMMA_SQ_CAP])
     if relaxed:
@@ -191,22 +210,90 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
 
 
 def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
-                          multiplier: str = "paper",
+                          multiplier: str = "paper", weight: control.StateSpace | None = None,
                           options: SolverOptions | None = None) -> Margin:
     """Largest γ with (21) feasible for the fixed L: ‖Δ̃_act‖∞ < γ is then certified.
 
     ``multiplier="paper"`` uses (20) as printed (unit S-procedure weights; Table I) — the
     same inequality the robust design imposes, with L fixed. ``"relaxed"`` lets the sector
-    term carry a free diagonal weight W ≻ 0 (valid for decentralised saturation). Returns
-    value 0 with no certificate when no γ > 0 is certified.
+    term carry a free diagonal weight W ≻ 0 (valid for decentralised saturation). With a
+    stable m × m ``weight`` W(s) the description is ``Δ_act = I + δ W`` and the value is the
+    largest certified k with ‖δ‖∞ < k (``LureLoop.with_weight``; twin:
+    ``allowable_uncertainty_frequency(loop.lure(L).with_weight(W))``). Returns value 0 with
+    no certificate when nothing is certified.
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     Lv = loop.gain(L)
+    lp = loop.balanced.loop.lure(Lv)
+    what = ""
+    if weight is not None:
+        lp, what = lp.with_weight(weight), ", weighted"
     return lure_allowable_uncertainty(
-        loop.balanced.loop.lure(Lv), name=f"robust stability (21), multiplier {multiplier}",
-        check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier",
+        lp, name=f"robust stability (21), multiplier {multiplier}{what}",
+        check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier{what}",
         multiplier=multiplier, options=options)
+
+
+@dataclass(frozen=True)
+class ActuatorVerdict:
+    """Is this known actuator certified with this L (Fig. 4, ``AWLoop.with_actuator``)?
+
+    Attributes
+    ----------
+    certified : the circle criterion (11) or its relaxed multiplier holds on the augmented
+        loop (a numpy-verified LMI certificate).
+    margin : ``sup_ω λmax(K G + G* K) − 2`` on the augmented loop (the frequency-domain twin
+        of the circle criterion with the paper's multiplier): negative iff it holds; +inf
+        when the unsaturated loop with the actuator is unstable.
+    circle, relaxed : the certificates (``None`` when none was found).
+    note : why nothing was certified, where that is known.
+    """
+
+    certified: bool
+    margin: float
+    circle: Certificate | None
+    relaxed: Certificate | None
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        return {"certified": self.certified,
+                "margin": self.margin if np.isfinite(self.margin) else None,
+                "circle_certified": self.circle is not None,
+                "relaxed_certified": self.relaxed is not None}
+
+
+def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpace, *,
+                   options: SolverOptions | None = None) -> ActuatorVerdict:
+    """The circle criterion (11), with the paper's and with the relaxed (diagonal)
+    multiplier, on the loop with this actuator between controller and saturation.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (``None``: no AW).
+    actuator : the actuator (m × m, stable, proper), e.g. eq. (31).
+    options : solver settings.
+
+    Returns
+    -------
+    ActuatorVerdict
+    """
+    try:
+        lp = loop.with_actuator(L, actuator)
+    except UnstablePlantError as exc:
+        return ActuatorVerdict(False, float("inf"), None, None, note=str(exc))
+    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), frequency_grid(lp.A),
+                                   maximise=True)
+    margin = peak.value - 2.0
+    work, _, _ = lp.balanced()
+    circle = lure_circle_certificate(work, name="circle criterion (11) with the actuator",
+                                     escalate=True, options=options)
+    relaxed = lure_circle_certificate(work, name="circle criterion (11) with the actuator, "
+                                      "relaxed multiplier", relaxed=True, escalate=True,
+                                      options=options)
+    return ActuatorVerdict(circle is not None or relaxed is not None, float(margin), circle,
+                           relaxed)
 
 
 def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,

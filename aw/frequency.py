@@ -83,16 +83,26 @@ def circle_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
     return np.array([np.linalg.eigvalsh(s).max() for s in S])
 
 
-def robust_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
-    """Largest γ(ω) with ``N(ω) + γ² Gz* Gz ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``): the twin
-    of ``aw.lmi.conditions.robust_lmi`` with the multiplier (20)."""
+def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = None,
+                     W: np.ndarray | None = None) -> np.ndarray:
+    """Largest γ(ω) with ``N(ω) + γ² Gz* D Gz ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``): the twin
+    of ``aw.lmi.conditions.robust_lmi`` with the multiplier (20).
+
+    ``D`` (diagonal ≻ 0, m1 × m1) weights the norm bound (19) — the D-scaling of a diagonal
+    Δ̃, ``D = S⁻¹`` of ``robust_lmi`` — and ``W`` (diagonal ≻ 0, m × m) the sector term (18),
+    ``W = V⁻¹``; both default to I (the paper's unit weights):
+    ``N = diag(−D, −2W) + E2ᵀ W K Gv + Gv* K W E2``. For constant weights this is exactly the
+    frequency form of the LMI with those weights fixed.
+    """
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
+    Dm = np.eye(m1) if D is None else np.asarray(D, dtype=float)
+    Wm = np.eye(m) if W is None else np.asarray(W, dtype=float)
     G = frequency_response(lp.A, np.hstack([lp.B1, lp.B2]), np.vstack([lp.C1, lp.C2]), omegas)
     Gz, Gv = G[:, :m1], G[:, m1:] + np.hstack([lp.D21, lp.D22])
-    base = scipy.linalg.block_diag(-np.eye(m1), -2.0 * np.eye(m))
+    base = scipy.linalg.block_diag(-Dm, -2.0 * Wm)
     E2 = np.hstack([np.zeros((m, m1)), np.eye(m)])
-    KE2 = (K @ E2).T  # (m1 + m) × m
+    KE2 = (K @ Wm @ E2).T if W is not None else (K @ E2).T  # (m1 + m) × m
     out = np.empty(G.shape[0])
     for i in range(G.shape[0]):
         S = KE2 @ Gv[i]
@@ -101,7 +111,7 @@ def robust_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
         if np.linalg.eigvalsh(N).max() >= 0:
             out[i] = 0.0
             continue
-        GG = np.conj(Gz[i].T) @ Gz[i]
+        GG = np.conj(Gz[i].T) @ Gz[i] if D is None else np.conj(Gz[i].T) @ Dm @ Gz[i]
         lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
         out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
     return out
@@ -144,8 +154,11 @@ def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> Fre
 
 
 def allowable_uncertainty_frequency(lp: LureLoop, grid: np.ndarray | None = None,
+                                    D: np.ndarray | None = None, W: np.ndarray | None = None,
                                     ) -> FrequencyResult:
-    """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20), from the KYP twin of
-    (21); 0 when the condition fails even for γ → 0 (book appendix, :ref:`app-multiplier`)."""
+    """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20) (with the fixed weights
+    ``D``, ``W`` of ``robust_condition``), from the KYP twin of (21); 0 when the condition
+    fails even for γ → 0 (book appendix, :ref:`app-multiplier`)."""
     grid = frequency_grid(lp.A) if grid is None else grid
-    return extremum_over_frequency(lambda w: robust_condition(lp, w), grid, maximise=False)
+    return extremum_over_frequency(lambda w: robust_condition(lp, w, D, W), grid,
+                                   maximise=False)

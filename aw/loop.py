@@ -142,10 +142,59 @@ class LureLoop:
         return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
                        C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
 
-    def balanced(self, Bb: np.ndarray, Cb: np.ndarray) -> tuple[LureLoop, np.ndarray, str]:
-        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``."""
+    def with_weight(self, weight: control.StateSpace) -> LureLoop:
+        """The loop with a stable weight W(s) (m1 × m1) appended to the uncertainty channel:
+        ``z1 → W z1``, so that ``w1 = δ (W z1)`` with ‖δ‖∞ < k describes the actuator
+        ``Δ_act = I + δ W`` (frequency-weighted multiplicative uncertainty)::
+
+            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; 0], [B2; 0],
+            C1 → [Dw C1, Cw],  C2 → [C2, 0],  Cz → [Cz, 0].
+
+        The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
+        are only padded with zeros: a design LMI stays linear in L (book appendix,
+        :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
+        """
+        Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
+                          (weight.A, weight.B, weight.C, weight.D))
+        if Dw.shape != (self.m1, self.m1):
+            raise DimensionError(f"the weight must be {self.m1}×{self.m1} (one channel per "
+                                 f"uncertainty input), got {Dw.shape[0]}×{Dw.shape[1]}")
+        check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
+        nw, n = Aw.shape[0], self.n
+        A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
+        return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
+                       C1=np.hstack([Dw @ self.C1, Cw]),
+                       C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
+                       Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
+                       states=self.states + (("weight", nw),))
+
+    def balanced(self, Bb: np.ndarray | None = None, Cb: np.ndarray | None = None,
+                 ) -> tuple[LureLoop, np.ndarray, str]:
+        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``.
+
+        Default: ``Bb = [B2, E]``, ``Cb = [C2; Eᵀ]`` with E selecting every state but the
+        plant's (controller, observer, actuator, weight), the recipe of
+        ``AWLoop.balanced`` for a loop whose gains are fixed (book appendix,
+        :ref:`app-balancing`).
+        """
+        if Bb is None or Cb is None:
+            n_p = dict(self.states).get("plant", 0)
+            E = np.vstack([np.zeros((n_p, self.n - n_p)), np.eye(self.n - n_p)])
+            Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
         T, method = balancing_transformation(self.A, Bb, Cb)
         return self.transform(T), T, method
+
+
+def _pad_rows(B, rows: int):
+    """``[B; 0]`` with ``rows`` zero rows, for numpy arrays and cvxpy expressions."""
+    if rows == 0:
+        return B
+    zeros = np.zeros((rows, B.shape[1]))
+    if hasattr(B, "curvature"):
+        import cvxpy as cp
+
+        return cp.vstack([B, zeros])
+    return np.vstack([B, zeros])
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,6 +276,40 @@ class AWLoop:
         return LureLoop(A=self.A, B1=-B, B2=B, C1=self.C, C2=self.C, D21=np.eye(m),
                         D22=np.zeros((m, m)), sector=self.sector, Cz=self.Cp_c,
                         states=(("plant", self.n_plant), ("controller", self.n_controller)))
+
+    def with_actuator(self, L: ArrayLike | None, actuator: control.StateSpace) -> LureLoop:
+        """The loop of Fig. 4 with a known LTI actuator between controller and saturation,
+        the dead-zone acting on the actuator output and the measured plant input fed to L.
+
+        Actuator ``ẋa = Aa xa + Ba uc``, ``z2 = Ca xa + Da uc`` (m × m); ``w = dz(z2)``, plant
+        input ``up = z2 − w``, AW term ``L (up − uc)``. With ``E = [Bp; L] = −B(L)`` and
+        ``uc = C x``::
+
+            ẋ  = (A + E (Da − I) C) x + E Ca xa − E w
+            ẋa = Ba C x + Aa xa,        v = z2 = Da C x + Ca xa,
+
+        a Lur'e loop without uncertainty channel (m1 = 0) whose A holds L: analysis only (the
+        circle criterion would be bilinear in L). ``UnstablePlantError`` when the unsaturated
+        loop with the actuator is not Hurwitz.
+        """
+        Lv = self.gain(L)
+        Aa, Ba, Ca, Da = (np.asarray(M, dtype=float) for M in
+                          (actuator.A, actuator.B, actuator.C, actuator.D))
+        m = self.m
+        if Da.shape != (m, m):
+            raise DimensionError(f"the actuator must have {m} inputs and {m} outputs, got "
+                                 f"{Da.shape[1]} inputs and {Da.shape[0]} outputs")
+        E = -self.B(Lv)
+        na = Aa.shape[0]
+        A = np.block([[self.A + E @ (Da - np.eye(m)) @ self.C, E @ Ca], [Ba @ self.C, Aa]])
+        check_hurwitz(A, "the unsaturated loop with the actuator (plant, controller, AW gain, "
+                      "actuator)", UnstablePlantError)
+        return LureLoop(A=A, B1=np.zeros((self.n + na, 0)), B2=np.vstack([-E, np.zeros((na, m))]),
+                        C1=np.zeros((0, self.n + na)), C2=np.hstack([Da @ self.C, Ca]),
+                        D21=np.zeros((m, 0)), D22=np.zeros((m, m)), sector=self.sector,
+                        Cz=np.hstack([self.Cp_c, np.zeros((self.n_controller, na))]),
+                        states=(("plant", self.n_plant), ("controller", self.n_controller),
+                                ("actuator", na)))
 
     @cached_property
     def balanced(self) -> BalancedLoop:

@@ -149,21 +149,25 @@ class Study:
         """The loop of eq. (9) for the linearised bench (scaled deviation coordinates)."""
         return self.bench.loop
 
-    def simulate(self, L: np.ndarray | None, *, profile: str = "fig7", actuator: bool = False,
-                 saturated: bool = True, estimator: control.StateSpace | None = None,
-                 ) -> SimulationResult:
+    def simulate(self, L: np.ndarray | None, *, profile: str = "fig7",
+                 actuator: bool | control.StateSpace = False, saturated: bool = True,
+                 estimator: control.StateSpace | None = None) -> SimulationResult:
         """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed
         loop with the bench's controller.
 
-        ``L``: AW gain (``None``: no AW); ``actuator``: insert Δ_act of eq. (31) (Fig. 4);
+        ``L``: AW gain (``None``: no AW); ``actuator``: ``True`` inserts Δ_act of eq. (31)
+        (Fig. 4), a ``control.StateSpace`` (m × m) inserts that actuator instead;
         ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
         UIO of Section VI in place of the measured plant input.
         """
         plant = self.bench.scaled
         ref = self.bench.reference_profile(profile)
+        if isinstance(actuator, control.StateSpace):
+            act = actuator
+        else:
+            act = self.bench.actuator_uncertainty if actuator else None
         return simulate(self.loop, L, plant=plant, saturated=saturated, reference=ref,
-                        duration=ref.duration,
-                        actuator=self.bench.actuator_uncertainty if actuator else None,
+                        duration=ref.duration, actuator=act,
                         delay=np.array(plant.input_delays), estimator=estimator,
                         output_dt=self.output_dt, labels=LABELS)
 

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
 
+import control
 import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
@@ -123,12 +124,14 @@ def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,
     return weight_matrix(Qc, loop.n_controller, "Qc"), weight_matrix(Rc, loop.m, "Rc")
 
 
-def _gain_problem(name: str, loop: AWLoop) -> tuple[LMIProblem, AWLoop]:
-    """A problem with the variables X and L on the balanced loop (same LMIs, better
-    conditioned coordinates; the gain L is unchanged by the state transformation)."""
+def _gain_problem(name: str, loop: AWLoop, extra_states: int = 0,
+                  ) -> tuple[LMIProblem, AWLoop]:
+    """A problem with the variables X (over the loop's states and ``extra_states`` appended
+    ones) and L on the balanced loop (same LMIs, better conditioned coordinates; the gain L
+    is unchanged by the state transformation)."""
     work = loop.balanced.loop
     prob = LMIProblem(name)
-    prob.symmetric("X", work.n)
+    prob.symmetric("X", work.n + extra_states)
     prob.matrix("L", (work.n_controller, work.m))
     return prob, work
 
@@ -185,6 +188,13 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
                   certificate=sol.certificate)
 
 
+def _dscale(dscale: ArrayLike, m: int) -> np.ndarray:
+    d = np.asarray(dscale, dtype=float).reshape(-1)
+    if d.size != m or not np.all(np.isfinite(d)) or np.any(d <= 0):
+        raise AWInputError(f"dscale must be {m} finite positive numbers, got {dscale!r}")
+    return np.diag(d)
+
+
 def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
     try:
         a1, a2 = (float(a) for a in alpha)
@@ -197,7 +207,8 @@ def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
 
 def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
                   alpha: tuple[float, float] = (1.0, 1.0), options: SolverOptions | None = None,
-                  h2_form: str = "gramian") -> Design:
+                  h2_form: str = "gramian", weight: control.StateSpace | None = None,
+                  dscale: ArrayLike | None = None) -> Design:
     """The robust AW gain of eq. (22): minimise ``α1 γ_Δ + α2 γ_p`` subject to::
 
         [[X Aᵀ + A X, −B, B + X Cᵀ K, X Cᵀ], [*, −I, K, 0], [*, *, −2I, 0],
@@ -214,6 +225,10 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     ----------
     loop, Qc, Rc, options, h2_form : as for ``nominal_design``.
     alpha : (α1, α2) ≥ 0, not both zero.
+    weight : a stable m × m weight W(s): design against ``Δ_act = I + δ W``, ‖δ‖∞ < γ
+        (``LureLoop.with_weight``); ``gamma_certified`` is then that bound on δ.
+    dscale : fixed diagonal D-scales ``S = D⁻¹`` (m entries > 0) of a diagonal Δ̃
+        (``aw.lmi.conditions.robust_lmi``); ``None``: the paper's unit scaling.
 
     Returns
     -------
@@ -221,17 +236,22 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
-    prob, work = _gain_problem("robust AW design (22)", loop)
+    S = None if dscale is None else _dscale(dscale, loop.m)
+    prob, work = _gain_problem("robust AW design (22)" + (", weighted" if weight else "")
+                               + (", D-scaled" if S is not None else ""), loop,
+                               0 if weight is None else weight.nstates)
     prob.scalar("gamma_Delta")
 
     def lure_of(v: SimpleNamespace) -> LureLoop:
-        return work.lure(v.L)
+        lp = work.lure(v.L)
+        return lp if weight is None else lp.with_weight(weight)
 
     prob.add("robust LMI of (22)",
-             lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat))
+             lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat, S=S))
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
     prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
-    objective, gamma = add_h2_bound(prob, lure_of, Qc_m, Rc_m, h2_form)
+    # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
+    objective, gamma = add_h2_bound(prob, lambda v: work.lure(v.L), Qc_m, Rc_m, h2_form)
     prob.minimise(lambda v: a1 * v.gamma_Delta + a2 * objective(v))
     sol = prob.solve(options)
     gdv = float(sol.values.gamma_Delta)

@@ -36,7 +36,7 @@ def _nonzero(M) -> bool:
     return not (isinstance(M, np.ndarray) and not np.any(M))
 
 
-def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0):
+def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0, V=None):
     """First LMI of eq. (14), the circle criterion (11) in X-form for the sector [0, K/t]
     (t = 1 is the paper's)::
 
@@ -46,28 +46,46 @@ def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0):
     The (2, 2) block also gives well-posedness of the loop through a feedthrough D22. (For
     the sector [0, κK] the congruence diag(√κ I, I/√κ) and X → X/κ give this form with
     t = 1/κ, so the LMI is linear in (X, B2) and in (X, t).)
+
+    ``V`` (diagonal ≻ 0, numeric or a variable; ``t`` must then be 1) is the relaxed
+    multiplier of the sector [0, K]: the sector term weighted by ``W = V⁻¹`` per channel,
+    ``[[X Aᵀ + A X, B2 V + X C2ᵀ K], [*, −2V + K D22 V + V D22ᵀ K]] ≺ 0`` (congruence
+    ``diag(X, V)``; book appendix, :ref:`app-multiplier`).
     """
     K = lp.sector
-    off = lp.B2 + X @ lp.C2.T @ K
-    d22 = -2.0 * t * np.eye(K.shape[0])
-    if _nonzero(lp.D22):
-        d22 = d22 + K @ lp.D22 + lp.D22.T @ K
+    if V is None:
+        off = lp.B2 + X @ lp.C2.T @ K
+        d22 = -2.0 * t * np.eye(K.shape[0])
+        if _nonzero(lp.D22):
+            d22 = d22 + K @ lp.D22 + lp.D22.T @ K
+    else:
+        if not (isinstance(t, float | int) and t == 1):
+            raise ValueError("circle_lmi: a relaxed multiplier V is for the sector [0, K]")
+        off = lp.B2 @ V + X @ lp.C2.T @ K
+        d22 = -2.0 * V
+        if _nonzero(lp.D22):
+            if not isinstance(V, np.ndarray):
+                raise ValueError("circle_lmi: a free multiplier V with a feedthrough D22 is "
+                                 "not linear")
+            d22 = d22 + K @ lp.D22 @ V + V @ lp.D22.T @ K
     return bmat([[X @ lp.A.T + lp.A @ X, off], [off.T, d22]])
 
 
-def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None):
+def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None):
     """First LMI of eq. (22), from (21) with the multiplier (20), in X-form::
 
-        [[X Aᵀ + A X,  B1,      B2 V + X C2ᵀ K,          X C1ᵀ  ],
-         [    *     ,  −I,         D21ᵀ K     ,            0    ],
-         [    *     ,   *,  −2V + K D22 V + V D22ᵀ K,      0    ],
-         [    *     ,   *,          *         ,        −γ_Δ I   ]] ≺ 0,   γ_Δ = 1/γ².
+        [[X Aᵀ + A X,  B1 S,     B2 V + X C2ᵀ K,          X C1ᵀ  ],
+         [    *     ,  −S,         S D21ᵀ K     ,            0    ],
+         [    *     ,   *,  −2V + K D22 V + V D22ᵀ K,        0    ],
+         [    *     ,   *,          *         ,        −γ_Δ S   ]] ≺ 0,   γ_Δ = 1/γ².
 
-    ``V = I`` (default) is the paper's (22). A free diagonal ``V ≻ 0`` is the relaxed
-    multiplier (the sector term (18) weighted by ``W = V⁻¹``); with it D22 must be numeric
-    zero for the LMI to stay linear. From the P-form by the congruence ``diag(X, I, V)``
-    (X = P⁻¹) and a Schur complement on ``γ² X C1ᵀ C1 X`` (book appendix,
-    :ref:`app-multiplier`).
+    ``V = I``, ``S = I`` (default) is the paper's (22). A free diagonal ``V ≻ 0`` is the
+    relaxed multiplier (the sector term (18) weighted by ``W = V⁻¹``); with it D22 must be
+    numeric zero for the LMI to stay linear. A diagonal ``S ≻ 0`` is the D-scaling of a
+    diagonal Δ̃ (one block per channel): the norm bound (19) weighted by ``D = S⁻¹``, which
+    commutes with Δ̃; linear in S for fixed γ_Δ and in γ_Δ for fixed S. From the P-form by
+    the congruence ``diag(X, S, V)`` (X = P⁻¹) and a Schur complement on
+    ``γ² X C1ᵀ D C1 X`` (book appendix, :ref:`app-multiplier`).
     """
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
@@ -81,11 +99,15 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None):
                              "linear")
         d33 = d33 + K @ lp.D22 @ V + V @ lp.D22.T @ K
     Z1 = np.zeros((m1, m1))
+    if S is None:
+        b12, d22, d23, d44 = lp.B1, -np.eye(m1), lp.D21.T @ K, -gamma_delta * np.eye(m1)
+    else:
+        b12, d22, d23, d44 = lp.B1 @ S, -S, S @ lp.D21.T @ K, -gamma_delta * S
     return bmat([
-        [X @ lp.A.T + lp.A @ X, lp.B1, b13, XC1],
-        [lp.B1.T, -np.eye(m1), lp.D21.T @ K, Z1],
-        [b13.T, K @ lp.D21, d33, np.zeros((m, m1))],
-        [XC1.T, Z1, np.zeros((m1, m)), -gamma_delta * np.eye(m1)],
+        [X @ lp.A.T + lp.A @ X, b12, b13, XC1],
+        [b12.T, d22, d23, Z1],
+        [b13.T, d23.T, d33, np.zeros((m, m1))],
+        [XC1.T, Z1, np.zeros((m1, m)), d44],
     ])
 
 

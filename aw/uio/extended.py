@@ -76,10 +76,9 @@ def extended_loop(loop: AWLoop, L: ArrayLike, uio: UIO) -> LureLoop:
 
 
 def balanced_extended_loop(lp: LureLoop) -> tuple[LureLoop, np.ndarray, str]:
-    """``lp`` in the balanced coordinates the LMIs see: ``(loop, T, method)``."""
-    n_p = dict(lp.states)["plant"]
-    E = np.vstack([np.zeros((n_p, lp.n - n_p)), np.eye(lp.n - n_p)])
-    return lp.balanced(np.hstack([lp.B2, E]), np.vstack([lp.C2, E.T]))
+    """``lp`` in the balanced coordinates the LMIs see: ``(loop, T, method)`` (the default
+    of ``LureLoop.balanced``: controller and observer states selected)."""
+    return lp.balanced()
 
 
 def extended_loop_margin(loop: AWLoop, L: ArrayLike, uio: UIO, *,
