@@ -29,7 +29,7 @@ import numpy as np
 
 from aw.analysis import Analysis, Margin, analyse
 from aw.bench import Bench
-from aw.frequency import allowable_uncertainty_frequency
+from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import SolverOptions
 from aw.loop import AWLoop
 from aw.sim import simulate
@@ -129,6 +129,8 @@ class Study:
     options : solver settings for every LMI of the study.
     alpha_grid, uio_noise_grid, weight_span : the design rules' settings.
     output_dt : sampling period of the simulated traces [s].
+    weights_profile : the reference profile of the Section-IV weighting rule (Fig. 7's).
+    actuator_profile : the reference profile of the runs with the actuator (Fig. 8's).
 
     Examples
     --------
@@ -143,6 +145,12 @@ class Study:
     uio_noise_grid: tuple[float, ...] = UIO_NOISE_GRID
     weight_span: float = WEIGHT_SPAN
     output_dt: float = 0.002
+    weights_profile: str = "fig7"
+    actuator_profile: str = "fig8"
+
+    @cached_property
+    def _runs(self) -> dict:
+        return {}
 
     @property
     def loop(self) -> AWLoop:
@@ -160,16 +168,24 @@ class Study:
         ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
         UIO of Section VI in place of the measured plant input.
         """
+        key = (None if L is None else np.asarray(L, dtype=float).tobytes(), profile,
+               actuator if isinstance(actuator, bool) else id(actuator), saturated,
+               None if estimator is None else id(estimator))
+        if key in self._runs:  # the same run asked twice (e.g. by the weighting rule)
+            return self._runs[key][0]
         plant = self.bench.scaled
         ref = self.bench.reference_profile(profile)
         if isinstance(actuator, control.StateSpace):
             act = actuator
         else:
             act = self.bench.actuator_uncertainty if actuator else None
-        return simulate(self.loop, L, plant=plant, saturated=saturated, reference=ref,
-                        duration=ref.duration, actuator=act,
-                        delay=np.array(plant.input_delays), estimator=estimator,
-                        output_dt=self.output_dt, labels=LABELS)
+        run = simulate(self.loop, L, plant=plant, saturated=saturated, reference=ref,
+                       duration=ref.duration, actuator=act,
+                       delay=np.array(plant.input_delays), estimator=estimator,
+                       output_dt=self.output_dt, labels=LABELS)
+        # the objects keyed by id are kept alive with the run, so an id is never reused
+        self._runs[key] = (run, actuator, estimator)
+        return run
 
     @cached_property
     def base_design(self) -> Design:
@@ -188,8 +204,8 @@ class Study:
         e_i the RMS difference of controller state i between the unconstrained run and the
         saturated run with AW.
         """
-        sat_run = self.simulate(self.base_design.L)
-        free_run = self.simulate(None, saturated=False)
+        sat_run = self.simulate(self.base_design.L, profile=self.weights_profile)
+        free_run = self.simulate(None, profile=self.weights_profile, saturated=False)
         mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
         act_in = sat_run.u_act if sat_run.u_act is not None else sat_run.u_c
         fraction = np.mean(np.abs(act_in - sat_run.u_p) > 1e-9, axis=0)
@@ -239,22 +255,34 @@ class Study:
         uio, ok = None, False
         for noise in self.uio_noise_grid:
             uio = design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=noise)
-            ok = extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None
+            # the KYP twin decides the circle criterion exactly and without a solver; the
+            # LMI certificate is then required for the weight the rule keeps
+            ok = sector_margin_frequency(extended_loop(loop, L, uio)).value > 1.0 and (
+                extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None)
             tried.append((noise, ok))
             if ok:
                 break
         assert uio is not None
-        return BenchUIO(uio, ok, extended_loop_margin(loop, L, uio, options=self.options),
-                        allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value,
-                        tuple(tried))
+        twin = allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value
+        if twin > 0.0:
+            margin = extended_loop_margin(loop, L, uio, options=self.options)
+        else:  # N(ω) ⊀ 0 at some ω: (21) is infeasible for every γ > 0 (KYP lemma)
+            margin = Margin(0.0, None, note="the frequency-domain twin of (21) is 0: no γ > 0 "
+                            "can be certified with multiplier (20)")
+        return BenchUIO(uio, ok, margin, twin, tuple(tried))
+
+    @cached_property
+    def uio_estimator(self) -> control.StateSpace:
+        """The observer (26) of ``uio`` as a system y → û_p (one object, so runs memoise)."""
+        return self.uio.uio.estimator()
 
     @cached_property
     def uio_runs(self) -> tuple[SimulationResult, SimulationResult]:
         """Figure-8 runs of the robust gain with the measured plant input and with the UIO."""
         L = self.designs["AW_QcRc_DeltaAct"].L
-        measured = self.simulate(L, actuator=True, profile="fig8")
-        with_uio = self.simulate(L, actuator=True, profile="fig8",
-                                 estimator=self.uio.uio.estimator())
+        measured = self.simulate(L, actuator=True, profile=self.actuator_profile)
+        with_uio = self.simulate(L, actuator=True, profile=self.actuator_profile,
+                                 estimator=self.uio_estimator)
         return measured, with_uio
 
     @property

@@ -1,0 +1,164 @@
+"""The paper's experimental claims, each stated once as a test on a study record.
+
+A *record* is a flat dict of numbers computed by ``aw.record.study_record`` (one bench, one
+scenario, one set of design settings); the chapters and the sweep both judge it with these
+functions. Each claim returns a ``Verdict``: ``True``/``False``, or ``None`` where the claim
+cannot be tested on that record (its premise fails or a number is missing), with the numbers
+it rests on. The claims, in the paper's words and as we test them:
+
+* **C1** (Sections IV–V): the designs by (14) and (22) guarantee stability of the loop with
+  the saturation — every design of Table I satisfies the circle criterion (11) (κ* ≥ 1).
+* **C2** (Section VII.B, Fig. 7): the weights Qc, Rc improve the shaft-torque tracking
+  significantly while the engine-speed tracking is kept close — IAE of the shaft torque of
+  AW_QcRc below that of AW (ratio < 1 − ``C2_TORQUE_GAIN``) and the engine-speed IAE within
+  ``C2_SPEED_BAND`` of AW's.
+* **C3** (Section VII.C, Fig. 8): the actuator dynamics (31) drive the saturated loop with
+  AW_QcRc into a limit cycle — a sustained oscillation of the shaft torque
+  (``aw.oscillation``) in the run with (31).
+* **C4** (Fig. 8): the robust design removes the oscillation — no sustained oscillation of
+  AW_QcRc_DeltaAct with (31); testable only where C3 holds.
+* **C5** (Section VI, Fig. 8): with the UIO the performance is kept comparable to the
+  measured plant input — total IAE of AW_UIO over that of AW_QcRc_DeltaAct with the measured
+  input below 1 + ``C5_BAND``.
+* **C6** (Table I): the robust design has the largest allowable uncertainty — γ of
+  AW_QcRc_DeltaAct above both nominal designs' (multiplier (20)).
+* **C7** (Table I with Fig. 8): the robust design is certified for the actuator (31) and the
+  weighted nominal design is not. Judged under a named description of the actuator:
+  ``"paper"`` (‖Δ̃‖∞ < γ with multiplier (20), γ against ‖Δ_act − I‖∞ of (31)) or
+  ``"known"`` (the actuator (31) itself in the loop, circle criterion or its relaxed
+  multiplier; the sweep's column). Other descriptions (relaxed, structured, weighted) are
+  judged the same way from their own certified bounds where the record has them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+__all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "Verdict", "judge",
+           "claim_C1", "claim_C2", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
+           "claim_C7"]
+
+#: C2: "significantly" better shaft-torque tracking: at least this relative IAE reduction.
+C2_TORQUE_GAIN = 0.05
+#: C2: engine-speed IAE "kept close": within this relative band of AW's.
+C2_SPEED_BAND = 0.10
+#: C5: "comparable" performance with the UIO: total IAE within this relative band.
+C5_BAND = 0.10
+
+DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A claim's verdict on one record: ``holds`` is True, False or None (not testable)."""
+
+    claim: str
+    holds: bool | None
+    numbers: dict = field(default_factory=dict)
+    reason: str = ""
+
+
+def _get(rec: Mapping, *keys: str) -> list[float] | None:
+    vals = []
+    for k in keys:
+        v = rec.get(k)
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return None
+        vals.append(v)
+    return vals
+
+
+def claim_C1(rec: Mapping) -> Verdict:
+    """Every design of Table I is certified by the circle criterion (11)."""
+    keys = [f"circle_certified_{d}" for d in DESIGNS]
+    vals = _get(rec, *keys)
+    if vals is None:
+        return Verdict("C1", None, reason="a design or its circle test is missing")
+    return Verdict("C1", all(bool(v) for v in vals), dict(zip(keys, vals, strict=True)))
+
+
+def claim_C2(rec: Mapping) -> Verdict:
+    """Qc, Rc improve shaft-torque tracking significantly, engine speed kept close."""
+    vals = _get(rec, "iae_torque_AW", "iae_torque_AW_QcRc", "iae_speed_AW",
+                "iae_speed_AW_QcRc")
+    if vals is None or vals[0] <= 0 or vals[2] <= 0:
+        return Verdict("C2", None, reason="IAE of AW or AW_QcRc missing")
+    torque, speed = vals[1] / vals[0], vals[3] / vals[2]
+    holds = torque < 1.0 - C2_TORQUE_GAIN and abs(speed - 1.0) < C2_SPEED_BAND
+    return Verdict("C2", holds, {"torque_ratio": torque, "speed_ratio": speed})
+
+
+def claim_C3(rec: Mapping) -> Verdict:
+    """(31) drives AW_QcRc into a sustained oscillation of the shaft torque."""
+    vals = _get(rec, "oscillating_act_AW_QcRc")
+    if vals is None:
+        return Verdict("C3", None, reason="no run of AW_QcRc with the actuator (31)")
+    return Verdict("C3", bool(vals[0]), {"oscillating": bool(vals[0]),
+                                         "tail_p2p_Nm": rec.get("tail_p2p_act_AW_QcRc")})
+
+
+def claim_C4(rec: Mapping) -> Verdict:
+    """The robust design removes the oscillation (testable only where C3 holds)."""
+    c3 = claim_C3(rec)
+    if c3.holds is not True:
+        return Verdict("C4", None, reason="C3 does not hold: nothing to remove")
+    vals = _get(rec, "oscillating_act_AW_QcRc_DeltaAct")
+    if vals is None:
+        return Verdict("C4", None, reason="no run of AW_QcRc_DeltaAct with (31)")
+    return Verdict("C4", not bool(vals[0]), {"oscillating": bool(vals[0]),
+                                             "tail_p2p_Nm":
+                                                 rec.get("tail_p2p_act_AW_QcRc_DeltaAct")})
+
+
+def claim_C5(rec: Mapping) -> Verdict:
+    """With the UIO the total IAE stays within C5_BAND of the measured-input run."""
+    vals = _get(rec, "uio_iae_ratio")
+    if vals is None:
+        return Verdict("C5", None, reason="no UIO run")
+    return Verdict("C5", vals[0] < 1.0 + C5_BAND, {"iae_ratio": vals[0]})
+
+
+def claim_C6(rec: Mapping) -> Verdict:
+    """The robust design has the largest certified γ (multiplier 20)."""
+    keys = [f"gamma_{d}" for d in DESIGNS]
+    vals = _get(rec, *keys)
+    if vals is None:
+        return Verdict("C6", None, reason="a γ of Table I is missing")
+    return Verdict("C6", vals[2] > max(vals[0], vals[1]), dict(zip(keys, vals, strict=True)))
+
+
+def claim_C7(rec: Mapping, description: str = "known") -> Verdict:
+    """The robust design is certified for (31), the weighted nominal one is not, under the
+    named description of the actuator (see the module docstring)."""
+    if description == "known":
+        vals = _get(rec, "known_certified_AW_QcRc", "known_certified_AW_QcRc_DeltaAct")
+        if vals is None:
+            return Verdict("C7", None, reason="no known-actuator test")
+        qcrc, robust = bool(vals[0]), bool(vals[1])
+        return Verdict("C7", robust and not qcrc,
+                       {"AW_QcRc_certified": qcrc, "AW_QcRc_DeltaAct_certified": robust,
+                        "description": description})
+    vals = _get(rec, f"{description}_gamma_AW_QcRc", f"{description}_gamma_AW_QcRc_DeltaAct",
+                f"{description}_needed")
+    if description == "paper":
+        vals = _get(rec, "gamma_AW_QcRc", "gamma_AW_QcRc_DeltaAct", "delta_norm")
+    if vals is None:
+        return Verdict("C7", None, reason=f"no {description} bounds in the record")
+    qcrc, robust, needed = vals
+    return Verdict("C7", robust > needed and not qcrc > needed,
+                   {"AW_QcRc": qcrc, "AW_QcRc_DeltaAct": robust, "needed": needed,
+                    "description": description})
+
+
+#: the claims in order, as the sweep's columns ``claim_C1`` … ``claim_C7`` use them
+CLAIMS: dict[str, Callable[[Mapping], Verdict]] = {
+    "C1": claim_C1, "C2": claim_C2, "C3": claim_C3, "C4": claim_C4, "C5": claim_C5,
+    "C6": claim_C6, "C7": claim_C7,
+}
+
+
+def judge(rec: Mapping) -> dict[str, Verdict]:
+    """Every claim's verdict on a record."""
+    return {name: fn(rec) for name, fn in CLAIMS.items()}
