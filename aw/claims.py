@@ -36,7 +36,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-__all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "Verdict", "judge",
+__all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
            "claim_C1", "claim_C2", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
            "claim_C7"]
 
@@ -159,6 +159,17 @@ CLAIMS: dict[str, Callable[[Mapping], Verdict]] = {
 }
 
 
+#: claims judged from simulated runs: not testable where the engine stalled in a run
+RUN_CLAIMS = ("C2", "C3", "C4", "C5")
+
+
 def judge(rec: Mapping) -> dict[str, Verdict]:
-    """Every claim's verdict on a record."""
-    return {name: fn(rec) for name, fn in CLAIMS.items()}
+    """Every claim's verdict on a record (the run-based ones ``None`` where ``stalled``)."""
+    out = {}
+    for name, fn in CLAIMS.items():
+        if name in RUN_CLAIMS and rec.get("stalled"):
+            out[name] = Verdict(name, None, reason="the engine stalled in a run: the model "
+                                "(29) is outside its domain")
+        else:
+            out[name] = fn(rec)
+    return out

@@ -74,15 +74,24 @@ def _cmd_table1(args: argparse.Namespace) -> int:
 
 
 def format_table1(tab: dict) -> str:
-    """Table I as text: ours beside the paper's, relaxed multiplier, H2 bound, circle."""
-    lines = ["Table I: allowable norm-bounded actuator uncertainty gamma (multiplier (20))",
-             f"{'design':<18} {'ours':>9} {'paper':>7} {'relaxed':>9} {'H2 bound':>10}  circle"]
+    """Table I as text: ours beside the paper's, then the sharper descriptions of the
+    actuator (relaxed and D-scaled multipliers, the weighted class, the actuator (31))."""
+    lines = ["Table I: allowable actuator uncertainty (gamma: ||Delta~||_inf bound, multiplier "
+             "(20); k: weighted class I + delta W)",
+             f"{'design':<18} {'ours':>8} {'paper':>6} {'relaxed':>8} {'D-scaled':>8} "
+             f"{'weighted k':>10} {'(31) known':>10}  circle"]
     for row in tab["rows"]:
         relaxed = row["gamma_margin_relaxed"]
-        lines.append(f"{row['design']:<18} {row['gamma_margin']:>9.4f} {row['paper_gamma']:>7.2f} "
-                     f"{relaxed if relaxed is not None else float('nan'):>9.4f} "
-                     f"{row['h2_bound']:>10.4g}  "
+        known = row["known_actuator"]["certified"]
+        lines.append(f"{row['design']:<18} {row['gamma_margin']:>8.4f} {row['paper_gamma']:>6.2f} "
+                     f"{relaxed if relaxed is not None else float('nan'):>8.4f} "
+                     f"{row['structured_gamma']:>8.4f} {row['weighted']['k']:>10.4g} "
+                     f"{'certified' if known else 'no':>10}  "
                      f"{'certified' if row['circle_certified'] else 'no'}")
+    wd = tab["weighted_design"]
+    lines.append(f"robust design against the weighted class: k = {wd['k']:.4g} "
+                 f"({'covers' if wd['covers_actuator'] else 'does not cover'} (31), which "
+                 f"needs k > {tab['actuator_cover_ratio']:.4f})")
     lines.append(f"||Delta_act - I||_inf of (31): {tab['actuator_uncertainty_hinf']:.4f}")
     return "\n".join(lines)
 

@@ -8,6 +8,11 @@ SYSTEM.json has exactly this shape (other tools depend on it)::
 
 The controller's input is ``e = r − y``, its output ``u_c``; the plant's input is
 ``sat(u_c)``, elementwise between lower and upper.
+
+ACT.json (a known actuator) and WEIGHT.json (a frequency weight W(s)) hold one SISO transfer
+function per input channel, ``{"channels": [{"num": [...], "den": [...]}, ...]}``
+(coefficients highest power first); they are read and validated by
+``aw.channels.read_channels`` (through ``load_json`` here).
 """
 
 from __future__ import annotations

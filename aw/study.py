@@ -27,12 +27,21 @@ from functools import cached_property
 import control
 import numpy as np
 
-from aw.analysis import Analysis, Margin, analyse
+from aw.analysis import (
+    ActuatorVerdict,
+    Analysis,
+    Margin,
+    allowable_uncertainty,
+    analyse,
+    known_actuator,
+)
 from aw.bench import Bench
+from aw.channels import Channels
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import SolverOptions
 from aw.loop import AWLoop
 from aw.sim import simulate
+from aw.structured import StructuredMargin, structured_margin
 from aw.synthesis import Design, nominal_design, robust_design
 from aw.traces import SimulationResult
 from aw.uio import (
@@ -42,6 +51,7 @@ from aw.uio import (
     extended_loop_margin,
     extended_loop_stable_nominal,
 )
+from aw.weights import actuator_cover, bench_families, family_weight
 
 __all__ = [
     "ALPHA_GRID",
@@ -291,6 +301,60 @@ class Study:
         measured, with_uio = self.uio_runs
         return float(iae(with_uio).sum() / iae(measured).sum())
 
+    # ------------------------------------------------ how much can a static gain certify?
+
+    @cached_property
+    def actuator_channels(self) -> Channels:
+        """The actuator of eq. (31) as per-channel transfer functions."""
+        u = self.bench.actuator_dynamics
+        return Channels(tuple(((wn * wn,), (1.0, 2.0 * z * wn, wn * wn)) for wn, z in
+                              ((u.wn_alpha, u.zeta_alpha), (u.wn_TD, u.zeta_TD))))
+
+    @cached_property
+    def family_weight(self) -> Channels:
+        """The weight W = diag(W_i) fitted to cover the bench's actuator families
+        (``aw.weights.family_weight`` of the bounds in the parameter file)."""
+        return family_weight(bench_families(self.bench.raw))
+
+    @cached_property
+    def actuator_cover_ratio(self) -> float:
+        """``max_i max_ω |Δ̃_i(jω)| / |W_i(jω)|`` of (31): (31) lies in the weighted class
+        ``{I + δ W : ‖δ‖∞ < k}`` iff the certified k exceeds it."""
+        return max(actuator_cover(self.actuator_channels.channel(i),
+                                  self.family_weight.channel(i)).worst
+                   for i in range(self.actuator_channels.m))
+
+    @cached_property
+    def known_actuator(self) -> dict[str, ActuatorVerdict]:
+        """Each design with the actuator (31) itself in the loop (Fig. 4)."""
+        return {name: known_actuator(self.loop, d.L, self.bench.actuator_uncertainty,
+                                     options=self.options)
+                for name, d in self.designs.items()}
+
+    @cached_property
+    def structured(self) -> dict[str, StructuredMargin]:
+        """Each design's γ for a diagonal Δ̃ (one block per actuator), D-scaled."""
+        return {name: structured_margin(self.loop, d.L, options=self.options)
+                for name, d in self.designs.items()}
+
+    @cached_property
+    def weighted(self) -> dict[str, Margin]:
+        """Each design's certified k for ``Δ_act = I + δ W`` with the family weight, under
+        the relaxed multiplier (the unit weights of (20) certify nothing for the nominal
+        designs, book appendix :ref:`app-multiplier`)."""
+        W = self.family_weight.statespace()
+        return {name: allowable_uncertainty(self.loop, d.L, weight=W, multiplier="relaxed",
+                                            options=self.options)
+                for name, d in self.designs.items()}
+
+    @cached_property
+    def weighted_design(self) -> Design:
+        """The robust design (22) against the weighted class (Section-IV weights, the α of
+        AW_QcRc_DeltaAct): does a static L certify a class containing (31)?"""
+        w = self.weights
+        return robust_design(self.loop, w.Qc, w.Rc, alpha=self.alpha_choice[0].alpha,
+                             weight=self.family_weight.statespace(), options=self.options)
+
     def table1(self) -> dict:
         """Table I: allowable ‖Δ̃_act‖∞ of each design (ours and the paper's), in the JSON
         shape of ``python -m aw table1 --json``."""
@@ -307,7 +371,13 @@ class Study:
                          "sector_margin": a.sector_margin.value,
                          "circle_certified": a.circle_certified,
                          "verified": bool(designs[name].verified and a.circle_certified),
-                         "paper_gamma": PAPER_TABLE_I[name]})
+                         "paper_gamma": PAPER_TABLE_I[name],
+                         "known_actuator": self.known_actuator[name].as_dict(),
+                         "structured_gamma": self.structured[name].value,
+                         "weighted": {"k": self.weighted[name].value,
+                                      "covers_actuator": self.weighted[name].value
+                                      > self.actuator_cover_ratio,
+                                      "weight": self.family_weight.as_json()["channels"]}})
         u = self.uio
         uio = {"L_uio": u.uio.L_uio.tolist(),
                "observer_poles": [[float(z.real), float(z.imag)] for z in u.uio.poles],
@@ -316,6 +386,12 @@ class Study:
                "extended_loop_gamma_margin": u.margin.value,
                "extended_loop_gamma_margin_frequency": u.margin_frequency,
                "iae_ratio_vs_measured": self.uio_iae_ratio}
-        return {"system": self.bench.system, "rows": rows,
+        wd = self.weighted_design
+        weighted_design = {"L": wd.L.tolist(), "k": wd.gamma_certified,
+                           "covers_actuator": wd.gamma_certified > self.actuator_cover_ratio,
+                           "h2_bound": wd.h2_bound,
+                           "weight": self.family_weight.as_json()["channels"]}
+        return {"system": self.bench.system, "rows": rows, "weighted_design": weighted_design,
+                "actuator_cover_ratio": self.actuator_cover_ratio,
                 "actuator_uncertainty_hinf": self.bench.delta_tilde_norm[1],
                 "robust_alpha": list(self.alpha_choice[0].alpha), "uio": uio}

@@ -237,7 +237,8 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
     S = None if dscale is None else _dscale(dscale, loop.m)
-    prob, work = _gain_problem("robust AW design (22)" + (", weighted" if weight else "")
+    prob, work = _gain_problem("robust AW design (22)"
+                               + (", weighted" if weight is not None else "")
                                + (", D-scaled" if S is not None else ""), loop,
                                0 if weight is None else weight.nstates)
     prob.scalar("gamma_Delta")
@@ -256,7 +257,8 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     sol = prob.solve(options)
     gdv = float(sol.values.gamma_Delta)
     return Design(L=sol.values.L, h2_bound=gamma(sol.values),
-                  gamma_certified=1.0 / np.sqrt(gdv), method="robust (22)", Qc=Qc_m, Rc=Rc_m,
+                  gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
+                  Rc=Rc_m,
                   alpha=(a1, a2), certificate=sol.certificate)
 
 

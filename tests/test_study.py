@@ -109,7 +109,7 @@ def test_section_iv_weights_follow_the_rule(study):
 def test_table1_text(table):
     out = format_table1(table)
     assert "AW_QcRc_DeltaAct" in out and "1.6550" in out
-    assert len(out.splitlines()) == 2 + len(DESIGNS) + 1
+    assert len(out.splitlines()) == 2 + len(DESIGNS) + 2
 
 
 def test_table1_cli(capsys, table):
@@ -134,3 +134,29 @@ def test_simulate_cli_csv_header(tmp_path, study):
                           "--duration", "2"], capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_table1_actuator_descriptions(table, study):
+    """The rows of issue 9: each description's figure in its JSON shape, and the cover of
+    (31) by the weight re-derived on a dense grid from the printed coefficients."""
+    w = np.logspace(-1, 6, 200_001)
+    s = 1j * w
+    ratios = []
+    for (wn, z), ch in zip(((500.0, 0.4), (1000.0, 0.4)), table["rows"][0]["weighted"]["weight"],
+                           strict=True):
+        dev = np.abs(wn**2 / (s**2 + 2 * z * wn * s + wn**2) - 1.0)
+        W = np.abs(np.polyval(ch["num"], s) / np.polyval(ch["den"], s))
+        ratios.append((dev / W).max())
+    assert abs(max(ratios) - table["actuator_cover_ratio"]) < 1e-6 * max(ratios)
+    for row in table["rows"]:
+        assert set(row["known_actuator"]) >= {"certified", "margin"}
+        assert isinstance(row["known_actuator"]["certified"], bool)
+        # the circle test with the paper's multiplier holds iff its frequency margin is < 0
+        assert row["known_actuator"]["circle_certified"] == (row["known_actuator"]["margin"] < 0)
+        assert row["structured_gamma"] >= row["gamma_margin"] * (1 - 1e-6)
+        assert row["weighted"]["covers_actuator"] == (row["weighted"]["k"]
+                                                      > table["actuator_cover_ratio"])
+        assert len(row["weighted"]["weight"]) == 2
+    wd = table["weighted_design"]
+    assert np.array(wd["L"]).shape == (study.loop.n_controller, study.loop.m)
+    assert wd["covers_actuator"] == (wd["k"] > table["actuator_cover_ratio"])
