@@ -26,8 +26,10 @@ it rests on. The claims, in the paper's words and as we test them:
   weighted nominal design is not. Judged under a named description of the actuator:
   ``"paper"`` (‖Δ̃‖∞ < γ with multiplier (20), γ against ‖Δ_act − I‖∞ of (31)) or
   ``"known"`` (the actuator (31) itself in the loop, circle criterion or its relaxed
-  multiplier; the sweep's column). Other descriptions (relaxed, structured, weighted) are
-  judged the same way from their own certified bounds where the record has them.
+  multiplier; the sweep's column), ``"known_circle"`` (the same with the paper's sector
+  multiplier only). Other descriptions (relaxed, structured, weighted) are judged from
+  their own certified bounds, ``{description}_gamma_<design>`` against
+  ``{description}_needed``, where the record has them.
 """
 
 from __future__ import annotations
@@ -132,8 +134,9 @@ def claim_C6(rec: Mapping) -> Verdict:
 def claim_C7(rec: Mapping, description: str = "known") -> Verdict:
     """The robust design is certified for (31), the weighted nominal one is not, under the
     named description of the actuator (see the module docstring)."""
-    if description == "known":
-        vals = _get(rec, "known_certified_AW_QcRc", "known_certified_AW_QcRc_DeltaAct")
+    if description in ("known", "known_circle"):
+        vals = _get(rec, f"{description}_certified_AW_QcRc",
+                    f"{description}_certified_AW_QcRc_DeltaAct")
         if vals is None:
             return Verdict("C7", None, reason="no known-actuator test")
         qcrc, robust = bool(vals[0]), bool(vals[1])

@@ -37,6 +37,7 @@ from aw.analysis import (
 )
 from aw.bench import Bench
 from aw.channels import Channels
+from aw.errors import UnstablePlantError
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import SolverOptions
 from aw.loop import AWLoop
@@ -265,15 +266,23 @@ class Study:
         uio, ok = None, False
         for noise in self.uio_noise_grid:
             uio = design_uio(loop.Ap, loop.Bp, loop.Cp, input_noise=noise)
+            try:
+                ext = extended_loop(loop, L, uio)
+            except UnstablePlantError:  # the unsaturated loop with this observer is unstable
+                tried.append((noise, False))
+                continue
             # the KYP twin decides the circle criterion exactly and without a solver; the
             # LMI certificate is then required for the weight the rule keeps
-            ok = sector_margin_frequency(extended_loop(loop, L, uio)).value > 1.0 and (
+            ok = sector_margin_frequency(ext).value > 1.0 and (
                 extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None)
             tried.append((noise, ok))
             if ok:
                 break
         assert uio is not None
-        twin = allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value
+        try:
+            twin = allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value
+        except UnstablePlantError as exc:
+            return BenchUIO(uio, False, Margin(0.0, None, note=str(exc)), 0.0, tuple(tried))
         if twin > 0.0:
             margin = extended_loop_margin(loop, L, uio, options=self.options)
         else:  # N(ω) ⊀ 0 at some ω: (21) is infeasible for every γ > 0 (KYP lemma)

@@ -1,0 +1,179 @@
+"""One study point: a pure function from (bench parameters, scenario, design settings) to a
+flat record of numbers and the verdict of every claim (``aw.claims``).
+
+The record is what the sweep stores per point and what the chapters judge: Table I's γ and
+κ* of each design, the known-actuator verdict for (31), the IAE of every design on the
+scenario, the oscillation test of the runs with (31), the UIO's cost, how long each actuator
+saturates, and ``claim_C1`` … ``claim_C7``. A failure inside the point (a malformed or
+implausible bench, an unstable trim, an infeasible LMI) is part of the record (``ok``,
+``error``, ``error_stage``), never an exception that ends a sweep.
+
+Cost. The designs are LMI solutions with re-checked certificates, as everywhere. The
+figures of a *given* gain — Table I's γ under (20), κ*, the circle test with the actuator —
+are taken from their frequency-domain twins, which the KYP lemma makes exact for these
+constant multipliers (book appendix, :ref:`app-kyp`) and which need no solver; the relaxed
+multiplier with the actuator, which has no such twin, is solved only where the circle test
+fails. One point takes a few seconds on this machine (``benchmarks/bench_sweep.py``).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from aw.analysis import lure_circle_certificate
+from aw.bench import Bench
+from aw.claims import judge
+from aw.errors import AWInputError, LMIInfeasibleError
+from aw.frequency import (
+    allowable_uncertainty_frequency,
+    circle_condition,
+    extremum_over_frequency,
+    frequency_grid,
+    sector_margin_frequency,
+)
+from aw.oscillation import sustained_oscillation
+from aw.study import DESIGNS, Study, iae
+
+__all__ = ["SCENARIO", "STALL_RPM", "failed_record", "study_record"]
+
+#: name under which a scenario's reference profile is added to the bench
+SCENARIO = "scenario"
+#: an engine speed below this [rpm] in any run counts as a stall (passenger-car idle
+#: speeds are 700–900 rpm; below about 500 rpm a real engine dies)
+STALL_RPM = 500.0
+
+
+def _bench(params: Bench | Mapping, scenario: Mapping | None) -> tuple[Bench, str]:
+    if isinstance(params, Bench):
+        raw = copy.deepcopy(params.raw)
+        tmap = params.torque_map
+    else:
+        raw, tmap = copy.deepcopy(dict(params)), None
+    if scenario is None:
+        return (params if isinstance(params, Bench) else Bench.from_dict(raw)), "fig7"
+    raw.setdefault("references", {}).setdefault("profiles", {})[SCENARIO] = copy.deepcopy(
+        dict(scenario))
+    return Bench.from_dict(raw, torque_map=tmap), SCENARIO
+
+
+def _saturation_seconds(run) -> list[float]:
+    act_in = run.u_act if run.u_act is not None else run.u_c
+    dt = float(run.t[1] - run.t[0])
+    return (np.sum(np.abs(act_in - run.u_p) > 1e-9, axis=0) * dt).tolist()
+
+
+def failed_record(stage: str, exc: BaseException) -> dict:
+    """The record of a point that failed before its study could start (same keys for the
+    outcome, every claim ``None``)."""
+    rec: dict[str, Any] = {"ok": False, "error": f"{type(exc).__name__}: {exc}"[:500],
+                           "error_stage": stage}
+    for name, verdict in judge(rec).items():
+        rec[f"claim_{name}"] = verdict.holds
+    return rec
+
+
+def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
+                 settings: Mapping[str, Any] | None = None) -> dict:
+    """The record of one (bench, scenario, design settings).
+
+    Parameters
+    ----------
+    params : a ``Bench`` or its parameter dict (the shape of ``aw/data/bench_parameters.json``).
+    scenario : a reference profile (the JSON shape of a ``references.profiles`` entry) used
+        for the weighting rule, Fig. 7's runs and Fig. 8's runs with (31); ``None``: the
+        bench's own ``fig7``/``fig8`` profiles.
+    settings : keyword arguments of ``aw.study.Study`` (e.g. ``alpha_grid``).
+
+    Returns
+    -------
+    dict
+        Flat: numbers, booleans, strings and ``None``; ``ok``; ``seconds``;
+        ``claim_C1`` … ``claim_C7`` (True, False or None where not testable).
+    """
+    t0 = time.perf_counter()
+    rec: dict[str, Any] = {"ok": False, "error": None, "error_stage": None}
+    stage = "bench"
+    try:
+        bench, profile = _bench(params, scenario)
+        study = Study(bench, weights_profile=profile,
+                      actuator_profile="fig8" if profile == "fig7" else profile,
+                      **dict(settings or {}))
+        stage = "trim and linearisation"
+        loop = study.loop
+        rep = bench.report
+        rec.update(slowest_pole_rad_s=rep["slowest_pole_rad_s"],
+                   bandwidth_torque_rad_s=rep["bandwidth_torque_rad_s"],
+                   bandwidth_speed_rad_s=rep["bandwidth_speed_rad_s"],
+                   controller_order=rep["controller_order"],
+                   delta_norm=bench.delta_tilde_norm[1])
+        stage = "designs"
+        designs = study.designs
+        rec["alpha2"] = study.alpha_choice[0].alpha[1]
+        stage = "analysis"
+        act = bench.actuator_uncertainty
+        for name in DESIGNS:
+            L = designs[name].L
+            lp = loop.lure(L)
+            rec[f"circle_certified_{name}"] = bool(designs[name].verified)
+            rec[f"gamma_{name}"] = allowable_uncertainty_frequency(lp).value
+            rec[f"kappa_{name}"] = float(min(sector_margin_frequency(lp).value, 1e300))
+            rec[f"h2_bound_{name}"] = designs[name].h2_bound
+            try:
+                la = loop.with_actuator(L, act)
+            except AWInputError:  # unsaturated loop with (31) unstable
+                rec[f"known_margin_{name}"], rec[f"known_certified_{name}"] = None, False
+                rec[f"known_circle_certified_{name}"] = False
+                continue
+            peak = extremum_over_frequency(lambda w, la=la: circle_condition(la, w),
+                                           frequency_grid(la.A), maximise=True)
+            rec[f"known_margin_{name}"] = peak.value - 2.0
+            certified = peak.value < 2.0
+            rec[f"known_circle_certified_{name}"] = bool(certified)
+            if not certified:
+                certified = lure_circle_certificate(la.balanced()[0], relaxed=True,
+                                                    escalate=True,
+                                                    options=study.options) is not None
+            rec[f"known_certified_{name}"] = bool(certified)
+        stage = "simulation"
+        runs = {"no_AW": study.simulate(None, profile=profile),
+                "unconstrained": study.simulate(None, profile=profile, saturated=False)}
+        runs.update({name: study.simulate(designs[name].L, profile=profile)
+                     for name in ("AW", "AW_QcRc")})
+        for name, run in runs.items():
+            e = iae(run)
+            rec[f"iae_torque_{name}"], rec[f"iae_speed_{name}"] = float(e[0]), float(e[1])
+        n0, n_range = bench.operating_point.y[1], bench.parameters.y_range[1]
+        min_speed = min(float(np.min(run.y[:, 1])) * n_range + n0 for run in runs.values())
+        rec["min_speed_rpm"] = min_speed
+        # below idle the model (29) leaves its domain (no clutch, map clamped, ω may go < 0)
+        rec["stalled"] = bool(min_speed < STALL_RPM)
+        sat = _saturation_seconds(runs["no_AW"])
+        rec["saturation_s_pedal"], rec["saturation_s_dyno"] = sat
+        y_range = bench.parameters.y_range
+        act_runs = {name: study.simulate(designs[name].L, profile=study.actuator_profile,
+                                         actuator=True)
+                    for name in ("AW_QcRc", "AW_QcRc_DeltaAct")}
+        for name, run in act_runs.items():
+            # "a limit cycle at the shaft torque tracking" (Section VII.C): output 0
+            verdict = sustained_oscillation(run, output=0, inputs=False)
+            rec[f"oscillating_act_{name}"] = bool(verdict.detected)
+            rec[f"tail_p2p_act_{name}"] = float(verdict.tail_p2p("y")[0] * y_range[0])
+        stage = "UIO"
+        rec["uio_input_noise"] = study.uio.uio.input_noise
+        rec["uio_circle_certified"] = bool(study.uio.circle_certified)
+        ratio = study.uio_iae_ratio  # a diverging run gives a non-finite ratio
+        rec["uio_iae_ratio"] = ratio if np.isfinite(ratio) else None
+        rec["ok"] = True
+    except (AWInputError, LMIInfeasibleError, np.linalg.LinAlgError, ValueError,
+            ZeroDivisionError, FloatingPointError) as exc:
+        rec["error"] = f"{type(exc).__name__}: {exc}"[:500]
+        rec["error_stage"] = stage
+    for name, verdict in judge(rec).items():
+        rec[f"claim_{name}"] = verdict.holds
+    rec["seconds"] = time.perf_counter() - t0
+    return rec
