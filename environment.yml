@@ -10,4 +10,9 @@ dependencies:
       # Imported by aw.recording; also pinned in requirements.lock and pyproject.toml.
       - pyarrow==26.0.1
       - PyYAML==6.0.4
+      # The sweep engine (aw.sweep); also pinned in requirements.lock and pyproject.toml.
+      - dask==2026.11.0
+      - distributed==2026.11.0
+      - tqdm==4.70.1
+      - threadpoolctl==3.8.0
       - -e .

@@ -87,7 +87,8 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
     scenario : a reference profile (the JSON shape of a ``references.profiles`` entry) used
         for the weighting rule, Fig. 7's runs and Fig. 8's runs with (31); ``None``: the
         bench's own ``fig7``/``fig8`` profiles.
-    settings : keyword arguments of ``aw.study.Study`` (e.g. ``alpha_grid``).
+    settings : keyword arguments of ``aw.study.Study`` (e.g. ``alpha_grid``); the record's
+        default is ``certify_uio=False`` (the UIO rule decided by the exact twin).
 
     Returns
     -------
@@ -100,9 +101,9 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
     stage = "bench"
     try:
         bench, profile = _bench(params, scenario)
+        kwargs = {"certify_uio": False, **dict(settings or {})}
         study = Study(bench, weights_profile=profile,
-                      actuator_profile="fig8" if profile == "fig7" else profile,
-                      **dict(settings or {}))
+                      actuator_profile="fig8" if profile == "fig7" else profile, **kwargs)
         stage = "trim and linearisation"
         loop = study.loop
         rep = bench.report
@@ -165,7 +166,7 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
             rec[f"tail_p2p_act_{name}"] = float(verdict.tail_p2p("y")[0] * y_range[0])
         stage = "UIO"
         rec["uio_input_noise"] = study.uio.uio.input_noise
-        rec["uio_circle_certified"] = bool(study.uio.circle_certified)
+        rec["uio_circle_holds"] = bool(study.uio.circle_certified)
         ratio = study.uio_iae_ratio  # a diverging run gives a non-finite ratio
         rec["uio_iae_ratio"] = ratio if np.isfinite(ratio) else None
         rec["ok"] = True

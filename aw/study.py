@@ -142,6 +142,9 @@ class Study:
     output_dt : sampling period of the simulated traces [s].
     weights_profile : the reference profile of the Section-IV weighting rule (Fig. 7's).
     actuator_profile : the reference profile of the runs with the actuator (Fig. 8's).
+    certify_uio : require the LMI certificate of the circle criterion for the UIO loop the
+        rule keeps (``False``: its exact frequency-domain twin decides alone — the sweep's
+        setting, where a point must stay cheap).
 
     Examples
     --------
@@ -158,6 +161,7 @@ class Study:
     output_dt: float = 0.002
     weights_profile: str = "fig7"
     actuator_profile: str = "fig8"
+    certify_uio: bool = True
 
     @cached_property
     def _runs(self) -> dict:
@@ -273,8 +277,8 @@ class Study:
                 continue
             # the KYP twin decides the circle criterion exactly and without a solver; the
             # LMI certificate is then required for the weight the rule keeps
-            ok = sector_margin_frequency(ext).value > 1.0 and (
-                extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None)
+            ok = sector_margin_frequency(ext).value > 1.0 and (not self.certify_uio or (
+                extended_loop_stable_nominal(loop, L, uio, options=self.options) is not None))
             tried.append((noise, ok))
             if ok:
                 break
@@ -283,8 +287,11 @@ class Study:
             twin = allowable_uncertainty_frequency(extended_loop(loop, L, uio)).value
         except UnstablePlantError as exc:
             return BenchUIO(uio, False, Margin(0.0, None, note=str(exc)), 0.0, tuple(tried))
-        if twin > 0.0:
+        if twin > 0.0 and self.certify_uio:
             margin = extended_loop_margin(loop, L, uio, options=self.options)
+        elif twin > 0.0:
+            margin = Margin(0.0, None, note="not certified (certify_uio=False); the "
+                            "frequency-domain twin gives the value")
         else:  # N(ω) ⊀ 0 at some ω: (21) is infeasible for every γ > 0 (KYP lemma)
             margin = Margin(0.0, None, note="the frequency-domain twin of (21) is 0: no γ > 0 "
                             "can be certified with multiplier (20)")

@@ -1,0 +1,85 @@
+"""The claims C1-C7 (aw.claims) on hand-made records, and records of failing points.
+
+Each expected verdict follows from the claim's statement in the paper and the thresholds of
+aw.claims, not from running a study."""
+
+from __future__ import annotations
+
+import pytest
+
+from aw.claims import C2_SPEED_BAND, C2_TORQUE_GAIN, C5_BAND, CLAIMS, judge
+from aw.errors import UnstablePlantError
+from aw.record import failed_record
+from aw.sweep.point import study_point
+
+DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
+
+
+def base() -> dict:
+    rec = {f"circle_certified_{d}": True for d in DESIGNS}
+    rec.update(iae_torque_AW=1.0, iae_speed_AW=1.0, iae_torque_AW_QcRc=0.5, iae_speed_AW_QcRc=1.0,
+               oscillating_act_AW_QcRc=True, oscillating_act_AW_QcRc_DeltaAct=False,
+               uio_iae_ratio=1.0, gamma_AW=1.8, gamma_AW_QcRc=1.6, gamma_AW_QcRc_DeltaAct=2.2,
+               delta_norm=1.655, known_certified_AW_QcRc=False,
+               known_certified_AW_QcRc_DeltaAct=True)
+    return rec
+
+
+def test_the_papers_story_satisfies_every_claim():
+    """Table I of the paper (1.82, 1.58, 2.21 against 1.655), a limit cycle removed by the
+    robust design, better torque tracking with the weights: every claim holds."""
+    assert all(v.holds is True for v in judge(base()).values())
+
+
+@pytest.mark.parametrize("change, claim, expected", [
+    ({"circle_certified_AW": False}, "C1", False),
+    ({"iae_torque_AW_QcRc": 1.0 - C2_TORQUE_GAIN / 2}, "C2", False),  # not "significantly"
+    ({"iae_speed_AW_QcRc": 1.0 + 2 * C2_SPEED_BAND}, "C2", False),    # speed not kept close
+    ({"oscillating_act_AW_QcRc": False}, "C3", False),
+    ({"oscillating_act_AW_QcRc_DeltaAct": True}, "C4", False),
+    ({"oscillating_act_AW_QcRc": False}, "C4", None),                  # nothing to remove
+    ({"uio_iae_ratio": 1.0 + 2 * C5_BAND}, "C5", False),
+    ({"gamma_AW": 2.5}, "C6", False),
+    ({"known_certified_AW_QcRc": True}, "C7", False),                  # both certified
+    ({"known_certified_AW_QcRc_DeltaAct": False}, "C7", False),
+    ({"gamma_AW": None}, "C6", None),                                   # missing number
+    ({"uio_iae_ratio": float("nan")}, "C5", None),
+])
+def test_each_claim_fails_or_is_untestable_when_its_condition_does(change, claim, expected):
+    rec = {**base(), **change}
+    assert CLAIMS[claim](rec).holds is expected
+
+
+def test_c7_under_the_papers_description():
+    rec = base()
+    assert CLAIMS["C7"](rec, "paper").holds is True          # 1.58 < 1.655 < 2.21
+    rec["gamma_AW_QcRc_DeltaAct"] = 1.0                       # no ball reaches (31)
+    assert CLAIMS["C7"](rec, "paper").holds is False
+    rec.update(weighted_gamma_AW_QcRc=4.0, weighted_gamma_AW_QcRc_DeltaAct=6.0,
+               weighted_needed=0.6)
+    assert CLAIMS["C7"](rec, "weighted").holds is False      # both covered
+    assert CLAIMS["C7"]({}, "weighted").holds is None
+
+
+def test_a_stall_makes_the_run_claims_untestable():
+    verdicts = judge({**base(), "stalled": True})
+    assert all(verdicts[c].holds is None for c in ("C2", "C3", "C4", "C5"))
+    assert verdicts["C1"].holds is True and verdicts["C6"].holds is True
+
+
+def test_failed_record_has_every_claim_untestable():
+    rec = failed_record("trim", UnstablePlantError("plant A is not Hurwitz"))
+    assert rec["ok"] is False and rec["error_stage"] == "trim"
+    assert "not Hurwitz" in rec["error"]
+    assert all(rec[f"claim_{c}"] is None for c in CLAIMS)
+
+
+def test_a_point_with_an_unstable_linearisation_is_a_record_not_an_exception():
+    """Point 2 of seed 1 has an operating speed on the rising part of the full-load curve:
+    its linearisation is not Hurwitz (book appendix, app-plant-stability)."""
+    row = study_point(2, 1)
+    assert row["ok"] is False and "Hurwitz" in row["error"]
+    assert row["index"] == 2 and row["seed"] == 1
+    assert all(row[f"claim_{c}"] is None for c in CLAIMS)
+    assert row == {**study_point(2, 1), "seconds": row["seconds"]}  # deterministic
+    assert any(k.startswith("p_") for k in row)
