@@ -9,5 +9,6 @@ chapters:
   - file: book/04_robust_design
   - file: book/05_engine_bench
   - file: book/06_uio_extension
+  - file: book/07_claims_family
   - file: book/appendix
   - file: book/references

@@ -10,11 +10,14 @@ solver settings           ``SolverOptions``
 synthesis                 ``nominal_design`` (14), ``robust_design`` (22),
                           ``best_small_gain``, ``Design``
 analysis                  ``analyse``, ``sector_margin``, ``allowable_uncertainty``,
-                          ``h2_bound``, ``small_gain_margin``
+                          ``h2_bound``, ``small_gain_margin``, ``known_actuator``,
+                          ``structured_margin``
+actuators and weights     ``Channels``, ``read_channels``
 frequency-domain twins    ``sector_margin_frequency``, ``allowable_uncertainty_frequency``
 unknown input observer    ``design_uio``, ``extended_loop``
 simulation                ``simulate`` (an ``AWLoop``), ``simulate_system`` (any parts)
 engine test bench         ``Bench``, ``Study``
+claims and the family     ``CLAIMS``, ``study_record``, ``sustained_oscillation``
 ========================  ==================================================================
 
 Examples
@@ -38,7 +41,11 @@ _API = {
     "robust_design": "aw.synthesis", "best_small_gain": "aw.synthesis",
     "analyse": "aw.analysis", "sector_margin": "aw.analysis",
     "allowable_uncertainty": "aw.analysis", "h2_bound": "aw.analysis",
-    "small_gain_margin": "aw.analysis",
+    "small_gain_margin": "aw.analysis", "known_actuator": "aw.analysis",
+    "structured_margin": "aw.structured",
+    "Channels": "aw.channels", "read_channels": "aw.channels",
+    "CLAIMS": "aw.claims", "study_record": "aw.record",
+    "sustained_oscillation": "aw.oscillation",
     "sector_margin_frequency": "aw.frequency",
     "allowable_uncertainty_frequency": "aw.frequency",
     "design_uio": "aw.uio", "extended_loop": "aw.uio",

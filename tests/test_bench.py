@@ -564,3 +564,13 @@ def test_pickle_round_trip(bench: Bench) -> None:
         np.testing.assert_array_equal(b.loop.A, bench.loop.A)
     with pytest.raises(AttributeError):
         bench.source = "x"  # type: ignore[misc]  # frozen
+
+
+def test_torque_map_propagates_non_finite_arguments():
+    """A diverging simulation hands the map NaN or inf: the map returns NaN (the simulator
+    then reports non-finite traces) instead of raising."""
+    import math
+
+    tmap = Bench.default().torque_map
+    assert math.isnan(tmap(float("nan"), 50.0)) and math.isnan(tmap(2000.0, float("inf")))
+    assert all(math.isnan(v) for v in tmap.gradient(float("nan"), 50.0))

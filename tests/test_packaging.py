@@ -27,7 +27,8 @@ pytestmark = pytest.mark.slow
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = REPO_ROOT / "aw"
-DATA_FILES = ("aw/data/bench_parameters.json", "aw/data/torque_map.csv")
+DATA_FILES = ("aw/data/bench_parameters.json", "aw/data/bench_ranges.json",
+              "aw/data/torque_map.csv")
 TABLE1_DESIGNS = ["AW", "AW_QcRc", "AW_QcRc_DeltaAct"]
 # Not part of a build: virtualenv, VCS, caches, earlier build outputs, the book's output.
 _IGNORE = shutil.ignore_patterns(".venv", ".git", "_build", "build", "dist", "*.egg-info",

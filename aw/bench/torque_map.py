@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -267,6 +268,8 @@ class TorqueMap:
         float
             Static engine torque [Nm].
         """
+        if not (math.isfinite(n_rpm) and math.isfinite(alpha)):
+            return math.nan  # a diverging simulation: propagate, the simulator reports it
         i, j, fs, fa, _, _ = self._cell(n_rpm, alpha)
         r0, r1 = self._rows[i], self._rows[i + 1]
         t0 = r0[j] + fa * (r0[j + 1] - r0[j])
@@ -291,6 +294,8 @@ class TorqueMap:
         tuple of float
             (T_E,Stat [Nm], ∂T/∂n [Nm/rpm], ∂T/∂α [Nm/%]).
         """
+        if not (math.isfinite(n_rpm) and math.isfinite(alpha)):
+            return math.nan, math.nan, math.nan
         i, j, fs, fa, n_in, a_in = self._cell(n_rpm, alpha)
         r0, r1 = self._rows[i], self._rows[i + 1]
         t0 = r0[j] + fa * (r0[j + 1] - r0[j])
