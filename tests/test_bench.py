@@ -112,7 +112,7 @@ def test_parameters_json_every_entry_documented(bench: Bench) -> None:
     assert count >= 30
     # reasons cite only what ships with the repository (the book appendix), no outside notes
     text = (data_directory() / "bench_parameters.json").read_text(encoding="utf-8")
-    assert "NOTES" not in text
+    assert "§" not in text and "seeds/" not in text  # no section of an outside file, no path
 
 
 def test_package_data_read_independently_of_the_working_directory(
