@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 from aw.errors import AWInputError
 from aw.linalg import balancing_transformation, format_eigenvalues
 
-__all__ = ["Channel", "Channels", "read_channels"]
+__all__ = ["Channel", "Channels", "diagonal_statespace", "read_channels"]
 
 #: one SISO channel: (numerator, denominator) coefficients, highest power first.
 Channel = tuple[tuple[float, ...], tuple[float, ...]]
@@ -229,9 +229,15 @@ class Channels:
         num = self.channels[i][0]
         return np.roots(num) if len(num) > 1 else np.zeros(0, dtype=complex)
 
+    def channel_statespace(self, i: int,
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) of channel ``i`` (0-based): the frequency-scaled, balanced
+        realisation of ``_channel_statespace`` (B is n × 1, C is 1 × n, D is 1 × 1)."""
+        return _channel_statespace(*self.channels[i])
+
     def statespace(self) -> control.StateSpace:
         """The diagonal m × m ``control.StateSpace``, each channel a frequency-scaled,
-        balanced realisation (``_channel_statespace``; the frequency response equals
+        balanced realisation (``channel_statespace``; the frequency response equals
         ``num_i/den_i`` up to rounding).
 
         Returns
@@ -239,17 +245,7 @@ class Channels:
         control.StateSpace
             Block-diagonal A, B, C and diagonal D; states ordered by channel.
         """
-        blocks = [_channel_statespace(n, d) for n, d in self.channels]
-        sizes = [b[0].shape[0] for b in blocks]
-        ns, m = sum(sizes), self.m
-        A, B, C = np.zeros((ns, ns)), np.zeros((ns, m)), np.zeros((m, ns))
-        D = np.zeros((m, m))
-        k = 0
-        for i, (Ai, Bi, Ci, Di) in enumerate(blocks):
-            r = slice(k, k + sizes[i])
-            A[r, r], B[r, i], C[i, r], D[i, i] = Ai, Bi[:, 0], Ci[0, :], Di[0, 0]
-            k += sizes[i]
-        return control.ss(A, B, C, D)
+        return diagonal_statespace([self.channel_statespace(i) for i in range(self.m)])
 
     def frequency_response(self, omegas: ArrayLike) -> np.ndarray:
         """``num_i(jω)/den_i(jω)`` per channel: shape ``(len(omegas), m)``, complex.
@@ -280,6 +276,32 @@ class Channels:
     def as_json(self) -> dict:
         """``{"channels": [{"num": [...], "den": [...]}, ...]}`` (ACT.json / WEIGHT.json)."""
         return {"channels": [{"num": list(n), "den": list(d)} for n, d in self.channels]}
+
+
+def diagonal_statespace(blocks: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                np.ndarray]]) -> control.StateSpace:
+    """The diagonal m × m ``control.StateSpace`` of m SISO realisations.
+
+    Parameters
+    ----------
+    blocks : sequence of (A, B, C, D)
+        One SISO realisation per channel (B n_i × 1, C 1 × n_i, D 1 × 1).
+
+    Returns
+    -------
+    control.StateSpace
+        Block-diagonal A, B, C and diagonal D; states ordered by channel.
+    """
+    sizes = [b[0].shape[0] for b in blocks]
+    ns, m = sum(sizes), len(blocks)
+    A, B, C = np.zeros((ns, ns)), np.zeros((ns, m)), np.zeros((m, ns))
+    D = np.zeros((m, m))
+    k = 0
+    for i, (Ai, Bi, Ci, Di) in enumerate(blocks):
+        r = slice(k, k + sizes[i])
+        A[r, r], B[r, i], C[i, r], D[i, i] = Ai, Bi[:, 0], Ci[0, :], Di[0, 0]
+        k += sizes[i]
+    return control.ss(A, B, C, D)
 
 
 def _json_type(v: Any) -> str:

@@ -87,6 +87,22 @@ def test_actuator_validation():
     assert json.loads(json.dumps(act.as_dict()))["channels"][0]["den"][0] == 1.0
 
 
+def test_actuator_holds_channels():
+    """An Actuator is a Channels (validated, stored monic) plus its kind and parameters."""
+    from aw.channels import Channels
+
+    ch = Channels((([2.0], [2.0, 3.0]), ([1.0, 1.0], [1.0, 4.0])))
+    act = Actuator(ch, "custom")
+    assert isinstance(act.system, Channels) and act.m == 2
+    assert act.channels[0] == ((1.0,), (1.0, 1.5))  # monic
+    w = np.logspace(-1.0, 3.0, 7)
+    assert np.array_equal(act.freqresp(w), act.system.frequency_response(w).T)
+    assert np.array_equal(act.deviation(w), act.system.deviation(w).T)
+    assert act.as_dict()["channels"] == act.system.as_json()["channels"]
+    with pytest.raises(AWInputError, match="leading denominator"):
+        Actuator((([1.0], [0.0, 1.0]),))
+
+
 def test_refinement_finds_a_sharp_peak():
     """ζ = 0.005: the resonance is narrower than the grid spacing; the refined sup equals the
     closed form of aw.bench.uncertainty."""
