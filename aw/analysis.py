@@ -26,9 +26,7 @@ from numpy.typing import ArrayLike
 from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
 from aw.frequency import (
     allowable_uncertainty_frequency,
-    circle_condition,
-    extremum_over_frequency,
-    frequency_grid,
+    circle_margin_frequency,
     sector_margin_frequency,
 )
 from aw.linalg import weight_matrix
@@ -283,9 +281,7 @@ def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpa
         lp = loop.with_actuator(L, actuator)
     except UnstablePlantError as exc:
         return ActuatorVerdict(False, float("inf"), None, None, note=str(exc))
-    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), frequency_grid(lp.A),
-                                   maximise=True)
-    margin = peak.value - 2.0
+    margin = circle_margin_frequency(lp).value
     work, _, _ = lp.balanced()
     circle = lure_circle_certificate(work, name="circle criterion (11) with the actuator",
                                      escalate=True, options=options)

@@ -33,6 +33,7 @@ __all__ = [
     "FrequencyResult",
     "allowable_uncertainty_frequency",
     "circle_condition",
+    "circle_margin_frequency",
     "extremum_over_frequency",
     "frequency_grid",
     "frequency_response",
@@ -139,6 +140,15 @@ def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndar
         if sign * v < sign * best.value:
             best = FrequencyResult(v, float(res.x))
     return best
+
+
+def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
+    """``sup_ω λmax(K G + G* K) − 2``: the frequency-domain margin of the circle criterion
+    (11) for the sector [0, K], negative iff it holds (e.g. for a known actuator in the
+    loop, ``AWLoop.with_actuator``); ``omega`` the critical ω."""
+    grid = frequency_grid(lp.A) if grid is None else grid
+    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
+    return FrequencyResult(peak.value - 2.0, peak.omega)
 
 
 def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:

@@ -31,9 +31,7 @@ from aw.claims import judge
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.frequency import (
     allowable_uncertainty_frequency,
-    circle_condition,
-    extremum_over_frequency,
-    frequency_grid,
+    circle_margin_frequency,
     sector_margin_frequency,
 )
 from aw.oscillation import sustained_oscillation
@@ -130,10 +128,9 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                 rec[f"known_margin_{name}"], rec[f"known_certified_{name}"] = None, False
                 rec[f"known_circle_certified_{name}"] = False
                 continue
-            peak = extremum_over_frequency(lambda w, la=la: circle_condition(la, w),
-                                           frequency_grid(la.A), maximise=True)
-            rec[f"known_margin_{name}"] = peak.value - 2.0
-            certified = peak.value < 2.0
+            margin = circle_margin_frequency(la).value
+            rec[f"known_margin_{name}"] = margin
+            certified = margin < 0.0
             rec[f"known_circle_certified_{name}"] = bool(certified)
             if not certified:
                 certified = lure_circle_certificate(la.balanced()[0], relaxed=True,

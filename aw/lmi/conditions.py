@@ -36,6 +36,20 @@ def _nonzero(M) -> bool:
     return not (isinstance(M, np.ndarray) and not np.any(M))
 
 
+def _deadzone_block(lp: LureLoop, V, name: str):
+    """``−2V + K D22 V + V D22ᵀ K``: the dead-zone block of the sector term weighted by
+    ``W = V⁻¹`` (the feedthrough terms left out exactly when D22 is numeric zero; with
+    D22 ≠ 0 the block is linear only for a numeric V)."""
+    d = -2.0 * V
+    if _nonzero(lp.D22):
+        if not isinstance(V, np.ndarray):
+            raise ValueError(f"{name}: a free multiplier V with a feedthrough D22 is not "
+                             "linear")
+        K = lp.sector
+        d = d + K @ lp.D22 @ V + V @ lp.D22.T @ K
+    return d
+
+
 def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0, V=None):
     """First LMI of eq. (14), the circle criterion (11) in X-form for the sector [0, K/t]
     (t = 1 is the paper's)::
@@ -62,12 +76,7 @@ def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0, V=None):
         if not (isinstance(t, float | int) and t == 1):
             raise ValueError("circle_lmi: a relaxed multiplier V is for the sector [0, K]")
         off = lp.B2 @ V + X @ lp.C2.T @ K
-        d22 = -2.0 * V
-        if _nonzero(lp.D22):
-            if not isinstance(V, np.ndarray):
-                raise ValueError("circle_lmi: a free multiplier V with a feedthrough D22 is "
-                                 "not linear")
-            d22 = d22 + K @ lp.D22 @ V + V @ lp.D22.T @ K
+        d22 = _deadzone_block(lp, V, "circle_lmi")
     return bmat([[X @ lp.A.T + lp.A @ X, off], [off.T, d22]])
 
 
@@ -92,12 +101,7 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None):
     V = np.eye(m) if V is None else V
     XC1 = X @ lp.C1.T
     b13 = lp.B2 @ V + X @ lp.C2.T @ K
-    d33 = -2.0 * V
-    if _nonzero(lp.D22):
-        if not isinstance(V, np.ndarray):
-            raise ValueError("robust_lmi: a free multiplier V with a feedthrough D22 is not "
-                             "linear")
-        d33 = d33 + K @ lp.D22 @ V + V @ lp.D22.T @ K
+    d33 = _deadzone_block(lp, V, "robust_lmi")
     Z1 = np.zeros((m1, m1))
     if S is None:
         b12, d22, d23, d44 = lp.B1, -np.eye(m1), lp.D21.T @ K, -gamma_delta * np.eye(m1)
