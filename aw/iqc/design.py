@@ -1,0 +1,226 @@
+"""AW gains with an L2 objective: the sector design (one LMI) and the Zames–Falb design by
+alternation.
+
+Both act on the mismatch channel of eqs. (12)–(13) (``aw.iqc.loops.mismatch_channel``): the
+L2 gain from the unsaturated controller output ``f = û_c`` to the weighted controller-state
+mismatch ``z = Qc Cp_c ξ̄``, with ``B(L) = Bw + BL L`` the only place where L enters.
+
+* ``l2_design`` (sector class, the L2 counterpart of (14)): with ``X = P⁻¹``,
+  ``V = T⁻¹`` (diagonal) and ``N = L V``::
+
+      [[A X + X Aᵀ, Bw V + BL N + X Cᵀ, 0,    X Czᵀ Qcᵀ],
+       [    *     ,      −2V        ,   I,     0      ],
+       [    *     ,       *         , −γ² I,   0      ],
+       [    *     ,       *         ,   *,    −I      ]] ≺ 0
+
+  jointly linear in (X, V, N, γ²), from the sector IQC by the congruence diag(X, V, I, I) and
+  a Schur complement; ``L = N V⁻¹``.
+* ``zf_alternation``: the multiplier step is ``aw.iqc.iqc_analysis`` with L fixed; the L-step
+  keeps the multiplier and the Lyapunov matrix of the last step and minimises γ² over
+  (L, γ²) — the KYP LMI (``aw.iqc.analysis``) is linear in L then, since L enters only the
+  input matrix. Each step is an ``LMIProblem`` with its own numpy re-check and starts from a
+  feasible point (the previous L), so the bound cannot increase; the loop stops when it
+  improves by less than ``tol`` (relative). Book appendix, :ref:`app-iqc-l2design`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.errors import LMIInfeasibleError
+from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
+from aw.iqc.loops import mismatch_channel
+from aw.iqc.multipliers import Multiplier
+from aw.linalg import weight_matrix
+from aw.lmi.certificate import Certificate
+from aw.lmi.options import SolverOptions
+from aw.lmi.problem import NUMPY_OPS, LMIProblem
+from aw.loop import AWLoop
+from aw.synthesis import unit_scale
+
+__all__ = ["Alternation", "AlternationStep", "L2Design", "l2_design", "zf_alternation"]
+
+
+@dataclass(frozen=True)
+class L2Design:
+    """An AW gain with a certified L2 bound of the mismatch channel.
+
+    Attributes
+    ----------
+    L : (n_c, m) AW gain.
+    l2_bound : certified bound γ of the L2 gain û_c → Qc Cp_c ξ̄.
+    certificate : the numpy re-check of the design LMI.
+    Qc : the weight used.
+    """
+
+    L: np.ndarray
+    l2_bound: float
+    certificate: Certificate
+    Qc: np.ndarray
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate.verified
+
+
+def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
+              options: SolverOptions | None = None) -> L2Design:
+    """The AW gain minimising the sector-certified L2 bound of the mismatch channel (module
+    docstring), in the loop's balanced coordinates.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    Qc : weight of the controller states (``None``: I; a vector: its diagonal).
+    options : solver settings.
+
+    Returns
+    -------
+    L2Design with a verified certificate.
+
+    Raises
+    ------
+    LMIInfeasibleError : no static L certifies a finite bound (or the re-check failed).
+    """
+    work = loop.balanced.loop
+    Qm = weight_matrix(Qc, loop.n_controller, "Qc")
+    # the bound is homogeneous of degree one in Qc and L does not depend on its scale: the
+    # solver sees the unit-norm weight
+    Qn, sq = unit_scale(Qm)
+    n, m, nc = work.n, work.m, work.n_controller
+    lp0 = work.lure(np.zeros((nc, m)))
+    Bw = np.asarray(lp0.B2)
+    Cv = np.asarray(lp0.C2)
+    Cz = Qn @ np.asarray(lp0.Cz)
+    nz = Cz.shape[0]
+    prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)")
+    prob.symmetric("X", n)
+    prob.vector("v", m)
+    prob.matrix("N", (nc, m))
+    prob.scalar("g")
+
+    def lmi(val: SimpleNamespace, ops: SimpleNamespace):
+        V = ops.diag(val.v)
+        BV = Bw @ V + (work.B(val.N) - Bw)  # Bw V + BL N
+        off = BV + val.X @ Cv.T
+        XC = val.X @ Cz.T
+        Zmz = np.zeros((m, nz))
+        return ops.bmat([[work.A @ val.X + val.X @ work.A.T, off, np.zeros((n, m)), XC],
+                         [off.T, -2.0 * V, np.eye(m), Zmz],
+                         [np.zeros((m, n)), np.eye(m), -val.g * np.eye(m), Zmz],
+                         [XC.T, Zmz.T, Zmz.T, -np.eye(nz)]])
+
+    prob.add("L2 design LMI (sector)", lmi)
+    prob.add("X > 0", lambda val, ops: val.X, ">0")
+    prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
+    prob.minimise(lambda val: val.g)
+    sol = prob.solve(options)
+    L = sol.values.N @ np.diag(1.0 / sol.values.v)
+    return L2Design(L, float(np.sqrt(sol.values.g)) * sq, sol.certificate, Qm)
+
+
+@dataclass(frozen=True)
+class AlternationStep:
+    """One round of ``zf_alternation``: the gain, the bound of its L-step and of the
+    multiplier step that re-certified it (``analysis``)."""
+
+    L: np.ndarray
+    l_step_bound: float | None
+    analysis: IQCResult
+
+
+@dataclass(frozen=True)
+class Alternation:
+    """The history of ``zf_alternation``: the first step is the starting gain's analysis;
+    ``L`` is the last gain and ``bounds`` the certified bound of every step."""
+
+    steps: tuple[AlternationStep, ...] = field(default_factory=tuple)
+
+    @property
+    def L(self) -> np.ndarray:
+        return self.steps[-1].L
+
+    @property
+    def bounds(self) -> list[float]:
+        return [float(s.analysis.l2_gain) for s in self.steps]
+
+
+def _l_step(loop: AWLoop, Qc: np.ndarray, mult: Multiplier, prev: IQCResult,
+            L0: np.ndarray, options: SolverOptions | None) -> tuple[np.ndarray, float]:
+    """Minimise γ² over (L, γ²) with the multiplier and P of ``prev`` fixed (its balanced
+    coordinates kept: the state transformation is the one of L0's system)."""
+    work = loop.balanced.loop
+    sys0 = mismatch_channel(loop, L0, Qc)
+    maps = kyp_maps(sys0, mult, True)
+    T = maps.T
+    Ti = np.linalg.inv(T)
+    vals = prev.values
+    F_iqc = mult.quadratic_form(vals, NUMPY_OPS, maps)
+    Qz = maps.Lz.T @ maps.Lz
+    Ef = maps.Lf.T @ maps.Lf
+    nx, nu = maps.nx, maps.nu
+    n, m, nc = work.n, work.m, work.n_controller
+    B0 = np.asarray(work.B(L0))
+    prob = LMIProblem(f"L-step of the Zames–Falb AW design (poles {list(mult.poles)})")
+    prob.matrix("L", (nc, m))
+    prob.scalar("g")
+
+    def kyp(v: SimpleNamespace, ops: SimpleNamespace):
+        dB = work.B(v.L) - B0  # BL (L − L0): L enters only the input matrix
+        pad = ops.bmat([[dB, np.zeros((n, nu - m))],
+                        [np.zeros((nx - n, m)), np.zeros((nx - n, nu - m))]])
+        Ba = maps.Ba + Ti @ pad
+        PA = vals.P @ maps.Aa
+        PB = vals.P @ Ba
+        return (ops.bmat([[PA.T + PA, PB], [PB.T, np.zeros((nu, nu))]]) + F_iqc + Qz
+                - v.g * Ef)
+
+    prob.add("KYP LMI, multiplier and P fixed", kyp)
+    prob.minimise(lambda v: v.g)
+    sol = prob.solve(options)
+    return sol.values.L, float(np.sqrt(sol.values.g))
+
+
+def zf_alternation(loop: AWLoop, L0: ArrayLike, multiplier: Multiplier, Qc: ArrayLike | None
+                   = None, *, tol: float = 1e-3, max_rounds: int = 8,
+                   options: SolverOptions | None = None) -> Alternation:
+    """Improve an AW gain for the Zames–Falb-certified L2 bound of the mismatch channel by
+    alternation (module docstring).
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L0 : the starting gain (e.g. ``l2_design(loop).L``); it must be certified by the class.
+    multiplier : the Zames–Falb class (its poles and structure).
+    Qc : weight of the controller states.
+    tol : stop when a round improves the bound by less than this fraction.
+    max_rounds : at most this many L-steps.
+    options : solver settings.
+
+    Returns
+    -------
+    Alternation: every round's gain and its re-certifying analysis (bounds non-increasing).
+    """
+    Qm = weight_matrix(Qc, loop.n_controller, "Qc")
+    L = loop.gain(L0)
+    first = iqc_analysis(mismatch_channel(loop, L, Qm), multiplier, performance=True,
+                         options=options)
+    steps = [AlternationStep(L, None, first)]
+    for _ in range(max_rounds):
+        prev = steps[-1]
+        try:
+            L_new, bound = _l_step(loop, Qm, multiplier, prev.analysis, prev.L, options)
+            res = iqc_analysis(mismatch_channel(loop, L_new, Qm), multiplier,
+                               performance=True, options=options)
+        except LMIInfeasibleError:
+            break
+        if res.l2_gain >= prev.analysis.l2_gain:
+            break
+        steps.append(AlternationStep(L_new, bound, res))
+        if prev.analysis.l2_gain - res.l2_gain < tol * prev.analysis.l2_gain:
+            break
+    return Alternation(tuple(steps))
