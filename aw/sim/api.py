@@ -38,6 +38,7 @@ def simulate(
     x0_plant: ArrayLike | None = None,
     x0_estimator: ArrayLike | None = None,
     labels: dict[str, list[str]] | None = None,
+    L_tilde: ArrayLike | None = None,
 ) -> SimulationResult:
     """Simulate the AW loop ``loop`` with the gain ``L`` (eq. 2, Fig. 1, Fig. 4, Fig. 5).
 
@@ -56,7 +57,7 @@ def simulate(
         outputs. Starts at ``x0_plant``, else at ``plant.x0``.
     saturated : ``False`` simulates the unconstrained controller (no saturation). A loop
         without saturation limits is simulated unsaturated either way.
-    actuator, delay, estimator, dt, output_dt, x0_plant, x0_estimator, labels :
+    actuator, delay, estimator, dt, output_dt, x0_plant, x0_estimator, labels, L_tilde :
         as in :func:`simulate_system`.
 
     Returns
@@ -102,7 +103,7 @@ def simulate(
     return simulate_system(sys, loop.controller, limits, reference=reference,
                            duration=duration, L=gain, actuator=actuator, delay=delay,
                            estimator=estimator, dt=dt, output_dt=output_dt, x0_plant=x0_plant,
-                           labels=labels, x0_estimator=x0_estimator)
+                           labels=labels, x0_estimator=x0_estimator, L_tilde=L_tilde)
 
 
 def simulate_system(
@@ -121,6 +122,7 @@ def simulate_system(
     x0_plant: ArrayLike | None = None,
     labels: dict[str, list[str]] | None = None,
     x0_estimator: ArrayLike | None = None,
+    L_tilde: ArrayLike | None = None,
 ) -> SimulationResult:
     """Simulate the observer-based AW loop of eq. (2) / Fig. 1, Fig. 4, Fig. 5 from its parts.
 
@@ -152,6 +154,11 @@ def simulate_system(
     labels : channel names, keys ``"y"`` (p names) and/or ``"u"`` (m names); defaults are
         the plant's labels.
     x0_estimator : initial estimator state (n_e,).
+    L_tilde : direct feedthrough of the controller's output equation (m, m),
+        ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.feedthrough``); ``None`` means none.
+        ``I + L̃`` must be a P-matrix (the algebraic loop through the saturation then has
+        one solution, found exactly at each evaluation: ``aw.sim.pwl``). Not with an
+        estimator.
 
     Returns
     -------
@@ -174,7 +181,7 @@ def simulate_system(
     """
     T = validate.positive("duration", duration)
     model = build_model(plant, controller, saturation, L, actuator, delay, estimator,
-                        x0_plant, x0_estimator)
+                        x0_plant, x0_estimator, L_tilde)
     ref, r_const = validate.reference(reference, model.p)
     grid = time_grid(model, T, dt, output_dt)
     lab = validate.labels(plant, model.p, model.m, labels)

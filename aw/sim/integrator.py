@@ -27,6 +27,12 @@ reference and no delay between saturation switches, and second order otherwise
 reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
 step grid is taken exactly; a jump between grid points is smeared over one step.
 
+With the direct feedthrough L̃ (``aw.feedthrough``) the saturation input depends on its own
+output, ``u_p = sat(v + G u_p)``: ``u_p`` is found exactly at each evaluation by
+``aw.sim.pwl.PWLSaturation`` (one linear solve per saturation pattern), the mode key is the
+pattern of that solution, and in the mode ``u_p = P_μ v + c_μ`` replaces the diagonal
+selection ``diag(free) v`` in ``A_μ`` and in the mismatch entry of ``w``.
+
 The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated linearly when
 ``τ_i`` is not a multiple of ``h``; a dead time shorter than ``h`` uses the predictor's
 ``u_p`` at the end of the step.
@@ -48,11 +54,12 @@ import numpy as np
 import scipy.linalg
 
 from aw.sim.model import LoopModel, TimeGrid
+from aw.sim.pwl import PWLSaturation
 
 __all__ = ["DelayLine", "ModeCache", "Residual", "delay_line", "foh", "integrate",
            "nonlinear_residual"]
 
-#: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and the 0/1 vector of free channels of one saturation mode.
+#: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and P_μ (``u_p = P_μ v + c_μ``; diag(free) without feedthrough).
 Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -71,7 +78,7 @@ class ModeCache(dict[bytes, Mode]):
     """The exact step matrices of each saturation mode met so far, built on first look-up.
 
     Keyed by ``np.sign(v − sat(v)).tobytes()`` (0 free, ±1 at the upper / lower limit);
-    the value is a :data:`Mode` ``(Φ Γ₁, Φ Γ₁ Γ₂, Γ₂, free)``, stacked so that the predictor
+    the value is a :data:`Mode` ``(Φ Γ₁, Φ Γ₁ Γ₂, Γ₂, P_μ)``, stacked so that the predictor
     is one matrix-vector product.
     """
 
@@ -84,7 +91,7 @@ class ModeCache(dict[bytes, Mode]):
     def __missing__(self, key: bytes) -> Mode:
         free = (np.frombuffer(key, dtype=float) == 0).astype(float)
         Phi, G1, G2 = foh(self._model.A_mode(free), self._W, self._h)
-        mode = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, free)
+        mode = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, self._model.P_mode(free))
         self[key] = mode
         return mode
 
@@ -127,7 +134,7 @@ def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
 class Residual(NamedTuple):
     """State-dependent terms of a nonlinear plant."""
 
-    #: signals(z, r) -> (x, δy, vz, v, u_p): δy = h(x) − C_p x, vz = Cv z, v = u_act
+    #: signals(z, r) -> (x, δy, vz, v): δy = h(x) − C_p x, vz = Cv z, v = u_act
     signals: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
     #: w(x, δy, u_p, u_d) -> [δy; ν_x], ν_x = f(x, u) − A_p x − B_p u_p (the entries of w)
     w: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
@@ -138,7 +145,7 @@ def nonlinear_residual(model: LoopModel) -> Residual:
     nl = model.nonlinear
     assert nl is not None
     n_p, dch = model.n_p, model.delayed
-    Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
+    Cv, Dv = model.Cv, model.Dv
     Cp, Ap = model.Cp, model.Ap
     BpND = model.Bp.copy()
     BpND[:, dch] = 0.0
@@ -149,7 +156,7 @@ def nonlinear_residual(model: LoopModel) -> Residual:
         dy = np.asarray(hx(x), dtype=float) - Cp @ x
         vz = Cv @ z
         v = vz + Dv @ (r - dy)
-        return x, dy, vz, v, np.minimum(np.maximum(v, lo), hi)
+        return x, dy, vz, v
 
     def w(x: np.ndarray, dy: np.ndarray, up: np.ndarray, ud: np.ndarray | None) -> np.ndarray:
         if ud is not None:
@@ -198,6 +205,12 @@ def integrate(
     n, p, m = model.n, model.p, model.m
     Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
     modes = ModeCache(model, h)
+    if model.G is None:
+        def saturate(v: np.ndarray) -> tuple[np.ndarray, bytes]:
+            up = np.minimum(np.maximum(v, lo), hi)
+            return up, np.sign(v - up).tobytes()
+    else:  # the feedthrough's algebraic loop u_p = sat(v + G u_p), solved exactly
+        saturate = PWLSaturation(model.G, lo, hi)
 
     m_d = model.delayed.size
     has_delay = m_d > 0
@@ -236,19 +249,19 @@ def integrate(
     if nl is None:
         vz = Cv @ z
         v = vz + Dv @ r_n
-        up = np.minimum(np.maximum(v, lo), hi)
+        up, key = saturate(v)
     else:
-        x, dy, vz, v, up = nl_sat(z, r_n)
+        x, dy, vz, v = nl_sat(z, r_n)
+        up, key = saturate(v)
         extra = nl_extra(x, dy, up, ud)
     if has_delay:
         store(0, up)
-    key = np.sign(v - up).tobytes()
 
     # --- the step loop: predictor, corrector, signals at the start of the next step
     with np.errstate(all="ignore"):
         for k in range(n_steps):
-            G12, G123, G2, free = modes[key]
-            du = up - free * vz
+            G12, G123, G2, Pm = modes[key]
+            du = up - Pm @ vz
             if const_r:
                 r_end = r_1 = r_n
             else:
@@ -265,7 +278,7 @@ def integrate(
                 dw_r = zeros_pm
             else:
                 dr = r_end - r_n
-                dw_r = np.concatenate((dr, free * (Dv @ dr)))
+                dw_r = np.concatenate((dr, Pm @ (Dv @ dr)))
             if nl is None:
                 if has_delay:
                     w_n = np.concatenate((r_n, du, ud))
@@ -289,25 +302,25 @@ def integrate(
             if nl is None:
                 vz_a = Cv @ a
                 v_a = vz_a + Dv @ r_end
-                up_a = np.minimum(np.maximum(v_a, lo), hi)
+                up_a, key_a = saturate(v_a)
                 if has_delay:
                     store(k + 1, up_a)  # tentative, for a dead time < h
                     if not known_ud:
                         ud_end = u_delayed(k + 1)
             else:
-                x, dy, vz_a, v_a, up_a = nl_sat(a, r_end)
+                x, dy, vz_a, v_a = nl_sat(a, r_end)
+                up_a, key_a = saturate(v_a)
                 ud_end = None
                 if has_delay:
                     store(k + 1, up_a)  # tentative, for a dead time < h
                     ud_end = u_delayed(k + 1)
                 extra_a = nl_extra(x, dy, up_a, ud_end)
-            key_a = np.sign(v_a - up_a).tobytes()
 
             if skip_ok and key_a == key:
                 z = a
                 corrected = False
             else:
-                du_a = up_a - free * vz_a
+                du_a = up_a - Pm @ vz_a
                 if nl is None:
                     w_a = np.concatenate((r_end, du_a, ud_end) if has_delay else (r_end, du_a))
                 else:
@@ -324,17 +337,17 @@ def integrate(
                 if nl is None:
                     vz = Cv @ z
                     v = vz + Dv @ r_1
-                    up = np.minimum(np.maximum(v, lo), hi)
+                    up, key = saturate(v)
                     if has_delay:
                         store(k + 1, up)
                         ud = ud_end if known_ud else u_delayed(k + 1)
                 else:
-                    x, dy, vz, v, up = nl_sat(z, r_1)
+                    x, dy, vz, v = nl_sat(z, r_1)
+                    up, key = saturate(v)
                     if has_delay:
                         store(k + 1, up)
                         ud = u_delayed(k + 1)
                     extra = nl_extra(x, dy, up, ud)
-                key = np.sign(v - up).tobytes()
             r_n = r_1
             if (k + 1) % every == 0:
                 j = (k + 1) // every

@@ -16,14 +16,21 @@ The loop, in continuous time and in the controller's coordinates:
 * the plant P of eq. (1): a ``control.StateSpace`` with D = 0 or an
   :class:`aw.nonlinear.NonlinearPlant`;
 * optional unknown-input observer (Section VI, eq. 26, Fig. 5), driven by ``y`` with output
-  ``û_p``, which then replaces ``u_p`` in the AW term.
+  ``û_p``, which then replaces ``u_p`` in the AW term;
+* optional direct feedthrough L̃ in the controller's output equation,
+  ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.feedthrough``): with ``ū`` the L̃-free
+  output and ``N = (I + L̃)⁻¹``, ``u_c = N (ū + L̃ u_p)`` and the AW term is
+  ``L N (u_p − ū)``; the saturation input is ``s = v + G u_p`` with ``v`` affine in the
+  state and ``G = N L̃`` (``G = D_a N L̃`` with an actuator), an algebraic loop through the
+  saturation when ``G ≠ 0``, solved exactly at each evaluation (``aw.sim.pwl``).
 
 All states are stacked as ``z = [x_p; x_c; x_act; x_est]`` (:class:`LoopModel`). Cut at the
 saturation output and at the delays, the loop is linear:
 ``ż = M z + B_r r + G_p u_p + G_d u_d`` with ``u_act = C_v z + D_v r``; a nonlinear plant
 adds the residuals of its Jacobian linearisation at ``x0`` (``B_y δy`` and ``ν_x`` in the
 plant rows). In saturation mode μ (free channels pass ``u_act``, saturated ones hold their
-limit) the state matrix is ``A_μ = M + G_p diag(free) C_v``; ``aw.sim.integrator``
+limit) the state matrix is ``A_μ = M + G_p P_μ C_v`` with ``P_μ = diag(free)``
+(``P_μ = (I − diag(free) G)⁻¹ diag(free)`` with the feedthrough); ``aw.sim.integrator``
 integrates it exactly between switches.
 
 Default step
@@ -53,6 +60,7 @@ from aw.errors import AWInputError, DimensionError, NonFiniteError
 from aw.loop import closed_loop_matrices
 from aw.nonlinear import NonlinearPlant
 from aw.sim import validate
+from aw.sim.pwl import check_loop_well_posed
 
 __all__ = ["DT_FACTOR", "MAX_STEPS", "MIN_STEPS", "LoopModel", "TimeGrid", "build_model",
            "default_step", "time_grid"]
@@ -99,6 +107,9 @@ class LoopModel:
     z0: np.ndarray
     blocks: list[np.ndarray]  # state matrices of the blocks, for the default step
     A_cl: np.ndarray  # eq. (9)'s [xp; xc] closed loop with u_p = u_c (no saturation)
+    G: np.ndarray | None = None  # s = v + G u_p: the feedthrough's algebraic loop (L̃)
+    N: np.ndarray | None = None  # (I + L̃)⁻¹
+    F: np.ndarray | None = None  # L̃
 
     @property
     def n(self) -> int:
@@ -116,9 +127,19 @@ class LoopModel:
             cols += [self.By, E]
         return np.hstack(cols)
 
+    def P_mode(self, free: np.ndarray) -> np.ndarray:
+        """``P_μ`` with ``u_p = P_μ v + c_μ`` in the mode where the channels with
+        ``free == 1`` pass their input: ``diag(free)``, or with the feedthrough
+        ``(I − diag(free) G)⁻¹ diag(free)``."""
+        if self.G is None:
+            return np.diag(free)
+        return np.linalg.solve(np.eye(self.m) - free[:, None] * self.G, np.diag(free))
+
     def A_mode(self, free: np.ndarray) -> np.ndarray:
         """Closed-loop matrix A_μ when the channels with ``free == 1`` pass u_act."""
-        return self.M + self.Gp @ (free[:, None] * self.Cv)
+        if self.G is None:
+            return self.M + self.Gp @ (free[:, None] * self.Cv)
+        return self.M + self.Gp @ (self.P_mode(free) @ self.Cv)
 
     def A_free(self) -> np.ndarray:
         """A_μ with every channel free: eq. (9)'s closed loop when the stack is [xp; xc]
@@ -182,14 +203,15 @@ def build_model(
     estimator: object | None,
     x0_plant: ArrayLike | None,
     x0_estimator: ArrayLike | None,
+    L_tilde: ArrayLike | None = None,
 ) -> LoopModel:
     """Validate the parts of the loop and stack them into a :class:`LoopModel`.
 
     Parameters
     ----------
-    plant, controller, saturation, L, actuator, delay, estimator, x0_plant, x0_estimator :
-        as in :func:`aw.sim.simulate_system`; checked in this order (plant, controller, L,
-        actuator, estimator, saturation, delay).
+    plant, controller, saturation, L, actuator, delay, estimator, x0_plant, x0_estimator,
+    L_tilde : as in :func:`aw.sim.simulate_system`; checked in this order (plant,
+        controller, L, L_tilde, actuator, estimator, saturation, delay).
 
     Returns
     -------
@@ -216,6 +238,7 @@ def build_model(
             f"controller has {Cc.shape[0]} outputs but the plant has {m} inputs (u_c)"
         )
     Lm = np.zeros((n_c, m)) if L is None else validate.matrix("L", L, (n_c, m))
+    F = None if L_tilde is None else validate.feedthrough(L_tilde, m)
 
     # --- actuator (Fig. 4, eq. 31)
     if actuator is not None:
@@ -231,6 +254,8 @@ def build_model(
         n_a = 0
 
     # --- estimator (UIO, eq. 26)
+    if estimator is not None and F is not None:
+        raise AWInputError("a feedthrough L_tilde with an estimator (UIO) is not supported")
     if estimator is not None:
         Ae, Be, Ce, De = validate.statespace("estimator", estimator)
         if Be.shape[1] != p or Ce.shape[0] != m:
@@ -264,12 +289,23 @@ def build_model(
     Y[:, P] = Cp
     Cu = np.zeros((m, n))  # u_c = Cu z + Dc r: eq. (9)'s C on [xp; xc]
     Cu[:, : n_p + n_c] = C_cl
+    # with L̃: u_c = N (ū + L̃ u_p), ū = Cu z + Dc r; the AW term is L N (u_fb − ū)
+    Nf = G = None
+    Cn, Dn = Cu, Dc  # the part of u_c affine in (z, r)
+    if F is not None:
+        Nf = np.linalg.inv(np.eye(m) + F)
+        Cn, Dn, Lm = Nf @ Cu, Nf @ Dc, Lm @ Nf
+        G = (Nf @ F) if actuator is None else Da @ Nf @ F
+        if not np.any(G):
+            G = None  # a strictly proper actuator: no algebraic loop
+        else:
+            check_loop_well_posed(G)
     if actuator is not None:
-        Cv = Da @ Cu
+        Cv = Da @ Cn
         Cv[:, A] += Ca
-        Dv = Da @ Dc
+        Dv = Da @ Dn
     else:
-        Cv, Dv = Cu.copy(), Dc.copy()
+        Cv, Dv = Cn.copy(), Dn.copy()
 
     M = np.zeros((n, n))
     Br = np.zeros((n, p))
@@ -296,9 +332,11 @@ def build_model(
         Gp[C] = Lm
     if actuator is not None:
         M[A, A] = Aa
-        M[A] += Ba @ Cu
-        Br[A] = Ba @ Dc
-        By[A] = -Ba @ Dc
+        M[A] += Ba @ Cn
+        Br[A] = Ba @ Dn
+        By[A] = -Ba @ Dn
+        if F is not None:  # the actuator is driven by u_c, which holds N L̃ u_p
+            Gp[A] = Ba @ Nf @ F
 
     z0 = np.concatenate([x0p, np.zeros(n_c + n_a), x0e])
     return LoopModel(
@@ -307,6 +345,7 @@ def build_model(
         lower=lower, upper=upper, delayed=delayed, tau=tau_all[delayed],
         nonlinear=nonlinear, z0=z0,
         blocks=[Ap, Ac, Ac - Lm @ Cc] + [X for X in (Aa, Ae) if X is not None], A_cl=A_cl,
+        G=G, N=Nf, F=F,
     )
 
 

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 from aw.nonlinear import NonlinearPlant
 
-__all__ = ["check_nonlinear", "delays", "labels", "matrix", "positive", "reference",
+__all__ = ["check_nonlinear", "delays", "feedthrough", "labels", "matrix", "positive", "reference",
            "saturation_limits", "statespace", "vector"]
 
 
@@ -185,3 +185,12 @@ def labels(plant: object, p: int, m: int, given: dict[str, list[str]] | None,
                                          f"{len(names)}")
                 out[key] = names
     return out
+
+
+def feedthrough(value: ArrayLike, m: int) -> np.ndarray:
+    """The feedthrough gain L̃ (m × m, finite), with ``I + L̃`` a P-matrix so that the
+    algebraic loop through the saturation has exactly one solution
+    (``aw.feedthrough.check_well_posed``)."""
+    from aw.feedthrough.loop import check_well_posed
+
+    return check_well_posed(matrix("L_tilde", value, (m, m)), m)

@@ -1,0 +1,237 @@
+"""Tests of aw.feedthrough: the loop with the direct feedthrough L̃, well-posedness of its
+algebraic loop, the conditions with the D-term against their frequency-domain twins, and
+the joint designs (L, L̃).
+
+Independent references: the closed form of the scalar algebraic loop; a brute-force count
+of the solutions of ``u + L̃ dz(u) = ū`` over every saturation pattern; the closed loop
+with a static actuator gain assembled directly from the controller equations; the KYP
+twins (no solver); ``aw.synthesis`` for L̃ = 0; and the algebra of the re-parametrisation
+``(L, D) ~ (L (I + D)⁻¹, 0)`` for a diagonal D.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from aw.errors import AWInputError, DimensionError, NonFiniteError
+from aw.examples import servo_loop
+from aw.feedthrough import check_well_posed, feedthrough_lure, well_posedness
+from aw.feedthrough.analysis import (
+    allowable_uncertainty_ft,
+    analyse_feedthrough,
+    deficit_h2_norm,
+    h2_bound_ft,
+    h2_norm_ft,
+    sector_margin_ft,
+)
+from aw.feedthrough.conditions import allowable_uncertainty_frequency_ft, robust_lmi_ft
+from aw.feedthrough.design import feedthrough_design, h2_floor
+from aw.frequency import sector_margin_frequency
+from aw.lmi import conditions as lmis
+from aw.synthesis import nominal_design, robust_design
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return servo_loop()
+
+
+@pytest.fixture(scope="module")
+def nominal(loop):
+    return nominal_design(loop)
+
+
+# ------------------------------------------------------------------ well-posedness
+
+
+def solutions(F: np.ndarray, ubar: np.ndarray, lo: float = -1.0, hi: float = 1.0) -> int:
+    """How many u solve ``u + F dz(u) = ū`` (dead-zone of [lo, hi]): every pattern of
+    free / upper / lower channels gives a linear equation; count the consistent ones."""
+    m = F.shape[0]
+    count = 0
+    for pat in itertools.product((0, 1, -1), repeat=m):
+        s = np.array(pat)
+        D = np.diag((s != 0).astype(float))
+        lim = np.where(s > 0, hi, np.where(s < 0, lo, 0.0))
+        M = np.eye(m) + F @ D
+        if abs(np.linalg.det(M)) < 1e-12:
+            continue
+        u = np.linalg.solve(M, ubar + F @ D @ lim)
+        ok = np.where(s == 0, (u >= lo) & (u <= hi), np.where(s > 0, u >= hi, u <= lo))
+        count += bool(ok.all())
+    return count
+
+
+@pytest.mark.parametrize("l, ok", [(0.0, True), (-0.5, True), (3.0, True), (-1.0, False),
+                                   (-1.0 + 1e-10, False), (-2.0, False)])
+def test_scalar_well_posedness_is_l_above_minus_one(l, ok):
+    # closed form: u + l dz(u) = ū has slope 1 + l outside the limits
+    assert well_posedness([[l]]).well_posed is ok
+    if ok:
+        assert check_well_posed([[l]], 1)[0, 0] == l
+    else:
+        with pytest.raises(AWInputError, match="P-matrix"):
+            check_well_posed([[l]], 1)
+
+
+def test_p_matrix_gives_one_solution_and_its_failure_does_not():
+    rng = np.random.default_rng(3)
+    # a P-matrix I + F that is not positive definite in the symmetric sense
+    F_p = np.array([[0.0, 3.0], [0.0, 0.0]])
+    wp = well_posedness(F_p)
+    assert wp.well_posed and wp.symmetric_margin < 0
+    # I + F with positive diagonal but det(I + F) = 1 − 4 < 0
+    F_bad = np.array([[0.0, 2.0], [2.0, 0.0]])
+    assert not well_posedness(F_bad).well_posed and well_posedness(F_bad).worst == (0, 1)
+    counts_p = {solutions(F_p, u) for u in 4 * rng.standard_normal((300, 2))}
+    counts_bad = {solutions(F_bad, u) for u in 4 * rng.standard_normal((300, 2))}
+    assert counts_p == {1}
+    assert counts_bad - {1}  # some ū with no or several solutions
+
+
+def test_well_posedness_errors_name_the_problem():
+    with pytest.raises(AWInputError, match="channel\\(s\\) 1, 2"):
+        check_well_posed([[0.0, 2.0], [2.0, 0.0]], 2)
+    with pytest.raises(DimensionError, match="L_tilde"):
+        check_well_posed([[0.0, 1.0]], 2)
+    with pytest.raises(NonFiniteError, match="L_tilde"):
+        check_well_posed([[np.nan, 0.0], [0.0, 0.0]], 2)
+    # nearly singular principal submatrix: refused although its determinant is positive
+    with pytest.raises(AWInputError, match="inverse norm"):
+        check_well_posed([[-1.0 + 1e-11, 0.0], [0.0, 0.0]], 2)
+
+
+# ------------------------------------------------------------------ the loop
+
+
+def test_zero_feedthrough_is_todays_loop(loop, nominal):
+    a = feedthrough_lure(loop, nominal.L, None).lure
+    b = loop.lure(nominal.L)
+    for k in ("A", "B1", "B2", "C1", "C2", "D21", "D22", "Cz"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
+
+
+def test_lure_loop_with_static_actuator_gain_matches_direct_assembly(loop, nominal):
+    # actuator gain (1 + δ) I, no saturation: u_c = ū + L̃ (δ u_c), u_p = (1 + δ) u_c
+    F = np.array([[0.1, -0.4], [0.3, 0.2]])
+    L, d, m = nominal.L, 0.3, 2
+    ft = feedthrough_lure(loop, L, F)
+    lp = ft.lure
+    W = d * np.linalg.inv(np.eye(m) - d * ft.D11)  # w1 = W C1 x
+    A_lure = lp.A + lp.B1 @ W @ lp.C1
+    S = np.linalg.inv(np.eye(m) - d * F)  # u_c = S ū, ū = Cc xc − Dc Cp xp
+    Ubar = np.hstack([-loop.Dc @ loop.Cp, loop.Cc])
+    Uc = S @ Ubar
+    Up = (1 + d) * Uc
+    A_dir = np.vstack([np.hstack([loop.Ap, np.zeros((4, 6))]) + loop.Bp @ Up,
+                       np.hstack([-loop.Bc @ loop.Cp, loop.Ac]) + L @ (Up - Uc)])
+    assert np.allclose(A_lure, A_dir, atol=1e-12)
+
+
+# ------------------------------------------------------------------ conditions and twins
+
+
+def test_robust_lmi_ft_with_zero_feedthrough_is_robust_lmi(loop, nominal):
+    ft = feedthrough_lure(loop, nominal.L, None)
+    X = np.eye(loop.n)
+    assert np.array_equal(robust_lmi_ft(ft, X, 0.7, np.block),
+                          lmis.robust_lmi(ft.lure, X, 0.7, np.block))
+
+
+@pytest.mark.parametrize("F", [np.array([[0.0, 0.5], [-0.3, 0.2]]),
+                               np.array([[0.4, -0.2], [0.1, -0.3]])])
+def test_circle_condition_with_d_term_matches_frequency_twin(loop, nominal, F):
+    # κ* by the LMI with the D-term K D22 + D22ᵀ K against sup_ω λmax(G + G*) with
+    # G = C (sI − A)⁻¹ B2 + D22
+    k_lmi = sector_margin_ft(loop, nominal.L, F)
+    k_freq = sector_margin_frequency(feedthrough_lure(loop, nominal.L, F).lure).value
+    assert k_lmi.verified
+    assert k_lmi.value == pytest.approx(k_freq, rel=1e-4)
+
+
+def test_robust_condition_with_feedthrough_matches_frequency_twin(loop):
+    d = feedthrough_design(loop, robust=True, structure="full")
+    g = allowable_uncertainty_ft(loop, d.L, d.L_tilde)
+    g_freq = allowable_uncertainty_frequency_ft(feedthrough_lure(loop, d.L, d.L_tilde)).value
+    assert g.verified and g.value > 0.5
+    assert g.value == pytest.approx(g_freq, rel=1e-4)
+    # the design's own certificate is at least what the analysis finds with its gains fixed
+    assert d.gamma_certified <= g.value * (1 + 1e-4)
+
+
+def test_h2_bound_ft_is_the_h2_norm(loop, nominal):
+    F = np.array([[0.0, 0.5], [-0.3, 0.2]])
+    b = h2_bound_ft(loop, nominal.L, F)
+    n = h2_norm_ft(loop, nominal.L, F)
+    assert b.verified and n <= b.value <= n * (1 + 1e-3)
+
+
+# ------------------------------------------------------------------ designs
+
+
+def test_zero_feedthrough_design_equals_nominal_and_robust_design(loop, nominal):
+    d0 = feedthrough_design(loop, structure="zero")
+    assert np.abs(d0.L - nominal.L).max() < 1e-6
+    assert d0.h2_bound == pytest.approx(nominal.h2_bound, rel=1e-6)
+    assert not np.any(d0.L_tilde)
+    r = robust_design(loop, alpha=(1.0, 0.1))
+    r0 = feedthrough_design(loop, robust=True, alpha=(1.0, 0.1), structure="zero")
+    assert np.abs(r0.L - r.L).max() < 1e-6
+    assert r0.gamma_certified == pytest.approx(r.gamma_certified, rel=1e-6)
+
+
+def test_offdiagonal_design_is_certified_and_no_worse_on_its_own_index(loop, nominal):
+    d = feedthrough_design(loop, structure="offdiagonal")
+    assert d.verified and np.all(np.diag(d.L_tilde) == 0) and np.any(d.L_tilde)
+    # a larger feasible set: the bound of (14) can only go down
+    assert d.h2_bound <= nominal.h2_bound * (1 + 1e-6)
+    # the circle criterion, checked without a solver
+    assert sector_margin_frequency(feedthrough_lure(loop, d.L, d.L_tilde).lure).value > 1 - 1e-4
+
+
+def test_diagonal_feedthrough_only_reparametrises_L(loop, nominal):
+    # (L (I + D), D) is the loop of (L, 0): the deficit-driven index is unchanged while the
+    # index of (14) on w = dz(u_c) is scaled by I + D
+    D = np.diag([-0.6, 0.5])
+    L2 = nominal.L @ (np.eye(2) + D)
+    h_nom = h2_norm_ft(loop, nominal.L, None)
+    assert deficit_h2_norm(loop, L2, D) == pytest.approx(h_nom, rel=1e-9)
+    assert h2_norm_ft(loop, L2, D) != pytest.approx(h_nom, rel=1e-2)
+    # so the literal joint design (14) drives L̃ to −I and its bound towards 0, below the
+    # floor that no loop's deficit-driven index can go under: not a figure of the loop
+    full = feedthrough_design(loop, structure="full")
+    floor = h2_floor(loop)
+    assert np.all(np.diag(full.L_tilde) < -0.9)
+    assert full.h2_bound < 0.05 * floor <= deficit_h2_norm(loop, full.L, full.L_tilde)
+
+
+def test_h2_floor_bounds_every_pair(loop, nominal):
+    floor = h2_floor(loop)
+    assert floor <= nominal.h2_bound
+    off = feedthrough_design(loop, structure="offdiagonal")
+    for L, F in ((nominal.L, None), (off.L, off.L_tilde)):
+        assert deficit_h2_norm(loop, L, F) >= floor * (1 - 1e-6)
+
+
+def test_design_and_analysis_errors(loop, nominal):
+    with pytest.raises(AWInputError, match="structure"):
+        feedthrough_design(loop, structure="upper")
+    with pytest.raises(AWInputError, match="alpha"):
+        feedthrough_design(loop, robust=True, alpha=(-1.0, 1.0))
+    with pytest.raises(AWInputError, match="P-matrix"):
+        analyse_feedthrough(loop, nominal.L, [[0.0, 2.0], [2.0, 0.0]])
+
+
+def test_analysis_with_zero_feedthrough_matches_todays_analysis(loop, nominal):
+    from aw.analysis import analyse
+
+    a = analyse(loop, nominal.L)
+    b = analyse_feedthrough(loop, nominal.L, None)
+    assert b.sector_margin.value == pytest.approx(a.sector_margin.value, rel=1e-5)
+    assert b.sector_margin_frequency == pytest.approx(a.sector_margin_frequency, rel=1e-9)
+    assert b.gamma_margin_frequency == pytest.approx(a.gamma_margin_frequency, abs=1e-9)
+    assert b.h2_norm == pytest.approx(a.h2_norm, rel=1e-9)
+    assert b.deficit_h2_norm == pytest.approx(a.h2_norm, rel=1e-9)
