@@ -23,9 +23,12 @@ $(STAMP): requirements.lock pyproject.toml
 
 # Executes every chapter on every build (execute_notebooks: force in _config.yml, and
 # --all drops Sphinx's own cache); a warning, e.g. a raising cell, fails the build.
+# tools/check_book.py then reads the pages as a reader would and fails on what must not be
+# there (unrendered roles, plumbing cells, wide output lines, duplicate scripts, ...).
 book: $(STAMP)
 	rm -rf _build/.jupyter_cache
 	$(BIN)/jupyter-book build --all -W --keep-going .
+	$(BIN)/python tools/check_book.py _build/html
 
 unit: $(STAMP)
 	$(BIN)/python -m pytest tests

@@ -30,16 +30,21 @@ bibtex_bibfiles:
 
 sphinx:
   config:
-    bibtex_reference_style: author_year
+    # list and citations share one author-year label (book/_ext/bib_style.py)
+    bibtex_default_style: authoryear
+    bibtex_reference_style: label
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_copyright: false
     myst_heading_anchors: 3
     math_numfig: true
     numfig_secnum_depth: 1
-  # MathJax served from the build output (book/_ext/offline_mathjax.py): renders offline
+  # MathJax served from the build output (book/_ext/offline_mathjax.py): renders offline;
+  # one copy of each script and caption alt texts on figures (book/_ext/page_assets.py)
   local_extensions:
     offline_mathjax: book/_ext
+    page_assets: book/_ext
+    bib_style: book/_ext
 
 html:
   use_repository_button: false

@@ -1,0 +1,86 @@
+"""The book check (tools/check_book.py): every rule fires on a small bad page and stays
+silent on the matching good page."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+_SPEC = importlib.util.spec_from_file_location(
+    "check_book", Path(__file__).resolve().parents[1] / "tools" / "check_book.py")
+check_book = importlib.util.module_from_spec(_SPEC)
+sys.modules["check_book"] = check_book
+_SPEC.loader.exec_module(check_book)
+
+
+def _page(body: str, head: str = "") -> str:
+    return (f"<html><head>{head}</head><body><article class='bd-article'>{body}"
+            "</article></body></html>")
+
+
+OUT = "<div class='cell'><div class='cell_output docutils container'><pre>{}</pre></div></div>"
+INP = "<div class='cell'><div class='cell_input docutils container'><pre>{}</pre></div></div>"
+HIDDEN = ("<div class='cell tag_hide-input'><div class='cell_input docutils container'>"
+          "<pre>{}</pre></div></div>")
+TABLE = "<table><tr><td>1</td></tr></table>"
+
+# rule: (bad page, good page); both are written as book/01_x.html (a chapter page)
+CASES = {
+    "notes-ref": (_page("<p>as derived in " + "N" + "OTES §3</p>"),
+                  _page("<p>as derived in the appendix, section 3 (notes on signs)</p>")),
+    "unrendered": (_page("<p>the gain {glue:text}`gamma:.3g` is small</p>"),
+                   _page("<p>the gain <span>0.532</span> is small</p>")),
+    "plumbing": (_page(INP.format("x = 1\nglue('x', x)")),
+                 _page(INP.format("fig = plot(loop)\nfig.show()")
+                       + HIDDEN.format("glue('x', x)\nassert x > 0"))),
+    "dup-script": (_page("", head="<script>var a = 1;</script><script>var a = 1;</script>"),
+                   _page("", head="<script>var a = 1;</script><script>var b = 2;</script>")),
+    "wide-pre": (_page(OUT.format("x" * 101)), _page(OUT.format("x" * 100))),
+    "alt-path": (_page("<img alt='../_images/abc.png' src='../_images/abc.png'/>"),
+                 _page("<img alt='Shaft torque of three designs' src='../_images/abc.png'/>")),
+    "broken-link": (_page("<a class='download' href='../_downloads/missing.csv'>data</a>"),
+                    _page("<a class='download' href='../_downloads/present.csv'>data</a>")),
+    "no-table": (_page("<p>The table below lists the designs.</p><pre>a  b</pre>"),
+                 _page(f"<p>The table below lists the designs.</p>{TABLE}")),
+    "pre-table": (_page(OUT.format("design  gamma  IAE\nAW  1.82  0.3\nAWQ  1.58  0.2")),
+                  _page(OUT.format("Clarabel solved the LMI in 12 iterations\nstatus: optimal\n"
+                                   "certificate re-checked in numpy"))),
+}
+
+
+def _write(tmp_path: Path, html: str) -> Path:
+    root = tmp_path / "html"
+    (root / "book").mkdir(parents=True)
+    (root / "_downloads").mkdir()
+    (root / "_images").mkdir()
+    (root / "_downloads" / "present.csv").write_text("a,b\n")
+    (root / "_images" / "abc.png").write_bytes(b"\x89PNG")
+    (root / "book" / "01_x.html").write_text(html, encoding="utf-8")
+    return root
+
+
+@pytest.mark.parametrize("rule", sorted(CASES))
+def test_rule_fires_on_bad_page_only(tmp_path, rule):
+    bad, good = CASES[rule]
+    bad_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "bad", bad))}
+    good_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "good", good))}
+    assert rule in bad_rules
+    assert good_rules == set(), good_rules
+
+
+def test_good_pages_pass_and_exit_codes(tmp_path, capsys):
+    root = _write(tmp_path, _page(f"<p>Table 5.1 reports the designs.</p>{TABLE}"))
+    assert check_book.main([str(root)]) == 0
+    bad = _write(tmp_path / "b", CASES["wide-pre"][0])
+    assert check_book.main([str(bad)]) == 1
+    assert "wide-pre" in capsys.readouterr().out
+    assert check_book.main([str(tmp_path / "no_such_dir")]) == 2
+
+
+def test_table_rule_only_on_chapter_pages(tmp_path):
+    root = _write(tmp_path, "")
+    (root / "book" / "appendix.html").write_text(CASES["no-table"][0], encoding="utf-8")
+    assert not [f for f in check_book.check_build(root) if f.rule == "no-table"]

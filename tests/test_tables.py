@@ -1,0 +1,60 @@
+"""aw.tables: the chapters' HTML tables parse back to the cells they were given."""
+
+from __future__ import annotations
+
+from html.parser import HTMLParser
+
+import pytest
+
+from aw.errors import AWInputError
+from aw.tables import Markup, Table
+
+
+class _Cells(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.rows, self._cell = [], None
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "tr":
+            self.rows.append([])
+        elif tag in ("td", "th"):
+            self._cell = ""
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th"):
+            self.rows[-1].append(self._cell)
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell += data
+
+
+def _parse(table):
+    p = _Cells()
+    p.feed(table.to_html())
+    return p.rows
+
+
+def test_cells_round_trip_with_formats_and_escaping():
+    t = Table(["design", "γ", "certified"],
+              [["a < b & c", 1.23456, True], [Markup("AW<sub>Qc</sub>"), None, False]],
+              formats={"γ": "{:.2f}"})
+    rows = _parse(t)
+    assert rows == [["design", "γ", "certified"], ["a < b & c", "1.23", "yes"],
+                    ["AWQc", "—", "no"]]
+    assert "<sub>Qc</sub>" in t.to_html() and "a &lt; b &amp; c" in t.to_html()
+    assert t._repr_html_() == t.to_html()
+
+
+def test_default_number_format_and_caption():
+    t = Table(["x", "n"], [[0.000123456, 7]], caption="Table 5.1")
+    assert _parse(t)[1] == ["0.0001235", "7"]
+    assert "<caption>Table 5.1</caption>" in t.to_html()
+
+
+@pytest.mark.parametrize("kwargs", [{"rows": [[1]]}, {"rows": [[1, 2]], "formats": {"z": "{}"}}])
+def test_bad_shape_or_format_raises(kwargs):
+    with pytest.raises(AWInputError):
+        Table(["x", "y"], **kwargs)
