@@ -10,5 +10,9 @@ chapters:
   - file: book/05_engine_bench
   - file: book/06_uio_extension
   - file: book/07_claims_family
+  - file: book/08_multipliers
+  - file: book/09_feedthrough
   - file: book/appendix
+  - file: book/appendix_multipliers
+  - file: book/appendix_feedthrough
   - file: book/references

@@ -17,7 +17,7 @@ they serve the loop (16) and the loop closed through the UIO alike.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -33,10 +33,15 @@ from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.loop import AWLoop, LureLoop, mismatch_system
-from aw.synthesis import add_h2_bound
+from aw.synthesis import add_h2_bound, unit_scale
 
 __all__ = [
+    "AGREEMENT_RTOL",
     "GAMMA_SQ_CAP",
+    "KAPPA_UNBOUNDED",
+    "agreement",
+    "bisect_certified",
+    "lure_robust_certificate",
     "Analysis",
     "Margin",
     "ActuatorVerdict",
@@ -150,6 +155,39 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
         return Margin(0.0, None, note=str(exc))
     gdv = float(sol.values.gamma_Delta)
     return Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
+
+
+def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
+                            options: SolverOptions | None = None) -> Certificate | None:
+    """Feasibility of (21) (``robust_lmi`` with the multiplier (20)) at the fixed γ, i.e.
+    γ_Δ = 1/γ²: the re-checked certificate, or ``None`` when none was found."""
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    prob.add(f"robust LMI of (22), L fixed, gamma = {gamma:.6g}",
+             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat))
+    prob.add("X > 0", lambda v, o: v.X, ">0")
+    try:
+        return prob.solve(options, escalate=False).certificate
+    except LMIInfeasibleError:
+        return None
+
+
+def bisect_certified(feasible, good: float, bad: float, rtol: float, max_steps: int = 40,
+                     ) -> tuple[float, Certificate | None]:
+    """Bisection between a certified value ``good`` and a value ``bad`` not certified (or
+    not yet tried): ``feasible(x)`` returns a certificate or ``None``. Returns the largest
+    certified x found (``good`` itself with ``None`` when nothing better was certified)."""
+    best, cert = good, None
+    for _ in range(max_steps):
+        if abs(bad - best) <= rtol * max(abs(bad), abs(best)):
+            break
+        mid = 0.5 * (best + bad)
+        c = feasible(mid)
+        if c is None:
+            bad = mid
+        else:
+            best, cert = mid, c
+    return best, cert
 
 
 # ------------------------------------------------------------------- the AW loop with L fixed
@@ -303,11 +341,17 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     lp = loop.balanced.loop.lure(Lv)
+    # the bound is homogeneous of degree one in Qc Cz and in B(L) Rc: the solver sees both at
+    # unit norm, and the bound is scaled back (free of the units of the weights and of L)
+    Qn, sq = unit_scale(Qc_m @ lp.Cz)
+    Gn, sg = unit_scale(lp.B2 @ Rc_m)
+    Rn = Rc_m / sg
+    Qn = Qc_m / sq
     prob = LMIProblem("H2 bound (14)")
-    objective, gamma = add_h2_bound(prob, lambda v: lp, Qc_m, Rc_m, h2_form)
+    objective, gamma = add_h2_bound(prob, lambda v: lp, Qn, Rn, h2_form)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return Margin(gamma(sol.values), sol.certificate)
+    return Margin(gamma(sol.values) * sq * sg, sol.certificate)
 
 
 def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
@@ -326,7 +370,9 @@ class Analysis:
     """Everything the study reports about one AW gain.
 
     ``gamma_margin`` is Table I's "allowable norm bounded actuator uncertainty" (multiplier
-    20); ``*_frequency`` are the KYP twins computed without a solver.
+    20); ``*_frequency`` are the KYP twins computed without a solver; ``agreement`` says, per
+    figure, whether the LMI's value agrees with its twin to ``AGREEMENT_RTOL`` (the H2 bound
+    with ``h2_norm``). ``verified`` needs every certificate and every agreement.
     """
 
     L: np.ndarray
@@ -338,11 +384,18 @@ class Analysis:
     h2_norm: float
     sector_margin_frequency: float
     gamma_margin_frequency: float
+    agreement: dict[str, bool] = field(default_factory=dict)
+
+    @property
+    def agrees(self) -> bool:
+        """Every LMI figure agrees with its frequency-domain twin (``AGREEMENT_RTOL``)."""
+        return all(self.agreement.values())
 
     @property
     def verified(self) -> bool:
         return bool(self.sector_margin.verified and self.h2_bound.verified
-                    and (self.gamma_margin.verified or self.gamma_margin.value == 0.0))
+                    and (self.gamma_margin.verified or self.gamma_margin.value == 0.0)
+                    and self.agrees)
 
     def as_dict(self) -> dict:
         out = {
@@ -354,6 +407,8 @@ class Analysis:
             "gamma_margin_frequency": self.gamma_margin_frequency,
             "h2_bound": self.h2_bound.value,
             "h2_norm": self.h2_norm,
+            "agreement": self.agrees,
+            "agreement_detail": dict(self.agreement),
             "verified": self.verified,
             "certificates": {
                 "sector_margin": self.sector_margin.certificate.as_dict()
@@ -376,7 +431,8 @@ class Analysis:
 
 def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
             Rc: ArrayLike | None = None, *, relaxed: bool = False,
-            options: SolverOptions | None = None) -> Analysis:
+            options: SolverOptions | None = None, known_h2: Margin | None = None,
+            known_gamma: Margin | None = None) -> Analysis:
     """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound,
     and their frequency-domain twins.
 
@@ -387,25 +443,119 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
     Qc, Rc : weights of the H2 bound (eq. 13).
     relaxed : also the allowable uncertainty under the relaxed multiplier.
     options : solver settings.
+    known_h2 : an H2 bound already certified for this L and these weights (a design's own
+        bound and certificate, ``aw.synthesis.Design``): used instead of solving the H2 LMIs
+        again when it agrees with ``h2norm`` to ``AGREEMENT_RTOL``.
+    known_gamma : a γ already certified for this L (a robust design's ``gamma_certified``):
+        used instead of solving (21) again when it agrees with its frequency twin.
 
     Returns
     -------
     Analysis
     """
     Lv = loop.gain(L)
-    sm = sector_margin(loop, Lv, options=options)
-    gm = allowable_uncertainty(loop, Lv, options=options)
+    # the norm and the frequency twins in the balanced coordinates, as the LMIs: every figure
+    # is then computed in one realisation, whatever coordinates the loop was given in
+    work = loop.balanced.loop
+    lp = work.lure(Lv)
+    h2n = float(control.norm(mismatch_system(work, Lv, Qc, Rc), p=2))
+    kf = sector_margin_frequency(lp).value
+    gf = allowable_uncertainty_frequency(lp).value
+    # κ*: one feasibility LMI just below the exact twin (cheaper than the optimisation); the
+    # optimisation when that fails
+    sm = _near_twin(lambda k: lure_circle_certificate(lp, t=1.0 / k, options=options),
+                    kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED)
+    if sm is None:
+        sm = sector_margin(loop, Lv, options=options)
+    # γ: a figure the design already certified is reused when it agrees with its twin; else
+    # one feasibility LMI just below the twin; else the optimisation
+    if known_gamma is not None and known_gamma.verified and abs(
+            known_gamma.value - gf) <= AGREEMENT_RTOL * max(gf, 1e-12):
+        gm = known_gamma
+    elif gf == 0.0:
+        gm = Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
+    else:
+        gm = _near_twin(lambda g: lure_robust_certificate(
+            lp, g, name="robust stability (21) near its twin", options=options), gf)
+        if gm is None:
+            gm = allowable_uncertainty(loop, Lv, options=options)
     gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", options=options)
           if relaxed else None)
-    hb = h2_bound(loop, Lv, Qc, Rc, options=options)
-    h2n = float(control.norm(mismatch_system(loop, Lv, Qc, Rc), p=2))
+    if known_h2 is not None and known_h2.verified and (
+            h2n * (1 - AGREEMENT_RTOL) <= known_h2.value <= h2n * (1 + AGREEMENT_RTOL)):
+        hb = known_h2
+    else:
+        hb = h2_bound(loop, Lv, Qc, Rc, options=options)
+    sm, gm = _toward_twins(lp, sm, gm, kf, gf, options)
     # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
     circle_ok = bool(sm.verified and sm.value > 1.0) or (
         sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, options=options) is not None)
-    lp = loop.lure(Lv)
     return Analysis(
         L=Lv, sector_margin=sm, circle_certified=circle_ok,
         gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
-        sector_margin_frequency=sector_margin_frequency(lp).value,
-        gamma_margin_frequency=allowable_uncertainty_frequency(lp).value,
+        sector_margin_frequency=kf, gamma_margin_frequency=gf,
+        agreement=agreement(sm.value, kf, gm.value, gf, hb.value, h2n),
     )
+
+
+#: relative tolerance of the agreement of an LMI figure with its frequency-domain twin
+AGREEMENT_RTOL = 1e-3
+#: a certified κ above this counts as "unbounded" when the twin says sup λmax(KG + G*K) ≤ 0
+KAPPA_UNBOUNDED = 1e5
+
+
+def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bound: float,
+              h2_norm: float, rtol: float = AGREEMENT_RTOL) -> dict[str, bool]:
+    """Per figure: does the LMI value agree with its exact frequency-domain (or closed-form)
+    twin to ``rtol``? κ* and γ against their KYP twins (an LMI value above the twin by more
+    than the tolerance is as suspect as one below it); the H2 bound against ``h2norm`` (a
+    bound, so ``h2_norm ≤ bound ≤ (1 + rtol) h2_norm``)."""
+    if np.isinf(kappa_f):
+        sector = bool(kappa >= KAPPA_UNBOUNDED)
+    else:
+        sector = bool(abs(kappa - kappa_f) <= rtol * max(abs(kappa_f), 1e-12))
+    gam = bool(abs(gamma - gamma_f) <= rtol * max(abs(gamma_f), 1e-12))
+    h2 = bool(h2_norm * (1 - rtol) <= h2_bound <= h2_norm * (1 + rtol) + 1e-12)
+    return {"sector_margin": sector, "gamma_margin": gam, "h2_bound": h2}
+
+
+#: how far below its exact twin a figure is certified first (then the optimisation)
+NEAR_TWIN = (1e-5, 5e-5)
+
+
+def _near_twin(certify, twin: float) -> Margin | None:
+    """Certify ``twin (1 − ρ)`` for ρ in ``NEAR_TWIN`` by one feasibility LMI each: the
+    certified figure is the LMI's, re-checked; the twin (exact by the KYP lemma, an upper
+    bound on what the LMI can certify) only says where to look. ``None`` when neither
+    certifies."""
+    if not (twin > 0):
+        return None
+    for rho in NEAR_TWIN:
+        value = twin * (1.0 - rho)
+        cert = certify(value)
+        if cert is not None:
+            return Margin(value, cert, note=f"certified at its frequency twin × (1 − {rho:g})")
+    return None
+
+
+def _toward_twins(lp: LureLoop, sm: Margin, gm: Margin, kf: float, gf: float,
+                  options: SolverOptions | None) -> tuple[Margin, Margin]:
+    """A certified κ or γ below its twin by more than ``AGREEMENT_RTOL`` (the optimisation
+    stopped early, or failed and returned 0) is raised by bisection over feasibility problems
+    toward the twin, each re-checked; the best certified value is kept, never a worse one."""
+    step = AGREEMENT_RTOL / 4
+    target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
+    if target > 0 and sm.value < target * (1 - AGREEMENT_RTOL):
+        best, cert = bisect_certified(
+            lambda k: lure_circle_certificate(lp, t=1.0 / k, options=options),
+            sm.value, target, step)
+        if cert is not None:
+            sm = Margin(best, cert, note="raised by bisection toward the frequency twin")
+    if gf > 0 and gm.value < gf * (1 - AGREEMENT_RTOL):
+        best, cert = bisect_certified(
+            lambda g: lure_robust_certificate(lp, g, name="robust stability (21) at fixed "
+                                              "gamma", options=options),
+            gm.value, gf, step)
+        if cert is not None:
+            gm = Margin(best, cert, note="raised by bisection toward the frequency twin")
+    return sm, gm

@@ -1,8 +1,12 @@
 """Command line: ``python -m aw design|margin|simulate …``.
 
-Exit codes: 0 success; 1 the LMIs are infeasible (or their certificate does not verify);
-2 bad input (malformed JSON, wrong shapes, unstable plant, non-finite numbers, bad options).
-Errors are one line on stderr, never a traceback.
+Exit codes: 0 success; 1 the LMIs are infeasible (the message names them); 2 bad input
+(malformed JSON, wrong shapes, unstable plant, non-finite numbers, bad options, an output file
+that cannot be written); 3 the solver could not decide or a simulation diverged (numerical
+trouble: the message names the problem and what to try); 4 any other (internal) error. Errors
+are one line on stderr, never a traceback (``--debug`` prints it); warnings never reach
+stderr. Output files are checked before any work, written atomically, and removed when the
+command fails, so no stale or half-written file remains.
 
 ``margin --actuator ACT.json`` adds the known-actuator verdict (Fig. 4) and ``margin --weight
 WEIGHT.json`` the largest certified k of ``Δ_act = I + δ W``, ‖δ‖∞ < k; ``design --robust
@@ -13,22 +17,41 @@ WEIGHT.json`` the largest certified k of ``Δ_act = I + δ W``, ‖δ‖∞ < k;
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import sys
-from collections.abc import Sequence
+import tempfile
+import traceback
+import warnings
+from collections.abc import Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 
-from aw.analysis import allowable_uncertainty, analyse, known_actuator
+from aw.analysis import Margin, allowable_uncertainty, analyse, known_actuator
 from aw.channels import Channels, read_channels
-from aw.errors import AWInputError, LMIInfeasibleError
-from aw.io import read_design_gain, read_system, write_json
+from aw.errors import (
+    AWInputError,
+    LMIInfeasibleError,
+    NumericalTroubleError,
+    SimulationDivergedError,
+)
+from aw.io import (
+    check_output,
+    read_design_feedthrough,
+    read_design_gain,
+    read_system,
+    write_json,
+)
 from aw.lmi import SOLVERS, SolverOptions
 from aw.loop import AWLoop
 from aw.synthesis import Design, nominal_design, robust_design
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
+EXIT_NUMERICAL = 3
+EXIT_INTERNAL = 4
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,9 +76,31 @@ def _numbers(text: str | None, what: str, count: int) -> np.ndarray | None:
     return vals
 
 
+def _alpha(text: str | None) -> np.ndarray:
+    """``--alpha α1,α2``: exactly two positive finite numbers (default 1,1)."""
+    if text is None:
+        return np.array([1.0, 1.0])
+    parts = text.split(",")
+    try:
+        vals = np.array([float(v) for v in parts])
+    except ValueError:
+        raise AWInputError(f"--alpha must be two comma-separated numbers α1,α2, got "
+                           f"'{text}'") from None
+    if vals.size != 2 or not np.all(np.isfinite(vals)) or np.any(vals <= 0):
+        raise AWInputError(f"--alpha must be two positive finite numbers α1,α2, got '{text}'")
+    return vals
+
+
 def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
     """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate."""
-    analysis = analyse(loop, design.L, design.Qc, design.Rc, options=options)
+    # the design's own certificates prove its H2 bound (and, robust, its γ) for this L: they
+    # are reused where they agree with the exact twins, so the analysis adds few solves
+    own = Margin(design.h2_bound, design.certificate, note="the design's certificate")
+    plain_robust = design.certificate.problem == "robust AW design (22)"  # not weighted
+    gam = (Margin(design.gamma_certified, design.certificate, note="the design's certificate")
+           if plain_robust and design.gamma_certified is not None else None)
+    analysis = analyse(loop, design.L, design.Qc, design.Rc, options=options, known_h2=own,
+                       known_gamma=gam)
     verified = bool(design.verified and analysis.sector_margin.verified
                     and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
     return {
@@ -77,7 +122,29 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
     }
 
 
+def _cmd_design_feedthrough(args: argparse.Namespace) -> int:
+    """``design --feedthrough [STRUCTURE]``: (L, L̃) jointly (``aw.feedthrough.records``)."""
+    from aw.feedthrough.records import design_record_ft
+
+    if args.weight is not None:
+        raise AWInputError("--feedthrough does not combine with --weight")
+    if args.alpha is not None and not args.robust:
+        raise AWInputError("--alpha needs --robust")
+    loop = read_system(args.system)
+    Qc = _numbers(args.qc, "--qc", loop.n_controller)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    alpha = _alpha(args.alpha)
+    record = design_record_ft(loop, Qc, Rc, robust=args.robust, alpha=(alpha[0], alpha[1]),
+                              structure=args.feedthrough, options=SolverOptions(args.solver))
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in ("h2_bound", "gamma_margin", "verified",
+                                             "L_tilde")}))
+    return 0
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
+    if getattr(args, "feedthrough", None) is not None:
+        return _cmd_design_feedthrough(args)
     if args.weight is not None and not args.robust:
         raise AWInputError("--weight needs --robust (the weighted class Δ_act = I + δ W is a "
                            "robust design, eq. 22)")
@@ -91,7 +158,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
         weight = read_channels(args.weight, "weight", m=loop.m)
     options = SolverOptions(args.solver)
     if args.robust:
-        alpha = _numbers(args.alpha, "--alpha", 2) if args.alpha else np.array([1.0, 1.0])
+        alpha = _alpha(args.alpha)
         design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), options=options,
                                weight=None if weight is None else weight.statespace())
     else:
@@ -118,6 +185,16 @@ def _cmd_margin(args: argparse.Namespace) -> int:
                       loop.n_controller)
     if Rc is None and isinstance(data.get("Rc_diag"), list):
         Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
+    L_tilde = read_design_feedthrough(data, loop)
+    if L_tilde is not None and np.any(L_tilde):  # the pair (L, L̃): aw.feedthrough
+        from aw.feedthrough.records import margin_record_ft
+
+        if args.actuator or args.weight or args.relaxed:
+            raise AWInputError("--actuator, --weight and --relaxed are not available for a "
+                               "design with a nonzero \"L_tilde\"")
+        out = margin_record_ft(loop, L, L_tilde, Qc, Rc, SolverOptions(args.solver))
+        print(json.dumps(out, indent=2, allow_nan=False))
+        return 0
     actuator = None if args.actuator is None else read_channels(args.actuator, "actuator",
                                                                   m=loop.m)
     weight = None if args.weight is None else read_channels(args.weight, "weight", m=loop.m)
@@ -146,7 +223,10 @@ def _cmd_margin(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m aw", description="Robust observer-based anti-windup "
-                     "(IQC/LMI design, analysis and simulation).")
+                     "(IQC/LMI design, analysis and simulation). Exit codes: 0 success, "
+                     "1 infeasible, 2 bad input, 3 numerical trouble, 4 internal error.")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an error (accepted anywhere)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("design", help="design the AW gain L by (14), or by (22) with --robust")
     d.add_argument("system", help="SYSTEM.json")
@@ -156,13 +236,19 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--alpha", help="α1,α2 of (22) (default 1,1)")
     d.add_argument("--weight", help="WEIGHT.json: design against Δ_act = I + δ W, ‖δ‖∞ < k "
                    "(needs --robust; DESIGN.json then records the weight and k)")
+    d.add_argument("--feedthrough", nargs="?", const="offdiagonal",
+                   choices=("full", "diagonal", "offdiagonal"),
+                   help="design (L, L̃) jointly, with the direct feedthrough L̃ of the "
+                   "controller's output equation (default structure offdiagonal: a "
+                   "diagonal L̃ only re-scales L); DESIGN.json then holds \"L_tilde\"")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
-    d.set_defaults(func=_cmd_design)
+    d.set_defaults(func=_cmd_design, inputs=("system", "weight"), outputs=("out",))
     m = sub.add_parser("margin", help="analyse a given L: circle certificate, allowable "
                        "uncertainty (Table I), H2 bound; prints JSON")
     m.add_argument("system", help="SYSTEM.json")
-    m.add_argument("--gain", required=True, help="DESIGN.json holding \"L\"")
+    m.add_argument("--gain", required=True, help="DESIGN.json holding \"L\" (and "
+                   "\"L_tilde\", absent = 0)")
     m.add_argument("--qc", help="diagonal of Qc for the H2 bound (default: the design's)")
     m.add_argument("--rc", help="diagonal of Rc for the H2 bound (default: the design's)")
     m.add_argument("--relaxed", action="store_true",
@@ -172,30 +258,111 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--weight", help="WEIGHT.json: also the largest certified k of "
                    "Δ_act = I + δ W, ‖δ‖∞ < k")
     m.add_argument("--solver", choices=SOLVERS, default="clarabel")
-    m.set_defaults(func=_cmd_margin)
+    m.set_defaults(func=_cmd_margin, inputs=("system", "gain", "actuator", "weight"))
     _add_more_commands(sub)
     return parser
 
 
 def _add_more_commands(sub: argparse._SubParsersAction) -> None:
     """The simulation and bench commands (simulate, table1)."""
-    from aw import cli_bench, cli_sweep
+    from aw import cli_bench, cli_iqc, cli_sweep
 
     cli_bench.register(sub)
     cli_sweep.register(sub)
+    cli_iqc.register(sub)
+
+
+def _paths(args: argparse.Namespace, key: str) -> list[str]:
+    return [getattr(args, k) for k in getattr(args, key, ()) if getattr(args, k, None)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     parser = build_parser()
     args = parser.parse_args(argv)
+    checked: list[str] = []  # outputs that passed the check: removed again on failure
+    with _quiet_stderr() as captured:
+        code, message = _run(args, checked, debug)
+    if code != 0:
+        for path in checked:
+            Path(path).unlink(missing_ok=True)
+    if debug and captured.stat().st_size:
+        sys.stderr.write(captured.read_text(errors="replace"))
+    captured.unlink(missing_ok=True)
+    if message:
+        print(message, file=sys.stderr)
+    return code
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[Path]:
+    """Send file descriptor 2 to a temporary file while the command runs — solvers written in
+    other languages (Clarabel's Rust panic handler) print there directly — while Python's
+    ``sys.stderr`` (progress bars, messages) keeps writing to the real stderr. Yields the
+    temporary file's path."""
+    fd, name = tempfile.mkstemp(prefix="aw-stderr-", suffix=".txt")
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(fd, 2)
+    os.close(fd)
+    python_stderr = sys.stderr
     try:
-        return int(args.func(args))
+        on_fd2 = python_stderr.fileno() == 2
+    except (AttributeError, OSError, ValueError):  # a captured stream (tests): keep it
+        on_fd2 = False
+    if on_fd2:
+        sys.stderr = open(saved, "w", closefd=False, buffering=1,  # noqa: SIM115
+                          encoding=getattr(python_stderr, "encoding", None) or "utf-8",
+                          errors="backslashreplace")
+    try:
+        yield Path(name)
+    finally:
+        sys.stderr.flush()
+        if on_fd2:
+            sys.stderr.close()
+            sys.stderr = python_stderr
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _run(args: argparse.Namespace, checked: list[str], debug: bool) -> tuple[int, str]:
+    """Run the command: ``(exit code, error line or "")``."""
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            inputs = tuple(_paths(args, "inputs"))
+            for path in _paths(args, "outputs"):
+                check_output(path, "output file", inputs)
+                checked.append(path)
+            return int(args.func(args)), ""
+    except NumericalTroubleError as exc:
+        return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
     except LMIInfeasibleError as exc:
-        print(f"aw: infeasible: {exc}", file=sys.stderr)
-        return EXIT_INFEASIBLE
-    except AWInputError as exc:
-        print(f"aw: bad input: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as exc:
-        print(f"aw: bad input: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug)
+    except SimulationDivergedError as exc:
+        return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
+    except (AWInputError, OSError) as exc:
+        return _fail(EXIT_BAD_INPUT, "bad input", exc, debug)
+    except KeyboardInterrupt as exc:
+        return _fail(130, "interrupted", exc, debug)
+    except SystemExit:
+        raise
+    except BaseException as exc:  # noqa: BLE001 — internal errors, a Rust panic included
+        return _fail(EXIT_INTERNAL, "internal error", exc, debug,
+                     f"{type(exc).__name__}: {_first_line(exc)} (run with --debug for the "
+                     "traceback)")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else ""
+
+
+def _fail(code: int, kind: str, exc: BaseException, debug: bool,
+          text: str | None = None) -> tuple[int, str]:
+    if debug:
+        traceback.print_exception(exc)
+    text = _first_line(exc) if text is None else text
+    return code, f"aw: {kind}: {text}" if text else f"aw: {kind}"

@@ -1,4 +1,4 @@
-"""Command-line commands of the simulation and bench issues: ``simulate`` and ``table1``.
+"""Command-line commands for loop simulation and the engine bench: ``simulate`` and ``table1``.
 
 ``python -m aw simulate SYSTEM.json [--gain DESIGN.json] --step R1,R2,… --duration T
 [--csv FILE] [--rrd FILE]`` simulates the linear loop of a SYSTEM.json from rest for a step
@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from aw.errors import AWInputError
-from aw.io import read_design_gain, read_system, write_csv
+from aw.errors import AWInputError, SimulationDivergedError
+from aw.io import read_design_feedthrough, read_design_gain, read_system, write_csv
 from aw.traces import SimulationResult
 
 
@@ -40,16 +40,31 @@ def summary(result: SimulationResult) -> dict:
             "saturated": saturated.tolist()}
 
 
+def _require_finite(result: SimulationResult) -> None:
+    """A diverging simulation is an error (exit 3), never NaN in the output."""
+    traces = np.column_stack([result.y, result.u_c, result.u_p])
+    bad = ~np.all(np.isfinite(traces), axis=1)
+    if np.any(bad):
+        t_bad = float(result.t[int(np.argmax(bad))])
+        raise SimulationDivergedError(
+            f"the simulated loop diverged (non-finite signals from t = {t_bad:.4g} s): with "
+            "this L the saturated loop is not stable for this reference")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from aw.sim import simulate
 
     loop = read_system(args.system)
-    L = read_design_gain(args.gain, loop)[0] if args.gain else None
+    L, L_tilde = None, None
+    if args.gain:
+        L, data = read_design_gain(args.gain, loop)
+        L_tilde = read_design_feedthrough(data, loop)  # absent: L̃ = 0
     step = _step(args.step, loop.p)
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise AWInputError(f"--duration must be a positive number of seconds, got "
                            f"{args.duration}")
-    result = simulate(loop, L, reference=step, duration=args.duration)
+    result = simulate(loop, L, reference=step, duration=args.duration, L_tilde=L_tilde)
+    _require_finite(result)
     if args.csv:
         write_csv(result, args.csv)
     if args.rrd:
@@ -106,7 +121,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--duration", required=True, type=float, help="simulated time T in s")
     s.add_argument("--csv", help="write traces t,r…,y…,uc…,up… to this CSV file")
     s.add_argument("--rrd", help="write the traces as a rerun recording to this .rrd file")
-    s.set_defaults(func=_cmd_simulate)
+    s.set_defaults(func=_cmd_simulate, inputs=("system", "gain"), outputs=("csv", "rrd"))
     t = sub.add_parser("table1", help="Table I of the paper for our engine bench (ours and the "
                        "paper's values)")
     t.add_argument("--json", action="store_true", help="print JSON (system, rows, ‖Δ̃‖∞)")

@@ -2,9 +2,12 @@
 
 ``AWInputError`` (a ``ValueError``) is raised for bad input: unstable plants, wrong shapes,
 non-finite data, malformed files. ``LMIInfeasibleError`` is raised when a semidefinite
-program is infeasible, when the solver fails, or when the numpy re-check of the returned
-certificate does not pass. The command line maps the first to exit code 2 and the second
-to exit code 1.
+program is infeasible; its subclass ``NumericalTroubleError`` when the solver could not decide
+(it failed or panicked, reported an inaccurate status, or returned variables whose numpy
+re-check does not pass: ``CertificateError``). The command line maps ``AWInputError`` to exit
+code 2, ``NumericalTroubleError`` to 3 and any other ``LMIInfeasibleError`` to 1; a caller
+that only asks "was it certified?" catches ``LMIInfeasibleError`` (a solver's failure is not
+a proof of infeasibility, but neither is it a certificate).
 """
 
 from __future__ import annotations
@@ -30,5 +33,14 @@ class LMIInfeasibleError(RuntimeError):
     """An LMI problem is infeasible, the solver failed, or its certificate did not verify."""
 
 
-class CertificateError(LMIInfeasibleError):
+class NumericalTroubleError(LMIInfeasibleError):
+    """The solver could not decide: it failed, its status was inaccurate, or its solution did
+    not pass the numpy re-check. Not a proof of infeasibility."""
+
+
+class SimulationDivergedError(RuntimeError):
+    """A simulated trajectory left every finite bound (the loop is not stable for it)."""
+
+
+class CertificateError(NumericalTroubleError):
     """The solver reported success but the numpy re-check of its certificate failed."""

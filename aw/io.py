@@ -9,6 +9,10 @@ SYSTEM.json has exactly this shape (other tools depend on it)::
 The controller's input is ``e = r − y``, its output ``u_c``; the plant's input is
 ``sat(u_c)``, elementwise between lower and upper.
 
+DESIGN.json holds the gain ``"L"`` (n_c × m) and, from ``design --feedthrough``, the direct
+feedthrough ``"L_tilde"`` (m × m) of the controller's output equation; an absent
+``"L_tilde"`` means zero (``read_design_feedthrough``).
+
 ACT.json (a known actuator) and WEIGHT.json (a frequency weight W(s)) hold one SISO transfer
 function per input channel, ``{"channels": [{"num": [...], "den": [...]}, ...]}``
 (coefficients highest power first); they are read and validated by
@@ -19,6 +23,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -30,22 +36,58 @@ from aw.linalg import as_matrix
 from aw.loop import AWLoop, assemble_loop
 from aw.traces import SimulationResult
 
-__all__ = ["load_json", "read_design_gain", "read_system", "system_dict", "write_csv",
-           "write_json"]
+__all__ = ["check_output", "load_json", "read_design_feedthrough", "read_design_gain",
+           "read_system", "system_dict", "write_csv", "write_json"]
+
+
+#: a float holds integers of at most 309 decimal digits
+_MAX_INT_DIGITS = 309
 
 
 def load_json(path: str | Path, what: str) -> Any:
-    """Parse a JSON file; malformed JSON or an unreadable file raises ``AWInputError``."""
+    """Parse a JSON file strictly.
+
+    An unreadable or non-UTF-8 file, malformed JSON, nesting too deep to parse, ``NaN`` or
+    ``Infinity``, a number that overflows a float (an integer of more than 308 digits, or a
+    float such as ``1e400``) raise ``AWInputError`` naming the file.
+    """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as exc:
         raise AWInputError(f"cannot read {what} file '{path}': {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise AWInputError(f"{what} file '{path}' is not UTF-8 text (byte {exc.start})"
+                           ) from None
     try:
-        return json.loads(text, parse_constant=_reject_constant)
+        return json.loads(text, parse_constant=_reject_constant, parse_int=_parse_int,
+                          parse_float=_parse_float)
     except json.JSONDecodeError as exc:
         raise AWInputError(f"{what} file '{path}' is not valid JSON: {exc.msg} at line "
                            f"{exc.lineno} column {exc.colno}") from None
+    except RecursionError:
+        raise AWInputError(f"{what} file '{path}' is nested too deeply to be a system or "
+                           "design file") from None
+
+
+def _parse_int(text: str) -> int:
+    digits = len(text.lstrip("-"))
+    if digits <= _MAX_INT_DIGITS:
+        value = int(text)
+        try:
+            float(value)
+            return value
+        except OverflowError:
+            pass
+    raise AWInputError(f"integer with {digits} digits in JSON input: too large for a float")
+
+
+def _parse_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise AWInputError(f"non-finite number {text[:20]}{'…' if len(text) > 20 else ''} in "
+                           "JSON input (it overflows a float)")
+    return value
 
 
 def _reject_constant(name: str) -> float:
@@ -127,16 +169,76 @@ def read_design_gain(path: str | Path, loop: AWLoop) -> tuple[np.ndarray, dict]:
     return loop.gain(L), data
 
 
+def read_design_feedthrough(data: dict, loop: AWLoop) -> np.ndarray | None:
+    """The feedthrough gain ``"L_tilde"`` (m × m) of a DESIGN.json object, checked for the
+    well-posedness of the algebraic loop (``aw.feedthrough.check_well_posed``); ``None``
+    when absent (L̃ = 0)."""
+    if "L_tilde" not in data:
+        return None
+    from aw.feedthrough.loop import check_well_posed
+
+    return check_well_posed(_matrix(data["L_tilde"], "DESIGN L_tilde"), loop.m)
+
+
+def check_output(path: str | Path, what: str, inputs: tuple[str | Path, ...] = ()) -> Path:
+    """Refuse an output path before any work is done: its folder must exist and be writable,
+    it must not be a folder, and it must not be one of the command's ``inputs``."""
+    target = Path(path)
+    if target.name in ("", ".", ".."):
+        raise AWInputError(f"{what} '{path}' names no file")
+    if target.is_dir():
+        raise AWInputError(f"{what} '{path}' is a directory")
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise AWInputError(f"{what} '{path}': directory '{parent}' does not exist")
+    try:  # a real probe: os.access says yes to root, and to /proc
+        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".probe", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise AWInputError(f"{what} '{path}': cannot write in directory '{parent}' "
+                           f"({exc.strerror})") from None
+    if target.exists() and not os.access(target, os.W_OK):
+        raise AWInputError(f"{what} '{path}' exists and is not writable")
+    for other in inputs:
+        if other is None:
+            continue
+        o = Path(other)
+        same = (os.path.samefile(o, target) if o.exists() and target.exists()
+                else o.resolve() == target.resolve())
+        if same:
+            raise AWInputError(f"{what} '{path}' is also an input of this command; choose "
+                               "another file")
+    return target
+
+
+def _atomic_write(path: str | Path, write: Any) -> None:
+    """``write(tmp)`` into a temporary file beside ``path``, then rename it onto ``path``:
+    the file is either the complete new one or untouched; the temporary file never stays."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                               dir=target.parent if str(target.parent) else ".")
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, target)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def write_json(path: str | Path, data: Any) -> None:
-    """Write JSON (non-finite floats are refused rather than written as NaN)."""
-    Path(path).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    """Write strict JSON atomically (non-finite floats are refused, never written as NaN)."""
+    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    _atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def write_csv(result: SimulationResult, path: str | Path) -> None:
-    """Traces as CSV with header ``t,r1,…,rp,y1,…,yp,uc1,…,ucm,up1,…,upm``."""
+    """Traces as CSV with header ``t,r1,…,rp,y1,…,yp,uc1,…,ucm,up1,…,upm`` (atomically)."""
     p = result.r.shape[1]
     m = result.u_c.shape[1]
     header = (["t"] + [f"r{i + 1}" for i in range(p)] + [f"y{i + 1}" for i in range(p)]
               + [f"uc{i + 1}" for i in range(m)] + [f"up{i + 1}" for i in range(m)])
     data = np.column_stack([result.t, result.r, result.y, result.u_c, result.u_p])
-    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    _atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",",
+                                               header=",".join(header), comments="",
+                                               fmt="%.10g"))

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
 
 __all__ = ["GRAMIAN_FLOOR", "as_matrix", "as_vector", "balancing_transformation",
+           "require_continuous",
            "check_hurwitz", "format_eigenvalues", "sym", "weight_matrix"]
 
 #: relative floor on the Gramians in ``balancing_transformation``.
@@ -117,33 +118,67 @@ def sym(F):
 def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
                              ) -> tuple[np.ndarray, str]:
     """Square-root balancing ``x = T x̃`` of a stable ``(A, Bb, Cb)``: both Gramians become
-    the diagonal of Hankel singular values.
+    the diagonal of Hankel singular values, whatever the coordinates ``(A, Bb, Cb)`` are given
+    in.
 
-    A floor of ``GRAMIAN_FLOOR`` × the largest entry keeps T well-defined when some states
-    are (nearly) uncontrollable or unobservable; any invertible T leaves the LMIs' figures
-    unchanged, so this only bounds cond(T). Falls back to a diagonal (row/column-norm)
-    balancing of A (``scipy.linalg.matrix_balance``) when the Hankel singular values are
-    nearly singular or T is ill-conditioned.
+    Three steps, each free of the given state coordinates' units:
+
+    1. a diagonal scaling ``D1`` balancing the rows and columns of A
+       (``scipy.linalg.matrix_balance``), so that the Lyapunov equations are solved in
+       well-scaled coordinates;
+    2. a diagonal scaling ``D2`` equalising the diagonals of the two Gramians (exactly
+       equivariant: a state scaled by d in the input is scaled back by 1/d here);
+    3. square-root balancing of what remains, with a floor of ``GRAMIAN_FLOOR`` × ‖W‖₂ on
+       each Gramian (an invariant of orthogonal changes) to keep T defined when some states
+       are (nearly) uncontrollable or unobservable.
+
+    Any invertible T leaves the LMIs' figures unchanged; this makes the problem the solver
+    sees (nearly) the same whatever realisation the user gave. When step 3 is ill-posed
+    (nearly singular Hankel singular values, or its own factor ill-conditioned) the diagonal
+    scalings of steps 1–2 alone are returned.
 
     Returns
     -------
     T : (n, n) transformation, ``x = T x̃``.
-    method : ``"square-root balancing"`` or ``"diagonal balancing of A"``.
+    method : ``"square-root balancing"`` or ``"diagonal balancing"``.
     """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    _, (d1, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    # coordinates x = D1 x1: D1⁻¹ A D1, D1⁻¹ Bb, Cb D1
+    A1, B1, C1 = (A * d1[None, :]) / d1[:, None], Bb / d1[:, None], Cb * d1[None, :]
+    D = d1.astype(float)
     try:
-        Wc = scipy.linalg.solve_continuous_lyapunov(A, -Bb @ Bb.T)
-        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -Cb.T @ Cb)
-        Wc = (Wc + Wc.T) / 2 + GRAMIAN_FLOOR * np.abs(Wc).max() * np.eye(A.shape[0])
-        Wo = (Wo + Wo.T) / 2 + GRAMIAN_FLOOR * np.abs(Wo).max() * np.eye(A.shape[0])
+        Wc = scipy.linalg.solve_continuous_lyapunov(A1, -B1 @ B1.T)
+        Wo = scipy.linalg.solve_continuous_lyapunov(A1.T, -C1.T @ C1)
+        Wc, Wo = (Wc + Wc.T) / 2, (Wo + Wo.T) / 2
+        dc, do = np.diag(Wc).copy(), np.diag(Wo).copy()
+        if np.all(dc > 0) and np.all(do > 0) and np.all(np.isfinite(dc * do)):
+            d2 = (dc / do) ** 0.25
+            Wc = Wc / d2[:, None] / d2[None, :]
+            Wo = Wo * d2[:, None] * d2[None, :]
+            D = D * d2
+        Wc = Wc + GRAMIAN_FLOOR * np.linalg.norm(Wc, 2) * np.eye(n)
+        Wo = Wo + GRAMIAN_FLOOR * np.linalg.norm(Wo, 2) * np.eye(n)
         Lc = np.linalg.cholesky(Wc)
         Lo = np.linalg.cholesky(Wo)
         _, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
         if hsv.min() <= 1e-12 * hsv.max():
             raise np.linalg.LinAlgError("nearly singular Hankel singular values")
-        T = Lc @ Vt.T @ np.diag(hsv ** -0.5)
-        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
+        T3 = Lc @ Vt.T @ np.diag(hsv ** -0.5)
+        if not np.all(np.isfinite(T3)) or np.linalg.cond(T3) > 1e12:
             raise np.linalg.LinAlgError("ill-conditioned balancing transformation")
-        return T, "square-root balancing"
+        return D[:, None] * T3, "square-root balancing"
     except (np.linalg.LinAlgError, ValueError):
-        _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-        return np.diag(scale), "diagonal balancing of A"
+        return np.diag(D), "diagonal balancing"
+
+
+def require_continuous(sys: object, name: str) -> None:
+    """Refuse a discrete-time system: the paper's conditions (the circle criterion (11), the
+    KYP lemma behind (14) and (22)) are stated in continuous time, and a discrete-time
+    (A, B, C, D) read as continuous would be designed silently wrong."""
+    dt = getattr(sys, "dt", 0)
+    if dt not in (0, None) and dt is not False:
+        raise AWInputError(f"{name} is a discrete-time system (dt = {dt}); the paper's "
+                           "conditions are continuous-time: give a continuous-time model "
+                           "(dt = 0)")

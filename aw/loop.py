@@ -38,7 +38,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.errors import AWInputError, DimensionError, UnstablePlantError
-from aw.linalg import as_matrix, as_vector, balancing_transformation, check_hurwitz, weight_matrix
+from aw.linalg import (
+    as_matrix,
+    as_vector,
+    balancing_transformation,
+    check_hurwitz,
+    require_continuous,
+    weight_matrix,
+)
 
 __all__ = [
     "AWLoop",
@@ -154,6 +161,7 @@ class LureLoop:
         are only padded with zeros: a design LMI stays linear in L (book appendix,
         :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
         """
+        require_continuous(weight, "the weight W(s)")
         Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
                           (weight.A, weight.B, weight.C, weight.D))
         if Dw.shape != (self.m1, self.m1):
@@ -293,6 +301,7 @@ class AWLoop:
         loop with the actuator is not Hurwitz.
         """
         Lv = self.gain(L)
+        require_continuous(actuator, "the actuator")
         Aa, Ba, Ca, Da = (np.asarray(M, dtype=float) for M in
                           (actuator.A, actuator.B, actuator.C, actuator.D))
         m = self.m
@@ -359,6 +368,7 @@ class BalancedLoop:
 def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: str,
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     if isinstance(sys, control.StateSpace):
+        require_continuous(sys, name)
         mats = (sys.A, sys.B, sys.C, sys.D)
     elif isinstance(sys, control.TransferFunction):
         raise AWInputError(f"{name} must be given in state space (control.ss), not as a transfer "
@@ -429,6 +439,10 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
     check_hurwitz(Ap, "plant A (the paper assumes a stable plant, Section II)",
                   UnstablePlantError)
     n_c = Ac.shape[0]
+    if n_c == 0:
+        raise AWInputError("the controller has no states: the AW gain L of eq. (2) enters the "
+                           "controller's state equation, so a static controller has no "
+                           "anti-windup to design or analyse")
     A, C = closed_loop_matrices(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
     check_hurwitz(A, "the unsaturated closed loop (the controller must stabilise the plant)",
                   UnstablePlantError)

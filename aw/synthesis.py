@@ -19,14 +19,14 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aw.errors import AWInputError
+from aw.errors import AWInputError, LMIInfeasibleError
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop
+from aw.loop import AWLoop, LureLoop, mismatch_system
 
 __all__ = ["H2_FORMS", "Design", "add_h2_bound", "best_small_gain", "nominal_design",
-           "robust_design"]
+           "robust_design", "unit_scale"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -45,6 +45,10 @@ class Design:
     Qc, Rc : the weights used.
     alpha : (α1, α2) of (22), or ``None``.
     certificate : numpy re-check of every LMI at the returned variables.
+    h2_certificate : for a robust design whose own H2 bound exceeded ``h2norm`` by more than
+        1e-3 (the trade-off's optimum is flat and the solver stops with a slack W), the
+        certificate of the tighter bound ``h2_bound`` of the H2 LMIs re-solved with L fixed
+        (``aw.analysis.h2_bound``); ``None`` when the design's own bound is reported.
     """
 
     L: np.ndarray
@@ -55,10 +59,12 @@ class Design:
     Rc: np.ndarray
     alpha: tuple[float, float] | None
     certificate: Certificate
+    h2_certificate: Certificate | None = None
 
     @property
     def verified(self) -> bool:
-        return self.certificate.verified
+        return self.certificate.verified and (self.h2_certificate is None
+                                              or self.h2_certificate.verified)
 
 
 def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop],
@@ -124,6 +130,18 @@ def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,
     return weight_matrix(Qc, loop.n_controller, "Qc"), weight_matrix(Rc, loop.m, "Rc")
 
 
+def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(M / s, s)`` with ``s = ‖M‖₂`` (1 for a zero matrix).
+
+    The H2 bound of (13) is homogeneous of degree one in each of Qc and Rc, so the solver is
+    given unit-norm weights and the bound is multiplied back by ``s_Q s_R``: scaling a
+    weight by c then scales the bound by c exactly and leaves the gain L unchanged, whatever
+    the units of the weights (the strictness δ of the LMIs is absolute).
+    """
+    s = float(np.linalg.norm(M, 2)) if M.size else 0.0
+    return (M / s, s) if s > 0 and np.isfinite(s) else (M, 1.0)
+
+
 def _gain_problem(name: str, loop: AWLoop, extra_states: int = 0,
                   ) -> tuple[LMIProblem, AWLoop]:
     """A problem with the variables X (over the loop's states and ``extra_states`` appended
@@ -172,6 +190,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     (True, (6, 2))
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
+    (Qn, sq), (Rn, sr) = unit_scale(Qc_m), unit_scale(Rc_m)
     prob, work = _gain_problem("nominal AW design (14)", loop)
 
     def lure_of(v: SimpleNamespace) -> LureLoop:
@@ -180,10 +199,10 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
     # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
-    objective, gamma = add_h2_bound(prob, lure_of, Qc_m, Rc_m, h2_form)
+    objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return Design(L=sol.values.L, h2_bound=gamma(sol.values), gamma_certified=None,
+    return Design(L=sol.values.L, h2_bound=gamma(sol.values) * sq * sr, gamma_certified=None,
                   method="nominal (14)", Qc=Qc_m, Rc=Rc_m, alpha=None,
                   certificate=sol.certificate)
 
@@ -203,6 +222,14 @@ def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
     if not (a1 >= 0 and a2 >= 0 and a1 + a2 > 0 and np.isfinite(a1 + a2)):
         raise AWInputError(f"alpha must be finite, non-negative and not both zero, got {alpha!r}")
     return a1, a2
+
+
+def _objective_coefficients(a1: float, a2: float, s: float, k: int) -> tuple[float, float]:
+    """``(α1, α2 s^k)`` divided by the larger of the two (in logarithms: no overflow)."""
+    if a1 == 0 or a2 == 0:
+        return float(a1 > 0), float(a2 > 0)
+    lr = np.log(a2) + k * np.log(s) - np.log(a1)
+    return (float(np.exp(-lr)), 1.0) if lr > 0 else (1.0, float(np.exp(lr)))
 
 
 def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
@@ -236,6 +263,19 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
+    (Qn, sq), (Rn, sr) = unit_scale(Qc_m), unit_scale(Rc_m)
+    # the objective α1 γ_Δ + α2 γ_p^k of the given weights (k = 2 in the Gramian form), with
+    # γ_p = s γ̂_p of the unit weights, its coefficients scaled to a largest of 1 (same
+    # argmin); then Rc's scale ρ takes up their ratio (within 1e±4), so that both terms and
+    # the H2 variables are of one size (an objective 1 γ_Δ + 1e-7 γ_p² with W ~ 1e7 stops
+    # Clarabel early)
+    k = 2 if h2_form == "gramian" else 1
+    c1, c2 = _objective_coefficients(a1, a2, sq * sr, k)
+    rho = float(np.clip((c1 / c2) ** (1 / k), 1e-4, 1e4)) if c1 > 0 and c2 > 0 else 1.0
+    c2 = c2 * rho**k
+    c1, c2 = c1 / max(c1, c2), c2 / max(c1, c2)
+    Rn = Rn / rho
+    sr = sr * rho
     S = None if dscale is None else _dscale(dscale, loop.m)
     prob, work = _gain_problem("robust AW design (22)"
                                + (", weighted" if weight is not None else "")
@@ -252,14 +292,32 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
     prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
     # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
-    objective, gamma = add_h2_bound(prob, lambda v: work.lure(v.L), Qc_m, Rc_m, h2_form)
-    prob.minimise(lambda v: a1 * v.gamma_Delta + a2 * objective(v))
+    objective, gamma = add_h2_bound(prob, lambda v: work.lure(v.L), Qn, Rn, h2_form)
+    prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
     sol = prob.solve(options)
     gdv = float(sol.values.gamma_Delta)
-    return Design(L=sol.values.L, h2_bound=gamma(sol.values),
+    h2, h2_cert = _tight_h2(loop, work, sol.values.L, gamma(sol.values) * sq * sr, Qc_m, Rc_m,
+                            options, h2_form)
+    return Design(L=sol.values.L, h2_bound=h2,
                   gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
-                  Rc=Rc_m,
-                  alpha=(a1, a2), certificate=sol.certificate)
+                  Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
+
+
+def _tight_h2(loop: AWLoop, work: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
+              Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
+              ) -> tuple[float, Certificate | None]:
+    """The design's H2 bound, or — when it exceeds the exact ‖T_{zp,w1}‖₂ by more than 1e-3 —
+    the bound re-certified with L fixed, if that is tighter."""
+    norm = float(control.norm(mismatch_system(work, L, Qc, Rc), p=2))
+    if not bound > norm * (1 + 1e-3):
+        return bound, None
+    from aw.analysis import h2_bound  # analysis builds on this module
+
+    try:
+        m = h2_bound(loop, L, Qc, Rc, options=options, h2_form=h2_form)
+    except LMIInfeasibleError:
+        return bound, None
+    return (m.value, m.certificate) if m.verified and m.value < bound else (bound, None)
 
 
 def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,

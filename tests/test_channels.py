@@ -129,7 +129,9 @@ def test_statespace_equals_the_transfer_function(num, den) -> None:
     H = np.array([realised(x) for x in w])
     ref = np.array([tf(1j * x) for x in w]).reshape(-1)
     if np.any(num):
-        assert np.all(np.abs(H - ref) <= 1e-10 * np.abs(ref))
+        # relative, plus rounding at the scale of the response (a zero at s = 0 is met to
+        # ~eps, not exactly, by any realisation but the controllable canonical one)
+        assert np.all(np.abs(H - ref) <= 1e-10 * np.abs(ref) + 1e-14 * np.abs(ref).max())
     else:
         assert np.all(H == 0.0)
     # far above the corners (relative degree r: relative rounding grows like (ω/ω0)^(r−1)),

@@ -5,8 +5,14 @@ recorded in the file): Table I, the Section-IV weights and the α rule's trials,
 small-gain margins, the UIO figures, the IAE of every trace of Figures 7 and 8, the bench
 report, and the chapter-3 and chapter-4 examples. The independent reason for each expected
 value is that earlier code, which the book's chapters checked against frequency-domain twins,
-python-control and closed forms when it was written; this test pins the refactored code to
-it at 1e-6 relative.
+python-control and closed forms when it was written.
+
+The structure refactor reproduced it to 1e-6 relative (most figures bit-identically). The
+scale- and realisation-free conditioning that followed (unit-norm weights, the three-step
+balancing of ``aw.linalg.balancing_transformation``) changes the coordinates the solver works
+in, so every LMI figure moves within the solver's accuracy: by at most 3.6e-5 relative when
+that change was made. The test now pins the study at 1e-4 relative — the tolerance to which a
+change of realisation may move a reported figure.
 """
 
 from __future__ import annotations
@@ -25,7 +31,11 @@ from aw.study import Study, iae, peak_to_peak
 from aw.synthesis import best_small_gain, nominal_design, robust_design
 from aw.uio import extended_loop
 
-RTOL = 1e-6
+RTOL = 1e-4
+#: figures an LMI optimisation gives with no exact twin to pin them (the relaxed multiplier's
+#: γ, the robust design's H2 bound on the trade-off's flat optimum): within the solver's
+#: accuracy of that optimum, 1e-3 (they moved by at most 7.4e-4 with the new conditioning)
+RTOL_FREE = 1e-3
 BASE = json.loads((Path(__file__).parent / "data" / "regression_baseline.json").read_text())
 
 
@@ -44,9 +54,11 @@ def test_table1(study):
     for row in tab["rows"]:
         old = BASE["table1"][row["design"]]
         for key, value in old.items():
-            close(row[key], value)
+            close(row[key], value, RTOL_FREE if key == "gamma_margin_relaxed" else RTOL)
         L_old = np.array(BASE["table1"]["L"][row["design"]])
-        assert np.abs(np.array(row["L"]) - L_old).max() <= RTOL * np.abs(L_old).max()
+        # the gain is the optimiser's argument, not a figure: on the flat optimum of (14)/(22)
+        # an equally good gain moved by up to 1.5e-3 relative with the new conditioning
+        assert np.abs(np.array(row["L"]) - L_old).max() <= 1e-2 * np.abs(L_old).max()
     close(tab["actuator_uncertainty_hinf"], BASE["actuator_uncertainty_hinf"])
     assert tab["robust_alpha"] == BASE["robust_alpha"]
     for key in ("input_noise", "extended_loop_gamma_margin",
@@ -102,7 +114,9 @@ def test_chapter_examples():
     dl = distillation_loop()
     for ratio, old in BASE["distillation"].items():
         r = robust_design(dl, alpha=(float(ratio), 1.0))
-        close(r.gamma_certified, old["gamma_certified"])
-        close(r.h2_bound, old["h2_bound"])
-        close(allowable_uncertainty(dl, r.L).value, old["gamma_lmi"])
-        close(allowable_uncertainty(dl, r.L, multiplier="relaxed").value, old["gamma_relaxed"])
+        close(r.gamma_certified, old["gamma_certified"], RTOL_FREE)
+        close(r.h2_bound, old["h2_bound"], RTOL_FREE)
+        # figures of the design's gain, which sits on a flat optimum (see RTOL_FREE)
+        close(allowable_uncertainty(dl, r.L).value, old["gamma_lmi"], RTOL_FREE)
+        close(allowable_uncertainty(dl, r.L, multiplier="relaxed").value, old["gamma_relaxed"],
+              RTOL_FREE)

@@ -40,7 +40,7 @@ from types import SimpleNamespace
 import cvxpy as cp
 import numpy as np
 
-from aw.errors import CertificateError, LMIInfeasibleError
+from aw.errors import CertificateError, LMIInfeasibleError, NumericalTroubleError
 from aw.linalg import sym
 from aw.lmi.certificate import Certificate, LMICheck, check_matrix, check_scalar
 from aw.lmi.options import SolverOptions
@@ -54,6 +54,9 @@ NUMPY_OPS = SimpleNamespace(bmat=np.block, trace=np.trace, diag=np.diag, backend
 
 _INFEASIBLE = {cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE}
 _SCS_SETTINGS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200_000}
+
+#: what to try when the solver cannot decide
+_TRY = "try the other solver (--solver) or a better scaled model"
 
 Builder = Callable[[SimpleNamespace, SimpleNamespace], object]
 
@@ -199,23 +202,40 @@ class LMIProblem:
     def _solve_once(self, options: SolverOptions, delta: float) -> tuple[str, float]:
         objective = cp.Minimize(0) if self._objective is None else cp.Minimize(
             self._objective(self._vars))
-        prob = cp.Problem(objective, self._constraints(delta))
-        kwargs = _SCS_SETTINGS if options.solver == "scs" else {}
-        t0 = time.perf_counter()
-        try:
-            with warnings.catch_warnings():
-                # an "inaccurate" status is kept in the certificate; the numpy re-check decides
-                warnings.simplefilter("ignore", UserWarning)
+        with warnings.catch_warnings():
+            # an "inaccurate" status is kept in the certificate; the numpy re-check decides
+            warnings.simplefilter("ignore")
+            try:
+                prob = cp.Problem(objective, self._constraints(delta))
+            except (ValueError, OverflowError) as exc:
+                raise NumericalTroubleError(
+                    f"{self.name}: the problem's data are not finite ({exc}); rescale the "
+                    "model or the weights") from None
+            kwargs = _SCS_SETTINGS if options.solver == "scs" else {}
+            t0 = time.perf_counter()
+            try:
                 prob.solve(solver=cp.CLARABEL if options.solver == "clarabel" else cp.SCS,
                            **kwargs)
-        except cp.error.SolverError as exc:
-            raise LMIInfeasibleError(f"{self.name}: solver {options.solver} failed "
-                                     f"({exc})") from None
+            except (KeyboardInterrupt, SystemExit):
+                raise
+            except cp.error.SolverError as exc:
+                raise NumericalTroubleError(f"{self.name}: solver {options.solver} failed "
+                                            f"({exc}); {_TRY}") from None
+            except ValueError as exc:  # cvxpy: "Problem data contains NaN or Inf"
+                raise NumericalTroubleError(f"{self.name}: {exc}; {_TRY}") from None
+            except BaseException as exc:  # noqa: BLE001 — a Rust panic inside the solver
+                raise NumericalTroubleError(
+                    f"{self.name}: solver {options.solver} crashed "
+                    f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+                    f"; {_TRY}") from None
         elapsed = time.perf_counter() - t0
         status = prob.status
-        if status in _INFEASIBLE or status is None or status == cp.SOLVER_ERROR:
+        if status in (cp.INFEASIBLE, cp.UNBOUNDED):
             raise LMIInfeasibleError(f"{self.name}: infeasible (solver {options.solver}, "
                                      f"status '{status}')")
+        if status in _INFEASIBLE or status is None or status == cp.SOLVER_ERROR:
+            raise NumericalTroubleError(f"{self.name}: solver {options.solver} could not "
+                                        f"decide (status '{status}'); {_TRY}")
         return str(status), elapsed
 
     def solve(self, options: SolverOptions | None = None, *, escalate: bool = True,
@@ -239,8 +259,10 @@ class LMIProblem:
 
         Raises
         ------
-        LMIInfeasibleError : the solver reports infeasibility or fails.
-        CertificateError : (a subclass) the re-check failed at every strictness tried.
+        LMIInfeasibleError : the solver reports infeasibility.
+        NumericalTroubleError : (a subclass) the solver failed or its status was inaccurate.
+        CertificateError : (a subclass of that) the re-check failed at every strictness
+            tried.
         """
         options = SolverOptions() if options is None else options
         attempts = options.attempts if escalate else 1
