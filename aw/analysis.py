@@ -37,9 +37,11 @@ from aw.synthesis import add_h2_bound, unit_scale
 
 __all__ = [
     "AGREEMENT_RTOL",
+    "AGREEMENT_RTOL_SCS",
     "GAMMA_SQ_CAP",
     "KAPPA_UNBOUNDED",
     "agreement",
+    "agreement_rtol",
     "bisect_certified",
     "lure_robust_certificate",
     "Analysis",
@@ -212,12 +214,33 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
     t over feasibility problems (relative tolerance ``rtol``), each re-checked in numpy, and
     the largest certified κ is returned (a lower bound of κ* within ``rtol``).
 
+    The exact frequency-domain twin (``aw.frequency.sector_margin_frequency``) says where κ*
+    is: one feasibility LMI just below it is tried first (``NEAR_TWIN``), and a value the
+    optimisation leaves more than ``AGREEMENT_RTOL`` below it is raised by bisection toward
+    it. The figure returned is always the LMI's, re-checked.
+
     Returns
     -------
     Margin with value κ (0 with no certificate when no sector is certified).
     """
     Lv = loop.gain(L)
     lp = loop.balanced.loop.lure(Lv)  # same LMI, better-conditioned coordinates
+    kf = sector_margin_frequency(lp).value
+    target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
+
+    def at(k: float) -> Certificate | None:
+        return lure_circle_certificate(lp, t=1.0 / k, options=options)
+
+    m = _near_twin(at, target, agreement_rtol(options))
+    if m is None:
+        m = _sector_margin_optimised(lp, options, rtol)
+        m = _raise_toward(m, at, target, agreement_rtol(options))
+    return m
+
+
+def _sector_margin_optimised(lp: LureLoop, options: SolverOptions | None, rtol: float,
+                             ) -> Margin:
+    """κ* by the SDP minimising t = 1/κ, or by bisection on t when that fails."""
     try:
         sol = _circle_problem(lp, "circle criterion (11)", None, False).solve(
             options, escalate=False)
@@ -257,18 +280,42 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     largest certified k with ‖δ‖∞ < k (``LureLoop.with_weight``; twin:
     ``allowable_uncertainty_frequency(loop.lure(L).with_weight(W))``). Returns value 0 with
     no certificate when nothing is certified.
+
+    For the paper's multiplier without weight the exact twin says where γ is: one
+    feasibility LMI just below it first, then the optimisation, raised by bisection toward
+    the twin when it stops more than ``AGREEMENT_RTOL`` below (the figure is the LMI's).
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     Lv = loop.gain(L)
     lp = loop.balanced.loop.lure(Lv)
     what = ""
+    if weight is None and multiplier == "paper":
+        return _gamma_near_twin(lp, options)
     if weight is not None:
         lp, what = lp.with_weight(weight), ", weighted"
     return lure_allowable_uncertainty(
         lp, name=f"robust stability (21), multiplier {multiplier}{what}",
         check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier{what}",
         multiplier=multiplier, options=options)
+
+
+def _gamma_near_twin(lp: LureLoop, options: SolverOptions | None) -> Margin:
+    gf = allowable_uncertainty_frequency(lp).value
+    if gf == 0.0:
+        return Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
+
+    def at(g: float) -> Certificate | None:
+        return lure_robust_certificate(lp, g, name="robust stability (21), multiplier paper, "
+                                       "at fixed gamma", options=options)
+
+    m = _near_twin(at, gf, agreement_rtol(options))
+    if m is None:
+        m = lure_allowable_uncertainty(
+            lp, name="robust stability (21), multiplier paper",
+            check_name="robust LMI of (22), L fixed, paper multiplier", options=options)
+        m = _raise_toward(m, at, gf, agreement_rtol(options))
+    return m
 
 
 @dataclass(frozen=True)
@@ -461,32 +508,21 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
     h2n = float(control.norm(mismatch_system(work, Lv, Qc, Rc), p=2))
     kf = sector_margin_frequency(lp).value
     gf = allowable_uncertainty_frequency(lp).value
-    # κ*: one feasibility LMI just below the exact twin (cheaper than the optimisation); the
-    # optimisation when that fails
-    sm = _near_twin(lambda k: lure_circle_certificate(lp, t=1.0 / k, options=options),
-                    kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED)
-    if sm is None:
-        sm = sector_margin(loop, Lv, options=options)
-    # γ: a figure the design already certified is reused when it agrees with its twin; else
-    # one feasibility LMI just below the twin; else the optimisation
+    sm = sector_margin(loop, Lv, options=options)
+    # a γ the design already certified is reused when it agrees with its twin
     if known_gamma is not None and known_gamma.verified and abs(
-            known_gamma.value - gf) <= AGREEMENT_RTOL * max(gf, 1e-12):
+            known_gamma.value - gf) <= agreement_rtol(options) * max(gf, 1e-12):
         gm = known_gamma
-    elif gf == 0.0:
-        gm = Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
     else:
-        gm = _near_twin(lambda g: lure_robust_certificate(
-            lp, g, name="robust stability (21) near its twin", options=options), gf)
-        if gm is None:
-            gm = allowable_uncertainty(loop, Lv, options=options)
+        gm = allowable_uncertainty(loop, Lv, options=options)
     gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", options=options)
           if relaxed else None)
     if known_h2 is not None and known_h2.verified and (
-            h2n * (1 - AGREEMENT_RTOL) <= known_h2.value <= h2n * (1 + AGREEMENT_RTOL)):
+            h2n * (1 - agreement_rtol(options)) <= known_h2.value
+            <= h2n * (1 + agreement_rtol(options))):
         hb = known_h2
     else:
         hb = h2_bound(loop, Lv, Qc, Rc, options=options)
-    sm, gm = _toward_twins(lp, sm, gm, kf, gf, options)
     # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
     circle_ok = bool(sm.verified and sm.value > 1.0) or (
         sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, options=options) is not None)
@@ -494,12 +530,21 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
         L=Lv, sector_margin=sm, circle_certified=circle_ok,
         gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
         sector_margin_frequency=kf, gamma_margin_frequency=gf,
-        agreement=agreement(sm.value, kf, gm.value, gf, hb.value, h2n),
+        agreement=agreement(sm.value, kf, gm.value, gf, hb.value, h2n,
+                            rtol=agreement_rtol(options)),
     )
 
 
 #: relative tolerance of the agreement of an LMI figure with its frequency-domain twin
 AGREEMENT_RTOL = 1e-3
+#: the same for SCS, a first-order solver imposing a 100 times larger strictness δ
+AGREEMENT_RTOL_SCS = 1e-2
+
+
+def agreement_rtol(options: SolverOptions | None) -> float:
+    """The agreement tolerance of the solver in ``options``."""
+    return AGREEMENT_RTOL_SCS if options is not None and options.solver == "scs" \
+        else AGREEMENT_RTOL
 #: a certified κ above this counts as "unbounded" when the twin says sup λmax(KG + G*K) ≤ 0
 KAPPA_UNBOUNDED = 1e5
 
@@ -519,18 +564,19 @@ def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bou
     return {"sector_margin": sector, "gamma_margin": gam, "h2_bound": h2}
 
 
-#: how far below its exact twin a figure is certified first (then the optimisation)
-NEAR_TWIN = (1e-5, 5e-5)
+#: how far below its exact twin a figure is certified first, relative to the agreement
+#: tolerance (then the optimisation): 1e-5 and 5e-5 for Clarabel
+NEAR_TWIN = (1e-2, 5e-2)
 
 
-def _near_twin(certify, twin: float) -> Margin | None:
-    """Certify ``twin (1 − ρ)`` for ρ in ``NEAR_TWIN`` by one feasibility LMI each: the
+def _near_twin(certify, twin: float, rtol: float = AGREEMENT_RTOL) -> Margin | None:
+    """Certify ``twin (1 − ρ)`` for ρ in ``rtol × NEAR_TWIN`` by one feasibility LMI each: the
     certified figure is the LMI's, re-checked; the twin (exact by the KYP lemma, an upper
     bound on what the LMI can certify) only says where to look. ``None`` when neither
     certifies."""
     if not (twin > 0):
         return None
-    for rho in NEAR_TWIN:
+    for rho in (f * rtol for f in NEAR_TWIN):
         value = twin * (1.0 - rho)
         cert = certify(value)
         if cert is not None:
@@ -538,24 +584,13 @@ def _near_twin(certify, twin: float) -> Margin | None:
     return None
 
 
-def _toward_twins(lp: LureLoop, sm: Margin, gm: Margin, kf: float, gf: float,
-                  options: SolverOptions | None) -> tuple[Margin, Margin]:
-    """A certified κ or γ below its twin by more than ``AGREEMENT_RTOL`` (the optimisation
-    stopped early, or failed and returned 0) is raised by bisection over feasibility problems
-    toward the twin, each re-checked; the best certified value is kept, never a worse one."""
-    step = AGREEMENT_RTOL / 4
-    target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
-    if target > 0 and sm.value < target * (1 - AGREEMENT_RTOL):
-        best, cert = bisect_certified(
-            lambda k: lure_circle_certificate(lp, t=1.0 / k, options=options),
-            sm.value, target, step)
-        if cert is not None:
-            sm = Margin(best, cert, note="raised by bisection toward the frequency twin")
-    if gf > 0 and gm.value < gf * (1 - AGREEMENT_RTOL):
-        best, cert = bisect_certified(
-            lambda g: lure_robust_certificate(lp, g, name="robust stability (21) at fixed "
-                                              "gamma", options=options),
-            gm.value, gf, step)
-        if cert is not None:
-            gm = Margin(best, cert, note="raised by bisection toward the frequency twin")
-    return sm, gm
+def _raise_toward(m: Margin, certify, target: float, rtol: float = AGREEMENT_RTOL) -> Margin:
+    """A certified value more than ``AGREEMENT_RTOL`` below its exact twin ``target`` (the
+    optimisation stopped early, or failed and returned 0) is raised by bisection over
+    feasibility problems toward the twin, each re-checked; never lowered."""
+    if not (target > 0 and m.value < target * (1 - rtol)):
+        return m
+    best, cert = bisect_certified(certify, m.value, target, rtol / 4)
+    if cert is None:
+        return m
+    return Margin(best, cert, note="raised by bisection toward the frequency twin")

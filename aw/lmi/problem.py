@@ -8,7 +8,8 @@ is stated as an ``LMIProblem`` — variables, inequalities registered once, an o
 3. the same builders are evaluated in numpy at the returned values and each block's extreme
    eigenvalue is re-checked against its margin (``aw.lmi.certificate``);
 4. when the re-check fails, δ is raised ×10 and the problem solved again, up to
-   ``SolverOptions.attempts`` levels;
+   ``SolverOptions.attempts`` levels (with SCS, each level is first re-solved with tighter
+   tolerances);
 5. the result carries the ``Certificate``.
 
 A builder takes ``(v, ops)``: ``v`` holds the variables by name (cvxpy variables while
@@ -54,6 +55,9 @@ NUMPY_OPS = SimpleNamespace(bmat=np.block, trace=np.trace, diag=np.diag, backend
 
 _INFEASIBLE = {cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE}
 _SCS_SETTINGS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200_000}
+#: SCS re-solves a problem whose certificate failed with these before δ is raised: a design is
+#: not discarded by a re-check that a more accurate solve would pass
+_SCS_TIGHT = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 400_000}
 
 #: what to try when the solver cannot decide
 _TRY = "try the other solver (--solver) or a better scaled model"
@@ -199,7 +203,8 @@ class LMIProblem:
                 checks.append(check_matrix(ineq.name, F, ineq.sense, d))
         return checks
 
-    def _solve_once(self, options: SolverOptions, delta: float) -> tuple[str, float]:
+    def _solve_once(self, options: SolverOptions, delta: float, tight: bool = False,
+                    ) -> tuple[str, float]:
         objective = cp.Minimize(0) if self._objective is None else cp.Minimize(
             self._objective(self._vars))
         with warnings.catch_warnings():
@@ -211,7 +216,8 @@ class LMIProblem:
                 raise NumericalTroubleError(
                     f"{self.name}: the problem's data are not finite ({exc}); rescale the "
                     "model or the weights") from None
-            kwargs = _SCS_SETTINGS if options.solver == "scs" else {}
+            kwargs = ((_SCS_TIGHT if tight else _SCS_SETTINGS) if options.solver == "scs"
+                      else {})
             t0 = time.perf_counter()
             try:
                 prob.solve(solver=cp.CLARABEL if options.solver == "clarabel" else cp.SCS,
@@ -267,9 +273,12 @@ class LMIProblem:
         options = SolverOptions() if options is None else options
         attempts = options.attempts if escalate else 1
         last: CertificateError | None = None
-        for k in range(attempts):
+        tries = [(k, False) for k in range(attempts)]
+        if options.solver == "scs" and escalate:  # a tighter solve at each δ before raising it
+            tries = [(k, tight) for k in range(attempts) for tight in (False, True)]
+        for k, tight in tries:
             delta = options.delta * 10.0**k
-            status, elapsed = self._solve_once(options, delta)
+            status, elapsed = self._solve_once(options, delta, tight)
             vals = self._values()
             cert = Certificate(self.name, options.solver, status, elapsed, delta,
                                tuple(self._checks(vals, delta)))
