@@ -473,6 +473,10 @@ class Analysis:
             if not np.isfinite(out[key]):
                 out[key] = None
                 out[f"{key}_unbounded"] = True
+        # the twin says every sector is certified: the LMI's finite κ is a certified lower
+        # bound of an unbounded κ*, and the record says so
+        if out.get("sector_margin_frequency_unbounded") and self.agreement.get("sector_margin"):
+            out["sector_margin_unbounded"] = True
         return out
 
 

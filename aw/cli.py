@@ -20,6 +20,7 @@ import argparse
 import contextlib
 import json
 import os
+import re
 import sys
 import tempfile
 import traceback
@@ -365,4 +366,6 @@ def _fail(code: int, kind: str, exc: BaseException, debug: bool,
     if debug:
         traceback.print_exception(exc)
     text = _first_line(exc) if text is None else text
+    # numpy scalars' reprs (np.float64(0.5)) read as their numbers
+    text = re.sub(r"np\.(?:float|int|bool_)\d*\(([^()]*)\)", r"\1", text)
     return code, f"aw: {kind}: {text}" if text else f"aw: {kind}"

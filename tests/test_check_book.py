@@ -38,6 +38,8 @@ CASES = {
                        + HIDDEN.format("glue('x', x)\nassert x > 0"))),
     "dup-script": (_page("", head="<script>var a = 1;</script><script>var a = 1;</script>"),
                    _page("", head="<script>var a = 1;</script><script>var b = 2;</script>")),
+    "raw-tex": (_page("<p>see <a href='#x'>Appendix: the feedthrough \\tilde L</a></p>"),
+                _page("<p>see <a href='#x'>the appendix on the feedthrough</a></p>")),
     "wide-pre": (_page(OUT.format("x" * 101)), _page(OUT.format("x" * 100))),
     "alt-path": (_page("<img alt='../_images/abc.png' src='../_images/abc.png'/>"),
                  _page("<img alt='Shaft torque of three designs' src='../_images/abc.png'/>")),

@@ -191,3 +191,15 @@ def _design(siso: Path, tmp_path: Path) -> Path:
     out = tmp_path / "d.json"
     assert main(["design", str(siso), "--out", str(out)]) == 0
     return out
+
+
+def test_messages_show_numbers_not_numpy_reprs(siso, tmp_path, monkeypatch, capsys):
+    import aw.cli
+
+    def bad(*a, **k):
+        raise aw.cli.AWInputError(f"alpha must be positive, got {(np.float64(-1.0), 2.0)!r}")
+
+    monkeypatch.setattr(aw.cli, "nominal_design", bad)
+    assert main(["design", str(siso), "--out", str(tmp_path / "o.json")]) == 2
+    err = capsys.readouterr().err
+    assert "np.float64" not in err and "(-1.0, 2.0)" in err

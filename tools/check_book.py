@@ -34,6 +34,8 @@ MAX_PRE_LINE = 100
 # the capitalised word, spelt in two pieces so that this file does not contain it
 CAPS_NOTE_RE = re.compile(r"\bN" r"OTES\b")
 ROLE_RE = re.compile(r"\{[A-Za-z][\w:-]*\}`|(?<![\w`]):(?:[a-z]+:)?[a-z]+:`[^`]+`|\{glue")
+#: a LaTeX command left as text in a link (a cross-reference to a title with math)
+RAW_TEX_RE = re.compile(r"\\(?:[A-Za-z]{2,}|[,;!])")
 PLUMBING_RE = re.compile(r"\bglue\(|^\s*assert\b|#\s*noqa", re.MULTILINE)
 TABLE_WORD_RE = re.compile(
     r"\btable (?:below|above)\b|\bfollowing table\b|\bTable \d+\.\d+\b", re.IGNORECASE)
@@ -123,6 +125,13 @@ def check_page(page: Path, root: Path) -> list[Finding]:
         if key in seen:
             add("dup-script", _short(key[0] or key[1]))
         seen.add(key)
+
+    for a in main.find_all("a"):
+        if a.find(class_=re.compile("math|MathJax")) is not None:
+            continue
+        m = RAW_TEX_RE.search(a.get_text())
+        if m:
+            add("raw-tex", _short(a.get_text()))
 
     for pre in main.find_all("pre"):
         for line in pre.get_text().splitlines():
