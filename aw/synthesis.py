@@ -25,8 +25,8 @@ from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.loop import AWLoop, LureLoop, mismatch_system
 
-__all__ = ["H2_FORMS", "Design", "add_h2_bound", "best_small_gain", "nominal_design",
-           "robust_design", "unit_scale"]
+__all__ = ["H2_FORMS", "Design", "add_h2_bound", "best_small_gain", "h2_scaling",
+           "nominal_design", "robust_design", "unit_scale"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -190,7 +190,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     (True, (6, 2))
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
-    (Qn, sq), (Rn, sr) = unit_scale(Qc_m), unit_scale(Rc_m)
+    Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form)
     prob, work = _gain_problem("nominal AW design (14)", loop)
 
     def lure_of(v: SimpleNamespace) -> LureLoop:
@@ -202,7 +202,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return Design(L=sol.values.L, h2_bound=gamma(sol.values) * sq * sr, gamma_certified=None,
+    return Design(L=sol.values.L, h2_bound=gamma(sol.values) * scale, gamma_certified=None,
                   method="nominal (14)", Qc=Qc_m, Rc=Rc_m, alpha=None,
                   certificate=sol.certificate)
 
@@ -222,6 +222,30 @@ def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
     if not (a1 >= 0 and a2 >= 0 and a1 + a2 > 0 and np.isfinite(a1 + a2)):
         raise AWInputError(f"alpha must be finite, non-negative and not both zero, got {alpha!r}")
     return a1, a2
+
+
+def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None,
+               h2_form: str = "gramian",
+               ) -> tuple[np.ndarray, np.ndarray, float, tuple[float, float]]:
+    """What the solver is given for the H2 part of (14) and (22), free of units.
+
+    Returns ``(Qn, Rn, scale, (c1, c2))``: unit-norm weights (``unit_scale``), the factor that
+    turns the bound of ``(Qn, Rn)`` into the bound of ``(Qc, Rc)``, and, for (22) with
+    ``alpha = (α1, α2)``, the objective ``c1 γ_Δ + c2 γ̂_p^k`` (k = 2 in the Gramian form):
+    the coefficients of ``α1 γ_Δ + α2 γ_p^k`` divided by the larger (the same argmin; α
+    enters only through α1/α2), after Rn's scale ρ (within 1e±4) took up their ratio, so that
+    both terms and the H2 variables are of one size (an objective 1 γ_Δ + 1e-7 γ_p² with
+    W ~ 1e7 stops Clarabel early). ``alpha=None`` (design 14): ``(0, 1)``.
+    """
+    (Qn, sq), (Rn, sr) = unit_scale(Qc), unit_scale(Rc)
+    if alpha is None:
+        return Qn, Rn, sq * sr, (0.0, 1.0)
+    k = 2 if h2_form == "gramian" else 1
+    c1, c2 = _objective_coefficients(alpha[0], alpha[1], sq * sr, k)
+    rho = float(np.clip((c1 / c2) ** (1 / k), 1e-4, 1e4)) if c1 > 0 and c2 > 0 else 1.0
+    c2 = c2 * rho**k
+    top = max(c1, c2)
+    return Qn, Rn / rho, sq * sr * rho, (c1 / top, c2 / top)
 
 
 def _objective_coefficients(a1: float, a2: float, s: float, k: int) -> tuple[float, float]:
@@ -263,19 +287,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
-    (Qn, sq), (Rn, sr) = unit_scale(Qc_m), unit_scale(Rc_m)
-    # the objective α1 γ_Δ + α2 γ_p^k of the given weights (k = 2 in the Gramian form), with
-    # γ_p = s γ̂_p of the unit weights, its coefficients scaled to a largest of 1 (same
-    # argmin); then Rc's scale ρ takes up their ratio (within 1e±4), so that both terms and
-    # the H2 variables are of one size (an objective 1 γ_Δ + 1e-7 γ_p² with W ~ 1e7 stops
-    # Clarabel early)
-    k = 2 if h2_form == "gramian" else 1
-    c1, c2 = _objective_coefficients(a1, a2, sq * sr, k)
-    rho = float(np.clip((c1 / c2) ** (1 / k), 1e-4, 1e4)) if c1 > 0 and c2 > 0 else 1.0
-    c2 = c2 * rho**k
-    c1, c2 = c1 / max(c1, c2), c2 / max(c1, c2)
-    Rn = Rn / rho
-    sr = sr * rho
+    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form)
     S = None if dscale is None else _dscale(dscale, loop.m)
     prob, work = _gain_problem("robust AW design (22)"
                                + (", weighted" if weight is not None else "")
@@ -296,7 +308,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
     sol = prob.solve(options)
     gdv = float(sol.values.gamma_Delta)
-    h2, h2_cert = _tight_h2(loop, work, sol.values.L, gamma(sol.values) * sq * sr, Qc_m, Rc_m,
+    h2, h2_cert = _tight_h2(loop, work, sol.values.L, gamma(sol.values) * scale, Qc_m, Rc_m,
                             options, h2_form)
     return Design(L=sol.values.L, h2_bound=h2,
                   gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,

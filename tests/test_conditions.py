@@ -142,13 +142,15 @@ def test_dscaled_lmi_equals_its_frequency_twin(robust_case, multiplier):
     # the bracket and the cap of any diagonal-Δ̃ certificate
     assert sm.value <= sm.upper <= structured_cap(loop.lure(L)) * (1 + 1e-9)
     paper = allowable_uncertainty(loop, L, multiplier=multiplier)
-    assert rel(sm.paper, paper.value) < 1e-6
+    # allowable_uncertainty certifies just below the exact twin (aw.analysis.NEAR_TWIN: up to
+    # 5e-5 below), the structured routine optimises: both to the solver's accuracy
+    assert rel(sm.paper, paper.value) < 1e-4
     assert sm.value >= paper.value * (1 - 1e-6)
     if multiplier == "paper":
         forced = lure_allowable_uncertainty(loop.balanced.loop.lure(L), name="S = I",
                                             check_name="D-scaled LMI, S = I",
                                             dscale=np.eye(loop.m))
-        assert forced.verified and rel(forced.value, paper.value) < 1e-6
+        assert forced.verified and rel(forced.value, paper.value) < 1e-4  # see above
     else:
         assert S[0, 0] == 1.0  # the relaxed multiplier's normalisation
 

@@ -25,7 +25,7 @@ from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.loop import AWLoop
-from aw.synthesis import _alpha, add_h2_bound
+from aw.synthesis import _alpha, add_h2_bound, h2_scaling
 
 __all__ = ["STRUCTURES", "FeedthroughDesign", "feedthrough_design", "h2_floor"]
 
@@ -110,6 +110,8 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     a1, a2 = _alpha(alpha) if robust else (0.0, 1.0)
+    # the solver sees the same unit-free data as today's designs (aw.synthesis.h2_scaling)
+    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2) if robust else None, h2_form)
     work = loop.balanced.loop
     what = "robust (22) with L̃" if robust else "nominal (14) with L̃"
     prob = LMIProblem(f"{what}, {structure} L̃")
@@ -141,9 +143,9 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
         prob.add("circle LMI of (14) with L̃",
                  lambda v, o: lmis.circle_lmi(ft_of(v).lure, v.X, o.bmat))
         prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
-    objective, gamma = add_h2_bound(prob, lambda v: ft_of(v).lure, Qc_m, Rc_m, h2_form)
+    objective, gamma = add_h2_bound(prob, lambda v: ft_of(v).lure, Qn, Rn, h2_form)
     if robust:
-        prob.minimise(lambda v: a1 * v.gamma_Delta + a2 * objective(v))
+        prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
     else:
         prob.minimise(objective)
     sol = prob.solve(options)
@@ -154,7 +156,7 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
                                  f"principal minor of I + L̃ {wp.min_minor:.3g})")
     gdv = float(sol.values.gamma_Delta) if robust else None
     return FeedthroughDesign(
-        L=sol.values.L, L_tilde=Lt, h2_bound=gamma(sol.values),
+        L=sol.values.L, L_tilde=Lt, h2_bound=gamma(sol.values) * scale,
         gamma_certified=None if gdv is None else float(1.0 / np.sqrt(gdv)),
         method=what, structure=structure, Qc=Qc_m, Rc=Rc_m,
         alpha=(a1, a2) if robust else None, certificate=sol.certificate,
