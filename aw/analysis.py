@@ -569,8 +569,9 @@ def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bou
 
 
 #: how far below its exact twin a figure is certified first, relative to the agreement
-#: tolerance (then the optimisation): 1e-5 and 5e-5 for Clarabel
-NEAR_TWIN = (1e-2, 5e-2)
+#: tolerance (then the optimisation): 5e-5 and 2e-4 for Clarabel. Closer rungs fail more
+#: often, and each failed rung costs a solve as large as the figure's optimisation.
+NEAR_TWIN = (5e-2, 2e-1)
 
 
 def _near_twin(certify, twin: float, rtol: float = AGREEMENT_RTOL) -> Margin | None:
