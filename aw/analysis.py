@@ -569,9 +569,10 @@ def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bou
 
 
 #: how far below its exact twin a figure is certified first, relative to the agreement
-#: tolerance (then the optimisation): 5e-5 and 2e-4 for Clarabel. Closer rungs fail more
-#: often, and each failed rung costs a solve as large as the figure's optimisation.
-NEAR_TWIN = (5e-2, 2e-1)
+#: tolerance (then the optimisation): 5e-5 for Clarabel. A closer rung fails more often, and
+#: each failed rung costs a solve as large as the figure's optimisation; a farther one would
+#: let two realisations of one loop report figures more than 1e-4 apart.
+NEAR_TWIN = (5e-2,)
 
 
 def _near_twin(certify, twin: float, rtol: float = AGREEMENT_RTOL) -> Margin | None:

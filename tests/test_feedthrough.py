@@ -230,7 +230,9 @@ def test_analysis_with_zero_feedthrough_matches_todays_analysis(loop, nominal):
 
     a = analyse(loop, nominal.L)
     b = analyse_feedthrough(loop, nominal.L, None)
-    assert b.sector_margin.value == pytest.approx(a.sector_margin.value, rel=1e-5)
+    # today's κ* is certified just below its exact twin (aw.analysis.NEAR_TWIN, 5e-5), the
+    # feedthrough analysis optimises: equal to 1e-4
+    assert b.sector_margin.value == pytest.approx(a.sector_margin.value, rel=1e-4)
     assert b.sector_margin_frequency == pytest.approx(a.sector_margin_frequency, rel=1e-9)
     assert b.gamma_margin_frequency == pytest.approx(a.gamma_margin_frequency, abs=1e-9)
     assert b.h2_norm == pytest.approx(a.h2_norm, rel=1e-9)
