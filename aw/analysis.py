@@ -257,15 +257,9 @@ def _sector_margin_optimised(lp: LureLoop, options: SolverOptions | None, rtol: 
         cert_hi = feasible(hi)
     if cert_hi is None:
         return Margin(0.0, None, note="no sector [0, κK] certified for κ ≥ 2^-40")
-    lo = 0.0
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        cert = feasible(mid)
-        if cert is None:
-            lo = mid
-        else:
-            hi, cert_hi = mid, cert
-    return Margin(1.0 / hi, cert_hi, note="found by bisection (infimum not attained)")
+    t, cert = bisect_certified(feasible, hi, 0.0, rtol, max_steps=200)
+    return Margin(1.0 / t, cert_hi if cert is None else cert,
+                  note="found by bisection (infimum not attained)")
 
 
 def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,

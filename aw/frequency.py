@@ -104,15 +104,24 @@ def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = Non
     base = scipy.linalg.block_diag(-Dm, -2.0 * Wm)
     E2 = np.hstack([np.zeros((m, m1)), np.eye(m)])
     KE2 = (K @ Wm @ E2).T if W is not None else (K @ E2).T  # (m1 + m) × m
-    out = np.empty(G.shape[0])
-    for i in range(G.shape[0]):
+    return gamma_per_frequency(Gz, Gv, base, KE2, None if D is None else Dm)
+
+
+def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: np.ndarray,
+                        D: np.ndarray | None = None) -> np.ndarray:
+    """The largest γ of (21) at each frequency, from the responses ``Gz`` (to z1) and ``Gv``
+    (to the dead-zone input) of the inputs [w1; w2]: with ``N = base + KE2 Gv + (KE2 Gv)*``,
+    0 where N is not negative definite, else ``1/√λmax(Gz* D Gz, −N)``. Shared by
+    ``robust_condition`` and the loop with a feedthrough (``aw.feedthrough.conditions``)."""
+    out = np.empty(Gz.shape[0])
+    for i in range(Gz.shape[0]):
         S = KE2 @ Gv[i]
         N = base + S + np.conj(S.T)
         N = (N + np.conj(N.T)) / 2
         if np.linalg.eigvalsh(N).max() >= 0:
             out[i] = 0.0
             continue
-        GG = np.conj(Gz[i].T) @ Gz[i] if D is None else np.conj(Gz[i].T) @ Dm @ Gz[i]
+        GG = np.conj(Gz[i].T) @ Gz[i] if D is None else np.conj(Gz[i].T) @ D @ Gz[i]
         lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
         out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
     return out

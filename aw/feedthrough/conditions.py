@@ -18,6 +18,7 @@ from aw.frequency import (
     extremum_over_frequency,
     frequency_grid,
     frequency_response,
+    gamma_per_frequency,
 )
 from aw.lmi import conditions as lmis
 from aw.lmi.conditions import Bmat
@@ -68,18 +69,7 @@ def robust_condition_ft(ft: FeedthroughLure, omegas: ArrayLike) -> np.ndarray:
     Gv = G[:, m1:] + np.hstack([lp.D21, lp.D22])
     base = scipy.linalg.block_diag(-np.eye(m1), -2.0 * np.eye(m))
     KE2 = (K @ np.hstack([np.zeros((m, m1)), np.eye(m)])).T
-    out = np.empty(G.shape[0])
-    for i in range(G.shape[0]):
-        S = KE2 @ Gv[i]
-        N = base + S + np.conj(S.T)
-        N = (N + np.conj(N.T)) / 2
-        if np.linalg.eigvalsh(N).max() >= 0:
-            out[i] = 0.0
-            continue
-        GG = np.conj(Gz[i].T) @ Gz[i]
-        lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
-        out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
-    return out
+    return gamma_per_frequency(Gz, Gv, base, KE2)
 
 
 def allowable_uncertainty_frequency_ft(ft: FeedthroughLure, grid: np.ndarray | None = None,
