@@ -33,7 +33,7 @@ from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.loop import AWLoop, LureLoop, mismatch_system
-from aw.synthesis import add_h2_bound, unit_scale
+from aw.synthesis import add_h2_bound, add_h2_gramian, h2_gramian_bound, unit_scale
 
 __all__ = [
     "AGREEMENT_RTOL",
@@ -112,9 +112,12 @@ def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)"
     ``relaxed``, for [0, K] with a free diagonal multiplier): the re-checked certificate, or
     ``None`` when none was found (infeasible, or the re-check failed at every strictness
     tried)."""
+    prob = _circle_problem(lp, name, t, impose_x, relaxed)
+    built = prob.construct(options)  # from the Riccati equation; None proves nothing
+    if built is not None:
+        return built.certificate
     try:
-        return _circle_problem(lp, name, t, impose_x, relaxed).solve(
-            options, escalate=escalate).certificate
+        return prob.solve(options, escalate=escalate).certificate
     except LMIInfeasibleError:  # includes CertificateError
         return None
 
@@ -167,7 +170,12 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
     prob.symmetric("X", lp.n)
     prob.add(f"robust LMI of (22), L fixed, gamma = {gamma:.6g}",
              lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat))
-    prob.add("X > 0", lambda v, o: v.X, ">0")
+    # X ≻ 0 follows from the (1, 1) block, A X + X Aᵀ ≺ 0 with A Hurwitz: re-checked at the
+    # rounding level, as in the circle criterion (the SDP still imposes X ⪰ δI)
+    prob.add("X > 0", lambda v, o: v.X, ">0", strict=False)
+    built = prob.construct(options)  # from the Riccati equation; None proves nothing
+    if built is not None:
+        return built.certificate
     try:
         return prob.solve(options, escalate=False).certificate
     except LMIInfeasibleError:
@@ -388,6 +396,12 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     Gn, sg = unit_scale(lp.B2 @ Rc_m)
     Rn = Rc_m / sg
     Qn = Qc_m / sq
+    if h2_form == "gramian":  # the least Gramian from its Riccati (Lyapunov) equation first
+        built = LMIProblem("H2 bound (14), Gramian form")
+        add_h2_gramian(built, lambda v: lp, Rn)
+        sol = built.construct(options, minimal=True)
+        if sol is not None:
+            return Margin(h2_gramian_bound(lp, sol.values.W, Qn) * sq * sg, sol.certificate)
     prob = LMIProblem("H2 bound (14)")
     objective, gamma = add_h2_bound(prob, lambda v: lp, Qn, Rn, h2_form)
     prob.minimise(objective)

@@ -25,8 +25,8 @@ from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.loop import AWLoop, LureLoop, mismatch_system
 
-__all__ = ["H2_FORMS", "Design", "add_h2_bound", "best_small_gain", "h2_scaling",
-           "nominal_design", "robust_design", "unit_scale"]
+__all__ = ["H2_FORMS", "Design", "add_h2_bound", "add_h2_gramian", "best_small_gain",
+           "h2_gramian_bound", "h2_scaling", "nominal_design", "robust_design", "unit_scale"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -110,19 +110,30 @@ def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop
         prob.add("gamma - trace(Z) > 0", lambda v, o: v.gamma_p - o.trace(v.Z), ">0",
                  scalar=True)
         return (lambda v: v.gamma_p), (lambda vals: float(vals.gamma_p))
-    prob.symmetric("W", lp0.n)
+    add_h2_gramian(prob, lure_of, Rc)
     prob.scalar("gamma_p_squared")
-    prob.add("H2 controllability-Gramian LMI",
-             lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
     prob.bound(lambda v, d: [lmis.h2_controllability_trace(lure_of(v), v.W, Qc, cp.trace)
                              <= v.gamma_p_squared])
+    return (lambda v: v.gamma_p_squared), (lambda vals: h2_gramian_bound(lure_of(vals),
+                                                                          vals.W, Qc))
+
+
+def h2_gramian_bound(lp: LureLoop, W: np.ndarray, Qc: np.ndarray) -> float:
+    """The H2 bound certified by a Gramian W of ``add_h2_gramian``:
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, in numpy (free of the solver's tolerance on the trace)."""
+    tr = lmis.h2_controllability_trace(lp, W, Qc, np.trace)
+    return float(np.sqrt(max(float(tr), 0.0)))
+
+
+def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop],
+                   Rc: np.ndarray) -> None:
+    """Register the Gramian W and its LMI (``h2_controllability_lmi``) on ``prob``: the part
+    of the Gramian form of ``add_h2_bound`` that the certificate consists of (the bound is
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, evaluated at W)."""
+    prob.symmetric("W", lure_of(prob.variables).n)
+    prob.add("H2 controllability-Gramian LMI",
+             lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
     prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
-
-    def gamma(vals: SimpleNamespace) -> float:
-        tr = lmis.h2_controllability_trace(lure_of(vals), vals.W, Qc, np.trace)
-        return float(np.sqrt(max(float(tr), 0.0)))
-
-    return (lambda v: v.gamma_p_squared), gamma
 
 
 def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,

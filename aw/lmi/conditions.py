@@ -120,7 +120,7 @@ def small_gain_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat):
 
         [[X Aᵀ + A X,  B1,  X C1ᵀ ],
          [    *     ,  −I,   0    ],
-         [    *     ,   *, −γ_Δ I ]] ≺ 0   ⇔   ‖C1 (sI − A)⁻¹ B1‖∞ < 1/√γ_Δ = γ.
+         [    *     ,   *, −γ_Δ I ]] ≺ 0   ⇔   ‖C1 (sI − A)⁻¹ B1‖∞ < √γ_Δ = 1/γ.
 
     A principal submatrix of (22), so every γ that (22) certifies satisfies it: the
     small-gain margin of the unsaturated loop against Δ̃ bounds what (20) can certify.

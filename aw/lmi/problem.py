@@ -12,6 +12,10 @@ is stated as an ``LMIProblem`` — variables, inequalities registered once, an o
    tolerances);
 5. the result carries the ``Certificate``.
 
+``LMIProblem.construct`` is the solver-free route for a feasibility problem in one symmetric
+variable whose LMI has the dual KYP shape: X from a Riccati equation (``aw.lmi.riccati``),
+re-checked by the same numpy checks (step 3).
+
 A builder takes ``(v, ops)``: ``v`` holds the variables by name (cvxpy variables while
 solving, numpy arrays while re-checking) and ``ops`` the operations that differ between the
 two (``ops.bmat`` is ``cvxpy.bmat`` or ``numpy.block``; ``ops.trace``, ``ops.diag``), so the
@@ -45,6 +49,7 @@ from aw.errors import CertificateError, LMIInfeasibleError, NumericalTroubleErro
 from aw.linalg import sym
 from aw.lmi.certificate import Certificate, LMICheck, check_matrix, check_scalar
 from aw.lmi.options import SolverOptions
+from aw.lmi.riccati import dual_kyp_form, riccati_solution
 
 __all__ = ["CVXPY_OPS", "NUMPY_OPS", "Inequality", "LMIProblem", "Solution"]
 
@@ -243,6 +248,56 @@ class LMIProblem:
             raise NumericalTroubleError(f"{self.name}: solver {options.solver} could not "
                                         f"decide (status '{status}'); {_TRY}")
         return str(status), elapsed
+
+    def construct(self, options: SolverOptions | None = None, *, minimal: bool = False,
+                  ) -> Solution | None:
+        """A verified solution built without a solver, or ``None``.
+
+        Applies to a feasibility problem (no objective, no plain bounds) in one symmetric
+        variable X with one imposed ``≺ 0`` inequality of the dual KYP shape of
+        ``aw.lmi.riccati`` (any other inequality only re-checked or ``X ≻ 0``): X is built
+        from the Riccati equation of ``F(X) + εI ⪯ 0`` and re-checked at the strictness δ of
+        ``options`` by the same numpy checks as a solver's X (certificate solver
+        ``"riccati"``, status ``"constructed"``). ``None`` — not applicable, or no X passed
+        the re-check — proves nothing; solve the SDP then.
+
+        ``minimal`` asks for the least X that passes (for a figure computed from X that
+        grows with it, as the H2 bound of the Gramian form) instead of one deep inside.
+        """
+        options = SolverOptions() if options is None else options
+        names = list(vars(self._vars))
+        if self._objective is not None or len(names) != 1:
+            return None
+        var = getattr(self._vars, names[0])
+        if var.ndim != 2 or var.shape[0] != var.shape[1] or not var.attributes.get("symmetric"):
+            return None
+        lmis = [q for q in self._items if isinstance(q, Inequality) and q.imposed
+                and not q.scalar and q.sense == "<0"]
+        if len(lmis) != 1 or any(not isinstance(q, Inequality) for q in self._items):
+            return None
+        n, key, builder = var.shape[0], names[0], lmis[0].builder
+
+        def values(X: np.ndarray) -> SimpleNamespace:
+            return SimpleNamespace(**{key: X})
+
+        t0 = time.perf_counter()
+        form = dual_kyp_form(lambda X: builder(values(X), NUMPY_OPS), n)
+        if form is None:
+            return None
+        delta = options.delta
+        checks: list[LMICheck] = []
+
+        def accept(X: np.ndarray) -> bool:
+            checks[:] = self._checks(values(X), delta)
+            return all(c.passed for c in checks)
+
+        X = riccati_solution(form, accept, floor=delta / 5,  # twice the margin δ/10
+                             minimal=minimal)
+        if X is None:
+            return None
+        cert = Certificate(self.name, "riccati", "constructed", time.perf_counter() - t0,
+                           delta, tuple(checks))
+        return Solution(values(X), cert.require())
 
     def solve(self, options: SolverOptions | None = None, *, escalate: bool = True,
               ) -> Solution:
