@@ -6,11 +6,14 @@ from dataclasses import dataclass
 
 from aw.errors import AWInputError
 
-__all__ = ["DEFAULT_STRICTNESS", "SOLVERS", "SolverOptions"]
+__all__ = ["CONSTRUCTED_STRICTNESS", "DEFAULT_STRICTNESS", "SOLVERS", "SolverOptions"]
 
 SOLVERS = ("clarabel", "scs")
 #: strictness δ of ``F ⪯ −δ I`` per solver (SCS is a first-order method and less accurate).
 DEFAULT_STRICTNESS = {"clarabel": 1e-6, "scs": 1e-4}
+#: strictness of a certificate constructed without a solver (``LMIProblem.construct``): it
+#: needs no allowance for a solver's inaccuracy, so it is Clarabel's whatever the solver
+CONSTRUCTED_STRICTNESS = 1e-6
 
 
 @dataclass(frozen=True)
@@ -57,3 +60,9 @@ class SolverOptions:
     def delta(self) -> float:
         """The strictness δ in force."""
         return DEFAULT_STRICTNESS[self.solver] if self.strictness is None else self.strictness
+
+    @property
+    def constructed_delta(self) -> float:
+        """The strictness of a constructed certificate: the given δ, else
+        ``CONSTRUCTED_STRICTNESS``."""
+        return CONSTRUCTED_STRICTNESS if self.strictness is None else self.strictness

@@ -256,8 +256,9 @@ class LMIProblem:
         Applies to a feasibility problem (no objective, no plain bounds) in one symmetric
         variable X with one imposed ``≺ 0`` inequality of the dual KYP shape of
         ``aw.lmi.riccati`` (any other inequality only re-checked or ``X ≻ 0``): X is built
-        from the Riccati equation of ``F(X) + εI ⪯ 0`` and re-checked at the strictness δ of
-        ``options`` by the same numpy checks as a solver's X (certificate solver
+        from the Riccati equation of ``F(X) + εI ⪯ 0`` and re-checked at the strictness
+        ``options.constructed_delta`` (no allowance for a solver's inaccuracy: Clarabel's δ
+        unless one is given) by the same numpy checks as a solver's X (certificate solver
         ``"riccati"``, status ``"constructed"``). ``None`` — not applicable, or no X passed
         the re-check — proves nothing; solve the SDP then.
 
@@ -284,7 +285,7 @@ class LMIProblem:
         form = dual_kyp_form(lambda X: builder(values(X), NUMPY_OPS), n)
         if form is None:
             return None
-        delta = options.delta
+        delta = options.constructed_delta
         checks: list[LMICheck] = []
 
         def accept(X: np.ndarray) -> bool:
