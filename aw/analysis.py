@@ -32,8 +32,8 @@ from aw.frequency import (
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop, mismatch_system
-from aw.synthesis import add_h2_bound, add_h2_gramian, h2_gramian_bound, unit_scale
+from aw.loop import AWLoop, LureLoop, mismatch_system, time_scaled_system
+from aw.synthesis import add_h2_bound, add_h2_gramian, h2_gramian_bound, solve_on, unit_scale
 
 __all__ = [
     "AGREEMENT_RTOL",
@@ -159,17 +159,35 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
     except LMIInfeasibleError as exc:  # includes a re-check failing at every strictness
         return Margin(0.0, None, note=str(exc))
     gdv = float(sol.values.gamma_Delta)
-    return Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
+    m = Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
+    if relaxed and dscale is None:
+        # with the V found fixed, (21) has an exact twin: certify just below it when the
+        # optimisation stopped short (the figure is still an LMI's, V a valid multiplier)
+        V = np.diag(np.asarray(sol.values.v, dtype=float))
+        twin = allowable_uncertainty_frequency(lp, W=np.linalg.inv(V)).value
+
+        def at(g: float) -> Certificate | None:
+            return lure_robust_certificate(lp, g, name=f"{name}, V fixed", options=options,
+                                           V=V)
+
+        near = _near_twin(at, twin, agreement_rtol(options))
+        if near is not None and near.value > m.value:
+            m = Margin(near.value, near.certificate,
+                       note="certified with the optimisation's V fixed, just below its twin")
+    return m
 
 
 def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
-                            options: SolverOptions | None = None) -> Certificate | None:
-    """Feasibility of (21) (``robust_lmi`` with the multiplier (20)) at the fixed γ, i.e.
-    γ_Δ = 1/γ²: the re-checked certificate, or ``None`` when none was found."""
+                            options: SolverOptions | None = None, V: np.ndarray | None = None,
+                            ) -> Certificate | None:
+    """Feasibility of (21) (``robust_lmi`` with the multiplier (20), or with the relaxed
+    multiplier's V fixed) at the fixed γ, i.e. γ_Δ = 1/γ²: the re-checked certificate, or
+    ``None`` when none was found."""
     prob = LMIProblem(name)
     prob.symmetric("X", lp.n)
-    prob.add(f"robust LMI of (22), L fixed, gamma = {gamma:.6g}",
-             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat))
+    what = "" if V is None else ", relaxed multiplier V fixed"
+    prob.add(f"robust LMI of (22), L fixed{what}, gamma = {gamma:.6g}",
+             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat, V))
     # X ≻ 0 follows from the (1, 1) block, A X + X Aᵀ ≺ 0 with A Hurwitz: re-checked at the
     # rounding level, as in the circle criterion (the SDP still imposes X ⪰ δI)
     prob.add("X > 0", lambda v, o: v.X, ">0", strict=False)
@@ -208,7 +226,7 @@ def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
     """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
     fixed: the re-checked certificate, or ``None`` when none was found."""
     Lv = loop.gain(L)
-    return lure_circle_certificate(loop.balanced.loop.lure(Lv), options=options)
+    return lure_circle_certificate(loop.balanced.scaled.lure(Lv), options=options)
 
 
 def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
@@ -232,7 +250,7 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
     Margin with value κ (0 with no certificate when no sector is certified).
     """
     Lv = loop.gain(L)
-    lp = loop.balanced.loop.lure(Lv)  # same LMI, better-conditioned coordinates
+    lp = loop.balanced.scaled.lure(Lv)  # same LMI, better-conditioned coordinates and time
     kf = sector_margin_frequency(lp).value
     target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
 
@@ -290,12 +308,14 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
     Lv = loop.gain(L)
-    lp = loop.balanced.loop.lure(Lv)
+    lp = loop.balanced.scaled.lure(Lv)  # γ does not depend on the unit of time
     what = ""
     if weight is None and multiplier == "paper":
         return _gamma_near_twin(lp, options)
     if weight is not None:
-        lp, what = lp.with_weight(weight), ", weighted"
+        # the weight in the loop's time too
+        lp = lp.with_weight(time_scaled_system(weight, loop.balanced.omega))
+        what = ", weighted"
     return lure_allowable_uncertainty(
         lp, name=f"robust stability (21), multiplier {multiplier}{what}",
         check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier{what}",
@@ -381,15 +401,18 @@ def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpa
 
 def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
              Rc: ArrayLike | None = None, *, options: SolverOptions | None = None,
-             h2_form: str = "gramian") -> Margin:
+             h2_form: str = "gramian", solve: bool = True) -> Margin:
     """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
 
     ``h2_form`` as in ``aw.synthesis.add_h2_bound`` (the paper's form or the Gramian form).
+    In the Gramian form the least Gramian is first constructed (``LMIProblem.construct``);
+    the SDP is solved when that fails, unless ``solve`` is false (value ∞, no certificate).
     """
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    lp = loop.balanced.loop.lure(Lv)
+    lp = loop.balanced.scaled.lure(Lv)  # in the loop's own time: the bound is √ω times this
+    time = float(np.sqrt(loop.balanced.omega))
     # the bound is homogeneous of degree one in Qc Cz and in B(L) Rc: the solver sees both at
     # unit norm, and the bound is scaled back (free of the units of the weights and of L)
     Qn, sq = unit_scale(Qc_m @ lp.Cz)
@@ -401,12 +424,15 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
         add_h2_gramian(built, lambda v: lp, Rn)
         sol = built.construct(options, minimal=True)
         if sol is not None:
-            return Margin(h2_gramian_bound(lp, sol.values.W, Qn) * sq * sg, sol.certificate)
+            return Margin(h2_gramian_bound(lp, sol.values.W, Qn) * sq * sg * time,
+                          sol.certificate)
+    if not solve:
+        return Margin(float("inf"), None, note="no Gramian constructed, and no SDP asked for")
     prob = LMIProblem("H2 bound (14)")
     objective, gamma = add_h2_bound(prob, lambda v: lp, Qn, Rn, h2_form)
     prob.minimise(objective)
-    sol = prob.solve(options)
-    return Margin(gamma(sol.values) * sq * sg, sol.certificate)
+    sol = solve_on(loop, prob, options)
+    return Margin(gamma(sol.values) * sq * sg * time, sol.certificate)
 
 
 def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:

@@ -96,7 +96,8 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
     """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate."""
     # the design's own certificates prove its H2 bound (and, robust, its γ) for this L: they
     # are reused where they agree with the exact twins, so the analysis adds few solves
-    own = Margin(design.h2_bound, design.certificate, note="the design's certificate")
+    own = Margin(design.h2_bound, design.h2_certificate or design.certificate,
+                 note="the design's certificate")
     plain_robust = design.certificate.problem == "robust AW design (22)"  # not weighted
     gam = (Margin(design.gamma_certified, design.certificate, note="the design's certificate")
            if plain_robust and design.gamma_certified is not None else None)

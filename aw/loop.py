@@ -36,6 +36,7 @@ from functools import cached_property
 import control
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 
 from aw.errors import AWInputError, DimensionError, UnstablePlantError
 from aw.linalg import (
@@ -331,15 +332,27 @@ class AWLoop:
         (outputs ``[C; Cp_c]``) (``aw.linalg.balancing_transformation``). Memoised on the
         loop.
         """
-        T, method = balancing_transformation(self.A, np.hstack([self.Bw, self.BL]),
-                                             np.vstack([self.C, self.Cp_c]))
-        return BalancedLoop(self.transform(T), T, method)
+        omega = time_scale(self.A)
+        Cb = np.vstack([self.C, self.Cp_c])
+        ls = gain_scale(self.A / omega, self.Bw / omega, self.BL / omega, Cb)
+        # balanced in the loop's own time, with the L-channel at the size of the w-channel:
+        # the Gramians are then free of the user's units of time and of L
+        T, method = balancing_transformation(self.A / omega,
+                                             np.hstack([self.Bw, ls * self.BL]) / omega, Cb)
+        return BalancedLoop(self.transform(T), T, method, omega, ls)
 
     def transform(self, T: np.ndarray) -> AWLoop:
         """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged)."""
         Ti = np.linalg.inv(T)
         return replace(self, A=Ti @ self.A @ T, C=self.C @ T, Bw=Ti @ self.Bw,
                        BL=Ti @ self.BL, Cp_c=self.Cp_c @ T)
+
+    def time_scaled(self, omega: float) -> AWLoop:
+        """The loop in the time ``τ = ω t``: ``A → A/ω``, ``Bw → Bw/ω``, ``BL → BL/ω``, so
+        that ``B(L) → B(L)/ω`` with the same L. Every transfer function becomes
+        ``G(ω s)``: frequency-domain figures (κ*, γ) are unchanged, an H2 norm is divided by
+        √ω (book appendix, :ref:`app-balancing`)."""
+        return replace(self, A=self.A / omega, Bw=self.Bw / omega, BL=self.BL / omega)
 
     @cached_property
     def plant(self) -> control.StateSpace:
@@ -354,15 +367,89 @@ class AWLoop:
 
 @dataclass(frozen=True, eq=False)
 class BalancedLoop:
-    """A loop in balanced coordinates ``x = T x̃`` with the conditioning of the change."""
+    """A loop in balanced state coordinates ``x = T x̃`` with the conditioning of the
+    change, the time scale ω of ``time_scale`` (``scaled``: the balanced loop in the time
+    τ = ω t, what the SDPs are given) and the ``gain_scale`` of the AW gain: a design solves
+    for ``L / gain_scale``."""
 
     loop: AWLoop
     T: np.ndarray
     method: str
+    omega: float = 1.0
+    gain_scale: float = 1.0
 
     @property
     def condition_T(self) -> float:
         return float(np.linalg.cond(self.T))
+
+    @cached_property
+    def scaled(self) -> AWLoop:
+        """``loop.time_scaled(omega)``: the loop's poles of unit geometric-mean size, free of
+        the user's unit of time; H2 figures of it are multiplied by √ω."""
+        return self.loop.time_scaled(self.omega)
+
+
+
+def gain_scale(A: np.ndarray, Bw: np.ndarray, BL: np.ndarray, Cb: np.ndarray) -> float:
+    """The power of two nearest ``‖Cb (sI − A)⁻¹ Bw‖₂ / ‖Cb (sI − A)⁻¹ BL‖₂`` (A Hurwitz):
+    how much L must be worth for its channel to weigh as much as the w-channel. Free of the
+    state coordinates; scaled by c with L's unit (a rate gain, so with the unit of time)."""
+    # the H2 norms in a diagonally balanced realisation (the same norms, well-scaled data)
+    _, (d, _) = matrix_balance(A, permute=False, separate=True)
+    Ab = A * (1.0 / d)[:, None] * d[None, :]
+    Cd = Cb * d[None, :]
+
+    def h2(B: np.ndarray) -> float:
+        Bd = B / d[:, None]
+        W = solve_continuous_lyapunov(Ab, -Bd @ Bd.T)
+        return float(np.sqrt(max(float(np.trace(Cd @ W @ Cd.T)), 0.0)))
+
+    try:
+        ratio = h2(Bw) / h2(BL)
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+        return 1.0
+    if not (np.isfinite(ratio) and ratio > 0):
+        return 1.0
+    return float(2.0 ** np.round(np.log2(ratio)))
+
+
+#: a loop whose poles span more than this ratio is called stiff in numerical-trouble messages
+STIFF_RATIO = 1e8
+
+
+def stiffness_note(A: np.ndarray) -> str:
+    """A clause for a numerical-trouble message when the poles of A span more than
+    ``STIFF_RATIO`` (empty otherwise): an SDP in double precision does not resolve time
+    scales that far apart in one Lyapunov matrix, whatever the realisation."""
+    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
+    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
+        return ""
+    ratio = float(mags.max() / mags.min())
+    if ratio <= STIFF_RATIO:
+        return ""
+    return (f"the loop is stiff: its poles span |λ| from {mags.min():.1e} to "
+            f"{mags.max():.1e} (ratio {ratio:.0e}), more than one Lyapunov matrix resolves in "
+            "double precision; residualise the fastest modes (keep their DC gain, e.g. "
+            "control.modred(..., method='matchdc'))")
+
+
+def time_scaled_system(sys: control.StateSpace, omega: float) -> control.StateSpace:
+    """``G(ω s)``: the system in the time τ = ω t (A → A/ω, B → B/ω), for a weight or
+    actuator appended to a loop that the LMIs see in that time (``BalancedLoop.scaled``)."""
+    return control.ss(np.asarray(sys.A, float) / omega, np.asarray(sys.B, float) / omega,
+                      sys.C, sys.D)
+
+
+def time_scale(A: np.ndarray) -> float:
+    """The power of two nearest ``√(|λ|max |λ|min)`` over the eigenvalues of A (1 when A has
+    a zero eigenvalue): a unit of time for the LMIs, centred on the loop's poles and scaled
+    with them (so a loop given in seconds or in hours is one problem), and exact in floating
+    point. (Centring on the fastest pole instead moved κ* by 2.5e-4 between two controller
+    realisations of one loop.)"""
+    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
+    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
+        return 1.0
+    return float(2.0 ** np.round(0.5 * np.log2(mags.max() * mags.min())))
 
 
 def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: str,

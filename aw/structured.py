@@ -41,7 +41,7 @@ from aw.frequency import (
 )
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop
+from aw.loop import AWLoop, LureLoop, time_scaled_system
 from aw.synthesis import H2_FORMS, Design, nominal_design, robust_design
 
 __all__ = ["StructuredMargin", "structured_cap", "structured_design", "structured_margin"]
@@ -214,7 +214,7 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
     diagonal Δ̃), is required feasible for ``γ_Δ = 1/γ²`` with some diagonal S ≻ 0
     (``aw.lmi.conditions.robust_lmi``; book appendix, :ref:`app-multiplier`). γ_Δ·S is
     bilinear, so γ is found by bisection over feasibility LMIs in (X, S) (and V for the
-    relaxed multiplier) on the balanced loop ``loop.balanced.loop.lure(L)``
+    relaxed multiplier) on the balanced loop in its own time, ``loop.balanced.scaled.lure(L)``
     (``.with_weight(weight)`` with a weight):
 
     1. the lower end is the exact γ of the LMI with S fixed at ``start`` — by default
@@ -266,9 +266,9 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
         raise AWInputError(f"max_solves must be an integer ≥ 3, got {max_solves!r}")
     relaxed = multiplier == "relaxed"
     Lv = loop.gain(L)
-    lp = loop.balanced.loop.lure(Lv)
+    lp = loop.balanced.scaled.lure(Lv)  # γ does not depend on the unit of time
     if weight is not None:
-        lp = lp.with_weight(weight)
+        lp = lp.with_weight(time_scaled_system(weight, loop.balanced.omega))
     S0 = np.eye(lp.m1) if start is None else _diag(start, lp.m1, "start")
     grid = frequency_grid(lp.A, 600)
 

@@ -19,14 +19,15 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aw.errors import AWInputError, LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.linalg import weight_matrix
-from aw.lmi import Certificate, LMIProblem, SolverOptions
+from aw.lmi import Certificate, LMIProblem, Solution, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop, mismatch_system
+from aw.loop import AWLoop, LureLoop, mismatch_system, stiffness_note, time_scaled_system
 
 __all__ = ["H2_FORMS", "Design", "add_h2_bound", "add_h2_gramian", "best_small_gain",
-           "h2_gramian_bound", "h2_scaling", "nominal_design", "robust_design", "unit_scale"]
+           "h2_gramian_bound", "h2_scaling", "nominal_design", "robust_design", "solve_on",
+           "unit_scale"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -45,10 +46,11 @@ class Design:
     Qc, Rc : the weights used.
     alpha : (α1, α2) of (22), or ``None``.
     certificate : numpy re-check of every LMI at the returned variables.
-    h2_certificate : for a robust design whose own H2 bound exceeded ``h2norm`` by more than
-        1e-3 (the trade-off's optimum is flat and the solver stops with a slack W), the
-        certificate of the tighter bound ``h2_bound`` of the H2 LMIs re-solved with L fixed
-        (``aw.analysis.h2_bound``); ``None`` when the design's own bound is reported.
+    h2_certificate : for a design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the
+        Gramian form, 1e-3 otherwise: the optimum is flat and the solver stops with a slack
+        W), the certificate of the tighter bound ``h2_bound`` of the H2 LMIs with L fixed
+        (``aw.analysis.h2_bound``: constructed, or re-solved); ``None`` when the design's own
+        bound is reported.
     """
 
     L: np.ndarray
@@ -153,16 +155,31 @@ def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
     return (M / s, s) if s > 0 and np.isfinite(s) else (M, 1.0)
 
 
+def solve_on(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
+             **kwargs) -> Solution:
+    """``prob.solve`` for a problem on this loop; numerical trouble on a stiff loop says so
+    (``aw.loop.stiffness_note``)."""
+    try:
+        return prob.solve(options, **kwargs)
+    except NumericalTroubleError as exc:
+        note = stiffness_note(loop.A)
+        if not note:
+            raise
+        raise type(exc)(f"{exc}; {note}") from None
+
+
 def _gain_problem(name: str, loop: AWLoop, extra_states: int = 0,
-                  ) -> tuple[LMIProblem, AWLoop]:
+                  ) -> tuple[LMIProblem, AWLoop, float]:
     """A problem with the variables X (over the loop's states and ``extra_states`` appended
-    ones) and L on the balanced loop (same LMIs, better conditioned coordinates; the gain L
-    is unchanged by the state transformation)."""
-    work = loop.balanced.loop
+    ones) and L on the balanced loop in its own unit of time (``BalancedLoop.scaled``: same
+    LMIs, better conditioned data; the gain L is unchanged by both changes, an H2 bound of
+    this loop is √ω times too small). The variable ``L`` is the gain over
+    ``BalancedLoop.gain_scale`` (the third value): ``L = gain_scale · v.L``."""
+    work = loop.balanced.scaled
     prob = LMIProblem(name)
     prob.symmetric("X", work.n + extra_states)
     prob.matrix("L", (work.n_controller, work.m))
-    return prob, work
+    return prob, work, loop.balanced.gain_scale
 
 
 def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
@@ -201,21 +218,23 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     (True, (6, 2))
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
-    Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form)
-    prob, work = _gain_problem("nominal AW design (14)", loop)
+    Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(loop.balanced.omega))
+    prob, work, ls = _gain_problem("nominal AW design (14)", loop)
 
     def lure_of(v: SimpleNamespace) -> LureLoop:
-        return work.lure(v.L)
+        return work.lure(ls * v.L)
 
     prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
     # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
     objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
     prob.minimise(objective)
-    sol = prob.solve(options)
-    return Design(L=sol.values.L, h2_bound=gamma(sol.values) * scale, gamma_certified=None,
-                  method="nominal (14)", Qc=Qc_m, Rc=Rc_m, alpha=None,
-                  certificate=sol.certificate)
+    sol = solve_on(loop, prob, options)
+    L = ls * sol.values.L
+    h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
+                            Rc_m, options, h2_form)
+    return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)", Qc=Qc_m,
+                  Rc=Rc_m, alpha=None, certificate=sol.certificate, h2_certificate=h2_cert)
 
 
 def _dscale(dscale: ArrayLike, m: int) -> np.ndarray:
@@ -236,12 +255,13 @@ def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
 
 
 def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None,
-               h2_form: str = "gramian",
+               h2_form: str = "gramian", time: float = 1.0,
                ) -> tuple[np.ndarray, np.ndarray, float, tuple[float, float]]:
     """What the solver is given for the H2 part of (14) and (22), free of units.
 
     Returns ``(Qn, Rn, scale, (c1, c2))``: unit-norm weights (``unit_scale``), the factor that
-    turns the bound of ``(Qn, Rn)`` into the bound of ``(Qc, Rc)``, and, for (22) with
+    turns the bound of ``(Qn, Rn)`` into the bound of ``(Qc, Rc)`` (times ``time``, the √ω
+    of a loop the solver sees in the time τ = ω t, ``BalancedLoop.scaled``), and, for (22) with
     ``alpha = (α1, α2)``, the objective ``c1 γ_Δ + c2 γ̂_p^k`` (k = 2 in the Gramian form):
     the coefficients of ``α1 γ_Δ + α2 γ_p^k`` divided by the larger (the same argmin; α
     enters only through α1/α2), after Rn's scale ρ (within 1e±4) took up their ratio, so that
@@ -250,13 +270,13 @@ def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None
     """
     (Qn, sq), (Rn, sr) = unit_scale(Qc), unit_scale(Rc)
     if alpha is None:
-        return Qn, Rn, sq * sr, (0.0, 1.0)
+        return Qn, Rn, sq * sr * time, (0.0, 1.0)
     k = 2 if h2_form == "gramian" else 1
-    c1, c2 = _objective_coefficients(alpha[0], alpha[1], sq * sr, k)
+    c1, c2 = _objective_coefficients(alpha[0], alpha[1], sq * sr * time, k)
     rho = float(np.clip((c1 / c2) ** (1 / k), 1e-4, 1e4)) if c1 > 0 and c2 > 0 else 1.0
     c2 = c2 * rho**k
     top = max(c1, c2)
-    return Qn, Rn / rho, sq * sr * rho, (c1 / top, c2 / top)
+    return Qn, Rn / rho, sq * sr * time * rho, (c1 / top, c2 / top)
 
 
 def _objective_coefficients(a1: float, a2: float, s: float, k: int) -> tuple[float, float]:
@@ -298,30 +318,35 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
-    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form)
+    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
+                                         np.sqrt(loop.balanced.omega))
     S = None if dscale is None else _dscale(dscale, loop.m)
-    prob, work = _gain_problem("robust AW design (22)"
+    prob, work, ls = _gain_problem("robust AW design (22)"
                                + (", weighted" if weight is not None else "")
                                + (", D-scaled" if S is not None else ""), loop,
                                0 if weight is None else weight.nstates)
     prob.scalar("gamma_Delta")
 
+    # a weight is appended in the loop's time too
+    w_time = None if weight is None else time_scaled_system(weight, loop.balanced.omega)
+
     def lure_of(v: SimpleNamespace) -> LureLoop:
-        lp = work.lure(v.L)
-        return lp if weight is None else lp.with_weight(weight)
+        lp = work.lure(ls * v.L)
+        return lp if w_time is None else lp.with_weight(w_time)
 
     prob.add("robust LMI of (22)",
              lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat, S=S))
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
     prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
     # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
-    objective, gamma = add_h2_bound(prob, lambda v: work.lure(v.L), Qn, Rn, h2_form)
+    objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qn, Rn, h2_form)
     prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
-    sol = prob.solve(options)
+    sol = solve_on(loop, prob, options)
     gdv = float(sol.values.gamma_Delta)
-    h2, h2_cert = _tight_h2(loop, work, sol.values.L, gamma(sol.values) * scale, Qc_m, Rc_m,
-                            options, h2_form)
-    return Design(L=sol.values.L, h2_bound=h2,
+    L = ls * sol.values.L
+    h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
+                            Rc_m, options, h2_form)
+    return Design(L=L, h2_bound=h2,
                   gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
                   Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
 
@@ -329,15 +354,18 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
 def _tight_h2(loop: AWLoop, work: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
               Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
               ) -> tuple[float, Certificate | None]:
-    """The design's H2 bound, or — when it exceeds the exact ‖T_{zp,w1}‖₂ by more than 1e-3 —
-    the bound re-certified with L fixed, if that is tighter."""
+    """The design's H2 bound, or the bound re-certified with L fixed when that is tighter:
+    in the Gramian form by the constructed Gramian (``LMIProblem.construct``, no solver)
+    once the bound exceeds the exact ‖T_{zp,w1}‖₂ by 1e-5, and by the SDP once it exceeds
+    it by 1e-3 (``work``: the loop in the user's unit of time)."""
     norm = float(control.norm(mismatch_system(work, L, Qc, Rc), p=2))
-    if not bound > norm * (1 + 1e-3):
+    loose = bound > norm * (1 + 1e-3)
+    if not (loose or (h2_form == "gramian" and bound > norm * (1 + 1e-5))):
         return bound, None
     from aw.analysis import h2_bound  # analysis builds on this module
 
     try:
-        m = h2_bound(loop, L, Qc, Rc, options=options, h2_form=h2_form)
+        m = h2_bound(loop, L, Qc, Rc, options=options, h2_form=h2_form, solve=loose)
     except LMIInfeasibleError:
         return bound, None
     return (m.value, m.certificate) if m.verified and m.value < bound else (bound, None)
@@ -358,12 +386,14 @@ def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,
     -------
     (γ, L, certificate)
     """
-    prob, work = _gain_problem("small-gain part of (22)", loop)
+    prob, work, ls = _gain_problem("small-gain part of (22)", loop)
     prob.scalar("gamma_Delta")
     prob.add("small-gain LMI (rows 1, 2, 4 of 22)",
-             lambda v, o: lmis.small_gain_lmi(work.lure(v.L), v.X, v.gamma_Delta, o.bmat))
+             lambda v, o: lmis.small_gain_lmi(work.lure(ls * v.L), v.X, v.gamma_Delta,
+                                              o.bmat))
     prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
     prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
     prob.minimise(lambda v: v.gamma_Delta)
-    sol = prob.solve(options)
-    return float(1.0 / np.sqrt(float(sol.values.gamma_Delta))), sol.values.L, sol.certificate
+    sol = solve_on(loop, prob, options)
+    return (float(1.0 / np.sqrt(float(sol.values.gamma_Delta))), ls * sol.values.L,
+            sol.certificate)

@@ -106,6 +106,27 @@ def test_alpha_extremes_do_not_crash_the_solver(siso, tmp_path):
     np.testing.assert_allclose(a["L"], b["L"], rtol=1e-9)
 
 
+def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):
+    """G = 1/((1e6 s + 1)(1e-8 s + 1)) under the PI controller 10 (1e6 s + 1)/(1e6 s): the
+    closed loop's poles span 1e-6 … 1e8, fourteen decades, and no Lyapunov matrix of one
+    SDP resolves both in double precision. Exit 3, one line, naming the stiffness and the
+    remedy (the threshold is aw.loop.STIFF_RATIO = 1e8)."""
+    system = {"plant": {"A": [[-1e8, 0.0], [0.0, -1e-6]], "B": [[1.0], [1e-7]],
+                        "C": [[-1e-6, 10.0]], "D": [[0.0]]},
+              "controller": {"A": [[0.0]], "B": [[0.01]], "C": [[0.001]], "D": [[10.0]]},
+              "saturation": {"lower": [-1.0], "upper": [1.0]}}
+    path = tmp_path / "stiff.json"
+    path.write_text(json.dumps(system))
+    out = tmp_path / "o.json"
+    code = main(["design", str(path), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3, err
+    line = one_line(err)
+    assert "numerical trouble" in line and "stiff" in line and "ratio 1e+14" in line
+    assert "residualise" in line
+    assert not out.exists()
+
+
 def test_solver_panic_is_numerical_trouble_in_one_line(siso, tmp_path, monkeypatch, capsys):
     """A solver that raises a BaseException (as pyo3's PanicException is) maps to exit 3."""
     import cvxpy as cp

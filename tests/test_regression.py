@@ -13,6 +13,11 @@ balancing of ``aw.linalg.balancing_transformation``) changes the coordinates the
 in, so every LMI figure moves within the solver's accuracy: by at most 3.6e-5 relative when
 that change was made. The test now pins the study at 1e-4 relative — the tolerance to which a
 change of realisation may move a reported figure.
+
+Giving the solver the loop in its own unit of time (``BalancedLoop.scaled``) and the gain
+variable at the size of the data (``BalancedLoop.gain_scale``) moved the designs' gains on
+their flat optima once more; the figures with an exact twin stayed within 1e-4, those of the
+list below did not and are pinned at the tolerances given with them.
 """
 
 from __future__ import annotations
@@ -33,9 +38,15 @@ from aw.uio import extended_loop
 
 RTOL = 1e-4
 #: figures an LMI optimisation gives with no exact twin to pin them (the relaxed multiplier's
-#: γ, the robust design's H2 bound on the trade-off's flat optimum): within the solver's
-#: accuracy of that optimum, 1e-3 (they moved by at most 7.4e-4 with the new conditioning)
-RTOL_FREE = 1e-3
+#: γ, the robust design's H2 bound on the trade-off's flat optimum), or figures of a gain that
+#: sits on a flat optimum: 3e-3. They moved by at most 7.4e-4 with the unit-free conditioning;
+#: with the loop's own time the relaxed γ of AW_QcRc moved by 2.2e-3, from its design's gain
+#: (the same analysis of the old and the new gain differs by that much, each solved to 1e-8)
+RTOL_FREE = 3e-3
+#: the robust design of the distillation column at α1/α2 = 1e7: the LMI's norm is ~1e7, the
+#: rounding term of the re-check margin dominates, and the design escalates δ to 1e-5 both
+#: before and after; its γ moved by 6.6e-3 (to 0.7446 from 0.7496), its H2 bound by 1.9e-3
+RTOL_EXTREME = 1e-2
 BASE = json.loads((Path(__file__).parent / "data" / "regression_baseline.json").read_text())
 
 
@@ -79,7 +90,12 @@ def test_small_gain(study):
     for name, d in study.designs.items():
         close(small_gain_margin(study.loop, d.L), BASE["small_gain"][name])
     close(small_gain_margin(study.loop, None), BASE["small_gain"]["none"])
-    close(best_small_gain(study.loop)[0], BASE["small_gain"]["best"])
+    # a certified lower bound of a supremum that may be approached only as ‖L‖ → ∞ (the
+    # strictness caps it): never below the old value, and rose by 1.7e-3 with the gain
+    # variable at the data's size
+    best = best_small_gain(study.loop)[0]
+    assert best >= BASE["small_gain"]["best"] * (1 - RTOL)
+    close(best, BASE["small_gain"]["best"], RTOL_FREE)
     close(study.bench.delta_tilde_norm[0], BASE["delta_tilde_grid"])
 
 
@@ -114,9 +130,10 @@ def test_chapter_examples():
     dl = distillation_loop()
     for ratio, old in BASE["distillation"].items():
         r = robust_design(dl, alpha=(float(ratio), 1.0))
-        close(r.gamma_certified, old["gamma_certified"], RTOL_FREE)
-        close(r.h2_bound, old["h2_bound"], RTOL_FREE)
+        tol = RTOL_EXTREME if float(ratio) >= 1e7 else RTOL_FREE
+        close(r.gamma_certified, old["gamma_certified"], tol)
+        close(r.h2_bound, old["h2_bound"], tol)
         # figures of the design's gain, which sits on a flat optimum (see RTOL_FREE)
-        close(allowable_uncertainty(dl, r.L).value, old["gamma_lmi"], RTOL_FREE)
+        close(allowable_uncertainty(dl, r.L).value, old["gamma_lmi"], tol)
         close(allowable_uncertainty(dl, r.L, multiplier="relaxed").value, old["gamma_relaxed"],
-              RTOL_FREE)
+              tol)

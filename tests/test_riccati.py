@@ -151,14 +151,14 @@ def test_constructed_certificate_is_the_problems_recheck():
     assert cert.checks[0].margin >= 1e-6 and cert.checks[0].value < -1e-6
 
 
-def test_scs_options_construct_at_clarabels_strictness():
+def test_scs_options_construct_at_the_constructed_strictness():
     # SCS's δ = 1e-4 allows for a first-order solver's inaccuracy; a constructed X needs
-    # none, so it is re-checked at 1e-6 — which is what lets it certify 5e-4 below the twin
+    # none, so it is re-checked at 1e-8 — which is what lets it certify 5e-4 below the twin
     loop = random_loop(4)
     lp = loop.balanced.loop.lure(loop.gain(robust_design(loop).L))
     gf = allowable_uncertainty_frequency(lp).value
     cert = lure_robust_certificate(lp, gf * (1 - 5e-4), name="robust",
                                    options=SolverOptions("scs"))
     assert cert is not None and cert.solver == "riccati"
-    assert cert.strictness == CONSTRUCTED_STRICTNESS == 1e-6
+    assert cert.strictness == CONSTRUCTED_STRICTNESS == 1e-8
     assert SolverOptions("scs", strictness=1e-5).constructed_delta == 1e-5

@@ -12,7 +12,11 @@ Independent reasons for the expected values:
   (L → T⁻¹L, Qc → Qc T): the same loop, the same mismatch. The controller's coordinates are
   the user's units of L and of Qc, so they are tested over orthogonal changes and scalings
   within 1e±1 only; the plant's over scalings of 1e±6, orthogonal, dense, modal and balanced
-  changes.
+  changes;
+* a change of the unit of time, t' = t / c (A → cA, B → cB in plant and controller), turns
+  every transfer function T(s) into T(s/c): κ* and γ are unchanged, the AW gain (a rate gain)
+  becomes c L, and an H2 norm √c times as large (‖T(·/c)‖₂² = c ‖T‖₂²); in (22) that is a
+  factor c on γ_p², compensated by α2 / c.
 
 Each case is compared with the loop as given, at 1e-4 relative (an absolute 1e-9 for figures
 that are zero).
@@ -28,11 +32,13 @@ from loops import random_parts
 
 from aw.analysis import analyse
 from aw.examples import servo_loop
-from aw.loop import AWLoop, assemble_loop
+from aw.loop import AWLoop, assemble_loop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
 RTOL = 1e-4
 SCALES = (1e-6, 1e-3, 1e3, 1e6)
+#: units of time: a loop in hours (1/3600) to milliseconds (1e3), and beyond
+TIME_SCALES = (1e-4, 1e-2, 1e2, 1e4)
 
 SISO = (([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
 
@@ -107,9 +113,10 @@ def _balancing(sys: control.StateSpace) -> np.ndarray:
 
 def test_controller_coordinates_change_no_figure(case):
     """x_c = T x̃_c with L → T⁻¹L and Qc → Qc T: the same loop and the same mismatch. The
-    analysis of the same gain agrees to 1e-4; the design's bound to 1e-4, and its gain to
-    1e-3 (the H2 optimum of (14) is flat in some directions of L, so a gain equally good to
-    the solver's accuracy may differ by more than the bound does)."""
+    analysis of the same gain agrees to 1e-4; the design's bound to 1e-4, and so does the
+    exact H2 norm of its gain; the gain itself to 1e-2 (the H2 optimum of (14) is flat in
+    some directions of L: on the servo loop two gains 5e-3 apart entrywise have H2 norms
+    1e-5 apart)."""
     name, plant, ctrl, ref = case
     Ac, Bc, Cc, Dc = (np.asarray(M, float) for M in ctrl)
     nc = Ac.shape[0]
@@ -130,7 +137,45 @@ def test_controller_coordinates_change_no_figure(case):
         close(a.h2_bound.value, a0.h2_bound.value, rtol=1e-3, msg=f"{name}: h2_bound")
         d = nominal_design(loop, Qc=Qc)
         close(d.h2_bound, ref["h2_design"], msg=f"{name}: design bound")
-        close(T @ d.L, ref["L"], rtol=1e-3, atol=1e-5)
+        # the gain found is as good as the reference's: its exact H2 norm to 1e-4
+        close(control.norm(mismatch_system(loop0, T @ d.L), p=2), ref["h2_norm"],
+              msg=f"{name}: H2 norm of the design's gain")
+        close(T @ d.L, ref["L"], rtol=1e-2, atol=1e-4)
+
+
+def in_time_unit(parts, c: float):
+    """The plant and controller in the time t' = t / c: A → cA, B → cB, C and D unchanged."""
+    return tuple((c * np.asarray(A, float), c * np.asarray(B, float), np.asarray(C, float),
+                  np.asarray(D, float)) for A, B, C, D in parts)
+
+
+@pytest.mark.parametrize("c", TIME_SCALES)
+def test_unit_of_time_changes_no_figure(case, c):
+    """A loop given in another unit of time, t' = t / c, is the same loop: every transfer
+    function becomes T(s/c). κ* and γ are unchanged, L → c L (a rate gain: B(L) → c B(L)),
+    and the H2 norm and bound → √c × (‖T(·/c)‖₂² = c ‖T‖₂²)."""
+    name, plant, ctrl, ref = case
+    loop = assemble_loop(*in_time_unit((plant, ctrl), c))
+    # the analysis of the same gain, c L, to 1e-4
+    f = figures(loop, L=c * ref["L"])
+    for key in ("kappa", "gamma"):
+        close(f[key], ref[key], msg=f"{name}, time × {c:g}: {key}")
+    for key in ("h2_design", "h2_bound", "h2_norm"):
+        close(f[key], np.sqrt(c) * ref[key], msg=f"{name}, time × {c:g}: {key}")
+    # the design's own gain to 1e-3: the optimum of (14) is flat in some directions of L
+    close(f["L"], c * ref["L"], rtol=1e-3, atol=1e-5 * c, msg=f"{name}, time × {c:g}: L")
+
+
+@pytest.mark.parametrize("c", TIME_SCALES)
+def test_unit_of_time_is_an_alpha_ratio_in_the_robust_design(c):
+    """(22) trades α1 γ_Δ against α2 γ_p², and γ_p² → c γ_p² in the time t / c: the design
+    with α2 / c is the same design (γ unchanged, L → c L, the bound → √c ×)."""
+    parts = random_parts(4)
+    ref = robust_design(assemble_loop(*parts), alpha=(1.0, 1.0))
+    d = robust_design(assemble_loop(*in_time_unit(parts, c)), alpha=(1.0, 1.0 / c))
+    close(d.gamma_certified, ref.gamma_certified)
+    close(d.h2_bound, np.sqrt(c) * ref.h2_bound, rtol=1e-3)
+    close(d.L, c * ref.L, rtol=1e-2, atol=1e-4 * c)
 
 
 @pytest.mark.parametrize("c", SCALES)

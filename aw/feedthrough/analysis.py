@@ -44,8 +44,10 @@ __all__ = ["FeedthroughAnalysis", "allowable_uncertainty_ft", "analyse_feedthrou
 
 def _ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | None,
         balanced: bool = True) -> FeedthroughLure:
+    """The loop with (L, L̃); ``balanced``: in balanced coordinates and the loop's own time
+    (``BalancedLoop.scaled``: κ*, γ unchanged, an H2 figure √ω times too small)."""
     Lt = check_well_posed(L_tilde, loop.m)
-    work = loop.balanced.loop if balanced else loop
+    work = loop.balanced.scaled if balanced else loop
     return feedthrough_lure(work, loop.gain(L), Lt)
 
 
@@ -154,7 +156,7 @@ def h2_bound_ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | None,
     objective, gamma = add_h2_bound(prob, lambda v: lp, Qc_m, Rc_m)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return Margin(gamma(sol.values), sol.certificate)
+    return Margin(gamma(sol.values) * float(np.sqrt(loop.balanced.omega)), sol.certificate)
 
 
 def _mismatch(loop: AWLoop, L, L_tilde, Qc, Rc, deficit: bool) -> control.StateSpace:

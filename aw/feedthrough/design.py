@@ -111,8 +111,11 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     a1, a2 = _alpha(alpha) if robust else (0.0, 1.0)
     # the solver sees the same unit-free data as today's designs (aw.synthesis.h2_scaling)
-    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2) if robust else None, h2_form)
-    work = loop.balanced.loop
+    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2) if robust else None, h2_form,
+                                         np.sqrt(loop.balanced.omega))
+    # the balanced loop in its own time, the gain variable L / gain_scale (as
+    # aw.synthesis._gain_problem; L̃ is dimensionless and needs neither)
+    work, ls = loop.balanced.scaled, loop.balanced.gain_scale
     what = "robust (22) with L̃" if robust else "nominal (14) with L̃"
     prob = LMIProblem(f"{what}, {structure} L̃")
     prob.symmetric("X", work.n)
@@ -129,9 +132,9 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
 
     def ft_of(v: SimpleNamespace) -> FeedthroughLure:
         if mask is None:  # L̃ = 0: exactly the loop (16) of today's designs
-            lp = work.lure(v.L)
+            lp = work.lure(ls * v.L)
             return FeedthroughLure(lp, zero, zero)
-        return feedthrough_lure(work, v.L, L_tilde_of(v))
+        return feedthrough_lure(work, ls * v.L, L_tilde_of(v))
 
     if robust:
         prob.scalar("gamma_Delta")
@@ -156,7 +159,7 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
                                  f"principal minor of I + L̃ {wp.min_minor:.3g})")
     gdv = float(sol.values.gamma_Delta) if robust else None
     return FeedthroughDesign(
-        L=sol.values.L, L_tilde=Lt, h2_bound=gamma(sol.values) * scale,
+        L=ls * sol.values.L, L_tilde=Lt, h2_bound=gamma(sol.values) * scale,
         gamma_certified=None if gdv is None else float(1.0 / np.sqrt(gdv)),
         method=what, structure=structure, Qc=Qc_m, Rc=Rc_m,
         alpha=(a1, a2) if robust else None, certificate=sol.certificate,
@@ -186,10 +189,10 @@ def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = N
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    work = loop.balanced.loop
+    work, ls = loop.balanced.scaled, loop.balanced.gain_scale  # in the loop's own time
     prob = LMIProblem("H2 floor of (13), no stability constraint")
     prob.matrix("L", (work.n_controller, work.m))
-    objective, gamma = add_h2_bound(prob, lambda v: work.lure(v.L), Qc_m, Rc_m)
+    objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qc_m, Rc_m)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return gamma(sol.values)
+    return gamma(sol.values) * float(np.sqrt(loop.balanced.omega))

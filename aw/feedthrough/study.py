@@ -169,7 +169,7 @@ def bench_record(study: Study, *, scan: bool = True) -> dict:
             return float(np.sum(run_metrics(bench_run(study, L, Lt, "fig7"))["iae"]))
 
         def certified(L: np.ndarray, Lt: np.ndarray) -> bool:
-            lp = feedthrough_lure(loop.balanced.loop, L, Lt).lure
+            lp = feedthrough_lure(loop.balanced.scaled, L, Lt).lure
             return lure_circle_certificate(lp, options=o) is not None
 
         rec["scan"] = {"design": "AW_QcRc", "scenario": "fig7", "figure": "total IAE",

@@ -12,8 +12,10 @@ SOLVERS = ("clarabel", "scs")
 #: strictness δ of ``F ⪯ −δ I`` per solver (SCS is a first-order method and less accurate).
 DEFAULT_STRICTNESS = {"clarabel": 1e-6, "scs": 1e-4}
 #: strictness of a certificate constructed without a solver (``LMIProblem.construct``): it
-#: needs no allowance for a solver's inaccuracy, so it is Clarabel's whatever the solver
-CONSTRUCTED_STRICTNESS = 1e-6
+#: needs no allowance for a solver's inaccuracy, only a margin far above the rounding level
+#: (δ/10 = 1e-9 against the 100 n ε ‖F‖ of the re-check), whatever the solver. A larger δ
+#: would cost an H2 bound δ/10 × trace(M Lyap(A, I) Mᵀ): 1.7e-4 on the bench at δ = 1e-6.
+CONSTRUCTED_STRICTNESS = 1e-8
 
 
 @dataclass(frozen=True)

@@ -257,8 +257,8 @@ class LMIProblem:
         variable X with one imposed ``≺ 0`` inequality of the dual KYP shape of
         ``aw.lmi.riccati`` (any other inequality only re-checked or ``X ≻ 0``): X is built
         from the Riccati equation of ``F(X) + εI ⪯ 0`` and re-checked at the strictness
-        ``options.constructed_delta`` (no allowance for a solver's inaccuracy: Clarabel's δ
-        unless one is given) by the same numpy checks as a solver's X (certificate solver
+        ``options.constructed_delta`` (no allowance for a solver's inaccuracy: 1e-8 unless
+        one is given) by the same numpy checks as a solver's X (certificate solver
         ``"riccati"``, status ``"constructed"``). ``None`` — not applicable, or no X passed
         the re-check — proves nothing; solve the SDP then.
 
