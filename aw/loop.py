@@ -332,14 +332,18 @@ class AWLoop:
         (outputs ``[C; Cp_c]``) (``aw.linalg.balancing_transformation``). Memoised on the
         loop.
         """
-        omega = time_scale(self.A)
+        return self.balanced_in(time_scale(self.A))
+
+    def balanced_in(self, omega: float) -> BalancedLoop:
+        """``balanced`` in the time τ = ω t of the caller's choice (a design retries other
+        units when the solver fails, ``aw.synthesis.in_time_scales``)."""
         Cb = np.vstack([self.C, self.Cp_c])
-        ls = gain_scale(self.A / omega, self.Bw / omega, self.BL / omega, Cb)
-        # balanced in the loop's own time, with the L-channel at the size of the w-channel:
-        # the Gramians are then free of the user's units of time and of L
+        ls = gain_scale(self.A, self.Bw, self.BL, Cb)
+        # balanced in that time, with the L-channel at the size of the w-channel: the
+        # Gramians are then free of the user's units of time and of L
         T, method = balancing_transformation(self.A / omega,
                                              np.hstack([self.Bw, ls * self.BL]) / omega, Cb)
-        return BalancedLoop(self.transform(T), T, method, omega, ls)
+        return BalancedLoop(self.transform(T), T, method, float(omega), ls)
 
     def transform(self, T: np.ndarray) -> AWLoop:
         """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged)."""
@@ -442,10 +446,11 @@ def time_scaled_system(sys: control.StateSpace, omega: float) -> control.StateSp
 
 def time_scale(A: np.ndarray) -> float:
     """The power of two nearest ``√(|λ|max |λ|min)`` over the eigenvalues of A (1 when A has
-    a zero eigenvalue): a unit of time for the LMIs, centred on the loop's poles and scaled
-    with them (so a loop given in seconds or in hours is one problem), and exact in floating
-    point. (Centring on the fastest pole instead moved κ* by 2.5e-4 between two controller
-    realisations of one loop.)"""
+    a zero eigenvalue): the loop's own unit of time for the LMIs, centred on its poles and
+    scaled with them (a loop given in seconds or in hours is one problem), and exact in
+    floating point. (Two other choices were tried on the study's loops: the fastest pole
+    moved κ* by 2.5e-4 between two controller realisations of one loop; ``‖B‖₂²`` of the
+    balanced input made a robust design of the distillation column escalate δ to 1e-4.)"""
     mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
     if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
         return 1.0

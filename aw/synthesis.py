@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import TypeVar
 
 import control
 import cvxpy as cp
@@ -23,11 +24,18 @@ from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, Solution, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop, mismatch_system, stiffness_note, time_scaled_system
+from aw.loop import (
+    AWLoop,
+    BalancedLoop,
+    LureLoop,
+    mismatch_system,
+    stiffness_note,
+    time_scaled_system,
+)
 
 __all__ = ["H2_FORMS", "Design", "add_h2_bound", "add_h2_gramian", "best_small_gain",
-           "h2_gramian_bound", "h2_scaling", "nominal_design", "robust_design", "solve_on",
-           "unit_scale"]
+           "h2_gramian_bound", "h2_scaling", "in_time_scales", "nominal_design",
+           "robust_design", "solve_on", "unit_scale"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -168,18 +176,46 @@ def solve_on(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
         raise type(exc)(f"{exc}; {note}") from None
 
 
-def _gain_problem(name: str, loop: AWLoop, extra_states: int = 0,
+def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
                   ) -> tuple[LMIProblem, AWLoop, float]:
     """A problem with the variables X (over the loop's states and ``extra_states`` appended
     ones) and L on the balanced loop in its own unit of time (``BalancedLoop.scaled``: same
     LMIs, better conditioned data; the gain L is unchanged by both changes, an H2 bound of
     this loop is √ω times too small). The variable ``L`` is the gain over
     ``BalancedLoop.gain_scale`` (the third value): ``L = gain_scale · v.L``."""
-    work = loop.balanced.scaled
+    work = bal.scaled
     prob = LMIProblem(name)
     prob.symmetric("X", work.n + extra_states)
     prob.matrix("L", (work.n_controller, work.m))
-    return prob, work, loop.balanced.gain_scale
+    return prob, work, bal.gain_scale
+
+
+T_ = TypeVar("T_")
+
+#: the units of time a design tries when the solver fails in the loop's own unit
+#: (``BalancedLoop.omega``), after the unit the loop was given in, as factors of the own
+#: unit: the conditioning of an SDP depends on the unit, the problem does not
+TIME_SCALE_RETRIES = (0.5, 2.0, 0.25, 4.0)
+
+
+def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
+    """``attempt(loop.balanced)``, in the loop's own unit of time; when the solver fails
+    (``NumericalTroubleError``, a re-check failing at every strictness included), the same
+    problem in the unit the loop was given in, then in the neighbouring units of
+    ``TIME_SCALE_RETRIES`` (every result is re-checked as usual, whatever the unit). The
+    first failure is raised when every unit fails; an infeasible problem is not retried."""
+    omega = loop.balanced.omega
+    units = [omega, 1.0] + [omega * f for f in TIME_SCALE_RETRIES]
+    first: NumericalTroubleError | None = None
+    for k, w in enumerate(units):
+        if w in units[:k]:
+            continue
+        try:
+            return attempt(loop.balanced if k == 0 else loop.balanced_in(w))
+        except NumericalTroubleError as exc:
+            first = exc if first is None else first
+    assert first is not None
+    raise first
 
 
 def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
@@ -218,23 +254,28 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     (True, (6, 2))
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
-    Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(loop.balanced.omega))
-    prob, work, ls = _gain_problem("nominal AW design (14)", loop)
 
-    def lure_of(v: SimpleNamespace) -> LureLoop:
-        return work.lure(ls * v.L)
+    def attempt(bal: BalancedLoop) -> Design:
+        Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(bal.omega))
+        prob, work, ls = _gain_problem("nominal AW design (14)", bal)
 
-    prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
-    # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
-    prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
-    objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
-    prob.minimise(objective)
-    sol = solve_on(loop, prob, options)
-    L = ls * sol.values.L
-    h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
-                            Rc_m, options, h2_form)
-    return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)", Qc=Qc_m,
-                  Rc=Rc_m, alpha=None, certificate=sol.certificate, h2_certificate=h2_cert)
+        def lure_of(v: SimpleNamespace) -> LureLoop:
+            return work.lure(ls * v.L)
+
+        prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
+        # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
+        prob.minimise(objective)
+        sol = solve_on(loop, prob, options)
+        L = ls * sol.values.L
+        h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
+                                Rc_m, options, h2_form)
+        return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)",
+                      Qc=Qc_m, Rc=Rc_m, alpha=None, certificate=sol.certificate,
+                      h2_certificate=h2_cert)
+
+    return in_time_scales(loop, attempt)
 
 
 def _dscale(dscale: ArrayLike, m: int) -> np.ndarray:
@@ -318,37 +359,41 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
-    Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
-                                         np.sqrt(loop.balanced.omega))
     S = None if dscale is None else _dscale(dscale, loop.m)
-    prob, work, ls = _gain_problem("robust AW design (22)"
-                               + (", weighted" if weight is not None else "")
-                               + (", D-scaled" if S is not None else ""), loop,
-                               0 if weight is None else weight.nstates)
-    prob.scalar("gamma_Delta")
 
-    # a weight is appended in the loop's time too
-    w_time = None if weight is None else time_scaled_system(weight, loop.balanced.omega)
+    def attempt(bal: BalancedLoop) -> Design:
+        Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
+                                             np.sqrt(bal.omega))
+        prob, work, ls = _gain_problem("robust AW design (22)"
+                                   + (", weighted" if weight is not None else "")
+                                   + (", D-scaled" if S is not None else ""), bal,
+                                   0 if weight is None else weight.nstates)
+        prob.scalar("gamma_Delta")
 
-    def lure_of(v: SimpleNamespace) -> LureLoop:
-        lp = work.lure(ls * v.L)
-        return lp if w_time is None else lp.with_weight(w_time)
+        # a weight is appended in the loop's time too
+        w_time = None if weight is None else time_scaled_system(weight, bal.omega)
 
-    prob.add("robust LMI of (22)",
-             lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat, S=S))
-    prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
-    prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
-    # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
-    objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qn, Rn, h2_form)
-    prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
-    sol = solve_on(loop, prob, options)
-    gdv = float(sol.values.gamma_Delta)
-    L = ls * sol.values.L
-    h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
-                            Rc_m, options, h2_form)
-    return Design(L=L, h2_bound=h2,
-                  gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
-                  Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
+        def lure_of(v: SimpleNamespace) -> LureLoop:
+            lp = work.lure(ls * v.L)
+            return lp if w_time is None else lp.with_weight(w_time)
+
+        prob.add("robust LMI of (22)",
+                 lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat, S=S))
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
+        # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
+        objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qn, Rn, h2_form)
+        prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
+        sol = solve_on(loop, prob, options)
+        gdv = float(sol.values.gamma_Delta)
+        L = ls * sol.values.L
+        h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
+                                Rc_m, options, h2_form)
+        return Design(L=L, h2_bound=h2,
+                      gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
+                      Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
+
+    return in_time_scales(loop, attempt)
 
 
 def _tight_h2(loop: AWLoop, work: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
@@ -386,14 +431,17 @@ def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,
     -------
     (γ, L, certificate)
     """
-    prob, work, ls = _gain_problem("small-gain part of (22)", loop)
-    prob.scalar("gamma_Delta")
-    prob.add("small-gain LMI (rows 1, 2, 4 of 22)",
-             lambda v, o: lmis.small_gain_lmi(work.lure(ls * v.L), v.X, v.gamma_Delta,
-                                              o.bmat))
-    prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
-    prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
-    prob.minimise(lambda v: v.gamma_Delta)
-    sol = solve_on(loop, prob, options)
-    return (float(1.0 / np.sqrt(float(sol.values.gamma_Delta))), ls * sol.values.L,
-            sol.certificate)
+    def attempt(bal: BalancedLoop) -> tuple[float, np.ndarray, Certificate]:
+        prob, work, ls = _gain_problem("small-gain part of (22)", bal)
+        prob.scalar("gamma_Delta")
+        prob.add("small-gain LMI (rows 1, 2, 4 of 22)",
+                 lambda v, o: lmis.small_gain_lmi(work.lure(ls * v.L), v.X, v.gamma_Delta,
+                                                  o.bmat))
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
+        prob.minimise(lambda v: v.gamma_Delta)
+        sol = solve_on(loop, prob, options)
+        return (float(1.0 / np.sqrt(float(sol.values.gamma_Delta))), ls * sol.values.L,
+                sol.certificate)
+
+    return in_time_scales(loop, attempt)

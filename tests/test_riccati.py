@@ -162,3 +162,19 @@ def test_scs_options_construct_at_the_constructed_strictness():
     assert cert is not None and cert.solver == "riccati"
     assert cert.strictness == CONSTRUCTED_STRICTNESS == 1e-8
     assert SolverOptions("scs", strictness=1e-5).constructed_delta == 1e-5
+
+
+def test_design_bound_is_tightened_by_the_constructed_gramian():
+    # the design's own Gramian carries the solver's slack; the least Gramian of its gain,
+    # re-checked at δ = 1e-8, bounds the exact H2 norm (control.norm) to within 1e-5
+    import control
+
+    from aw.examples import servo_loop
+    from aw.loop import mismatch_system
+
+    loop = servo_loop()
+    d = nominal_design(loop)
+    norm = float(control.norm(mismatch_system(loop, d.L), p=2))
+    assert norm <= d.h2_bound <= norm * (1 + 1e-5)
+    assert d.h2_certificate is not None and d.h2_certificate.solver == "riccati"
+    assert d.verified
