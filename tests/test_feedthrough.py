@@ -175,7 +175,10 @@ def test_h2_bound_ft_is_the_h2_norm(loop, nominal):
 def test_zero_feedthrough_design_equals_nominal_and_robust_design(loop, nominal):
     d0 = feedthrough_design(loop, structure="zero")
     assert np.abs(d0.L - nominal.L).max() < 1e-6
-    assert d0.h2_bound == pytest.approx(nominal.h2_bound, rel=1e-6)
+    # the same problem and gain; the nominal design reports the tighter bound of the least
+    # Gramian of its gain (aw.synthesis._tight_h2), the feedthrough design its own
+    assert nominal.h2_bound <= d0.h2_bound * (1 + 1e-9)
+    assert d0.h2_bound == pytest.approx(nominal.h2_bound, rel=1e-4)
     assert not np.any(d0.L_tilde)
     r = robust_design(loop, alpha=(1.0, 0.1))
     r0 = feedthrough_design(loop, robust=True, alpha=(1.0, 0.1), structure="zero")

@@ -1,7 +1,8 @@
 """LMI machinery: solver settings (``SolverOptions``), one problem abstraction
 (``LMIProblem``: register inequalities once; solve, numpy re-check, strictness escalation and
-certificate in one place), the certificates, and the paper's inequalities
-(``aw.lmi.conditions``)."""
+certificate in one place), the certificates, the paper's inequalities
+(``aw.lmi.conditions``), and certificates constructed without a solver from the Riccati
+equation of the KYP lemma (``aw.lmi.riccati``, ``LMIProblem.construct``)."""
 
 from aw.lmi.certificate import Certificate, LMICheck
 from aw.lmi.options import DEFAULT_STRICTNESS, SOLVERS, SolverOptions
