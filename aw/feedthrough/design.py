@@ -18,6 +18,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.analysis import h2_bound
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.feedthrough.conditions import robust_lmi_ft
 from aw.feedthrough.loop import FeedthroughLure, WellPosedness, feedthrough_lure, well_posedness
@@ -185,7 +186,8 @@ def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = N
     Returns
     -------
     float
-        The floor (an upper bound of the infimum, within the solver's strictness).
+        The floor (an upper bound of the infimum, within the solver's strictness): the SDP's
+        bound, or the constructed least-Gramian bound of its gain when that is smaller.
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
@@ -195,4 +197,8 @@ def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = N
     objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qc_m, Rc_m)
     prob.minimise(objective)
     sol = prob.solve(options)
-    return gamma(sol.values) * float(np.sqrt(loop.balanced.omega))
+    floor = gamma(sol.values) * float(np.sqrt(loop.balanced.omega))
+    # the least Gramian of the gain found, as for a design's own bound (aw.synthesis): the
+    # floor and the designs' bounds are then compared free of the solver's slack
+    tight = h2_bound(loop, ls * sol.values.L, Qc_m, Rc_m, options=options, solve=False)
+    return min(floor, tight.value) if tight.verified else floor
