@@ -310,6 +310,7 @@ def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None
     W ~ 1e7 stops Clarabel early). ``alpha=None`` (design 14): ``(0, 1)``.
     """
     (Qn, sq), (Rn, sr) = unit_scale(Qc), unit_scale(Rc)
+    time = float(time)
     if alpha is None:
         return Qn, Rn, sq * sr * time, (0.0, 1.0)
     k = 2 if h2_form == "gramian" else 1
