@@ -112,8 +112,15 @@ def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)"
     ``relaxed``, for [0, K] with a free diagonal multiplier): the re-checked certificate, or
     ``None`` when none was found (infeasible, or the re-check failed at every strictness
     tried)."""
-    prob = _circle_problem(lp, name, t, impose_x, relaxed)
-    built = prob.construct(options)  # from the Riccati equation; None proves nothing
+    return _feasible(_circle_problem(lp, name, t, impose_x, relaxed), options, escalate)
+
+
+def _feasible(prob: LMIProblem, options: SolverOptions | None, escalate: bool,
+              ) -> Certificate | None:
+    """A feasibility problem's certificate: constructed from the Riccati equation when that
+    passes the re-check, else solved; ``None`` when neither gives one (infeasible, or the
+    re-check failed at every strictness tried)."""
+    built = prob.construct(options)  # None proves nothing
     if built is not None:
         return built.certificate
     try:
@@ -191,13 +198,7 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
     # X ≻ 0 follows from the (1, 1) block, A X + X Aᵀ ≺ 0 with A Hurwitz: re-checked at the
     # rounding level, as in the circle criterion (the SDP still imposes X ⪰ δI)
     prob.add("X > 0", lambda v, o: v.X, ">0", strict=False)
-    built = prob.construct(options)  # from the Riccati equation; None proves nothing
-    if built is not None:
-        return built.certificate
-    try:
-        return prob.solve(options, escalate=False).certificate
-    except LMIInfeasibleError:
-        return None
+    return _feasible(prob, options, escalate=False)
 
 
 def bisect_certified(feasible, good: float, bad: float, rtol: float, max_steps: int = 40,

@@ -163,12 +163,11 @@ def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
     return (M / s, s) if s > 0 and np.isfinite(s) else (M, 1.0)
 
 
-def solve_on(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
-             **kwargs) -> Solution:
+def solve_on(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None) -> Solution:
     """``prob.solve`` for a problem on this loop; numerical trouble on a stiff loop says so
     (``aw.loop.stiffness_note``)."""
     try:
-        return prob.solve(options, **kwargs)
+        return prob.solve(options)
     except NumericalTroubleError as exc:
         note = stiffness_note(loop.A)
         if not note:
@@ -269,8 +268,8 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
         prob.minimise(objective)
         sol = solve_on(loop, prob, options)
         L = ls * sol.values.L
-        h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
-                                Rc_m, options, h2_form)
+        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
+                                h2_form)
         return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)",
                       Qc=Qc_m, Rc=Rc_m, alpha=None, certificate=sol.certificate,
                       h2_certificate=h2_cert)
@@ -388,8 +387,8 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
         sol = solve_on(loop, prob, options)
         gdv = float(sol.values.gamma_Delta)
         L = ls * sol.values.L
-        h2, h2_cert = _tight_h2(loop, loop.balanced.loop, L, gamma(sol.values) * scale, Qc_m,
-                                Rc_m, options, h2_form)
+        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
+                                h2_form)
         return Design(L=L, h2_bound=h2,
                       gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
                       Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
@@ -397,14 +396,14 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     return in_time_scales(loop, attempt)
 
 
-def _tight_h2(loop: AWLoop, work: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
+def _tight_h2(loop: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
               Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
               ) -> tuple[float, Certificate | None]:
     """The design's H2 bound, or the bound re-certified with L fixed when that is tighter:
     in the Gramian form by the constructed Gramian (``LMIProblem.construct``, no solver)
     once the bound exceeds the exact ‖T_{zp,w1}‖₂ by 1e-5, and by the SDP once it exceeds
-    it by 1e-3 (``work``: the loop in the user's unit of time)."""
-    norm = float(control.norm(mismatch_system(work, L, Qc, Rc), p=2))
+    it by 1e-3."""
+    norm = float(control.norm(mismatch_system(loop.balanced.loop, L, Qc, Rc), p=2))
     loose = bound > norm * (1 + 1e-3)
     if not (loose or (h2_form == "gramian" and bound > norm * (1 + 1e-5))):
         return bound, None

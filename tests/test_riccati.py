@@ -9,17 +9,19 @@ the tests show it stops at the twin from below.
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 from loops import random_loop
 
 from aw.analysis import lure_circle_certificate, lure_robust_certificate
+from aw.examples import servo_loop
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
 from aw.lmi.options import CONSTRUCTED_STRICTNESS
 from aw.lmi.riccati import dual_kyp_form, riccati_solution
-from aw.loop import LureLoop
+from aw.loop import LureLoop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
 
@@ -167,11 +169,6 @@ def test_scs_options_construct_at_the_constructed_strictness():
 def test_design_bound_is_tightened_by_the_constructed_gramian():
     # the design's own Gramian carries the solver's slack; the least Gramian of its gain,
     # re-checked at δ = 1e-8, bounds the exact H2 norm (control.norm) to within 1e-5
-    import control
-
-    from aw.examples import servo_loop
-    from aw.loop import mismatch_system
-
     loop = servo_loop()
     d = nominal_design(loop)
     norm = float(control.norm(mismatch_system(loop, d.L), p=2))
