@@ -30,16 +30,33 @@ book: $(STAMP)
 	$(BIN)/jupyter-book build --all -W --keep-going .
 	$(BIN)/python tools/check_book.py _build/html
 
+# The kernel matrix (tools/blas_kernels): numpy's and scipy's OpenBLAS choose their kernels
+# from the CPU, so a tolerance met by one kernel's bits only would pass here and fail on the
+# next machine. `make test` runs every test and chapter under the first kernel, then the
+# number-pinning tests (marker `pins`) and every chapter again under the others. One BLAS
+# thread per process, two pytest workers (pytest-xdist) on the two cores.
+KERNELS ?= $(shell tools/blas_kernels)
+FIRST := $(firstword $(KERNELS))
+OTHERS := $(wordlist 2,9,$(KERNELS))
+ONE_THREAD := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+PYTEST := $(ONE_THREAD) $(BIN)/python -m pytest -p no:randomly -n 2 --dist loadgroup
+NBVAL := --nbval --nbval-current-env --nbval-cell-timeout=600
+
 unit: $(STAMP)
-	$(BIN)/python -m pytest tests
+	OPENBLAS_CORETYPE=$(FIRST) $(PYTEST) tests
 
 nbval: $(STAMP)
-	$(BIN)/python -m pytest --nbval --nbval-current-env --nbval-cell-timeout=600 -p no:randomly book
+	OPENBLAS_CORETYPE=$(FIRST) $(PYTEST) $(NBVAL) book
 
 lint: $(STAMP)
-	$(BIN)/ruff check aw tests benchmarks
+	$(BIN)/ruff check aw tests benchmarks tools
 
-test: $(STAMP) lint unit nbval
+test: $(STAMP) lint
+	OPENBLAS_CORETYPE=$(FIRST) $(PYTEST) $(NBVAL) tests book
+	@for k in $(OTHERS); do \
+	  echo "kernel matrix: the pinning tests and the chapters under OPENBLAS_CORETYPE=$$k"; \
+	  OPENBLAS_CORETYPE=$$k $(PYTEST) $(NBVAL) -m pins tests book || exit 1; \
+	done
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_synthesis.py

@@ -30,6 +30,12 @@ it rests on. The claims, in the paper's words and as we test them:
   multiplier only). Other descriptions (relaxed, structured, weighted) are judged from
   their own certified bounds, ``{description}_gamma_<design>`` against
   ``{description}_needed``, where the record has them.
+
+A verdict that turns on a comparison within the reproducibility tolerance of the numbers it
+compares (``aw.reproducibility``: what another BLAS kernel may move a recomputed figure by) is
+``None`` with the reason "undecided": a ratio within ``FIGURE_RTOL`` of its threshold, a
+frequency margin of the known actuator within ``MARGIN_ATOL`` of zero. Another machine could
+decide it either way, so the record does not.
 """
 
 from __future__ import annotations
@@ -38,7 +44,10 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+from aw.reproducibility import FIGURE_RTOL, MARGIN_ATOL, exceeds, negative
+
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
+           "rejudge",
            "claim_C1", "claim_C2", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
            "claim_C7"]
 
@@ -88,8 +97,11 @@ def claim_C2(rec: Mapping) -> Verdict:
     if vals is None or vals[0] <= 0 or vals[2] <= 0:
         return Verdict("C2", None, reason="IAE of AW or AW_QcRc missing")
     torque, speed = vals[1] / vals[0], vals[3] / vals[2]
-    holds = torque < 1.0 - C2_TORQUE_GAIN and abs(speed - 1.0) < C2_SPEED_BAND
-    return Verdict("C2", holds, {"torque_ratio": torque, "speed_ratio": speed})
+    # each ratio of two recomputed IAEs is reproducible to about twice FIGURE_RTOL
+    better = exceeds(1.0 - C2_TORQUE_GAIN, torque, 2 * FIGURE_RTOL)
+    close = exceeds(C2_SPEED_BAND, abs(speed - 1.0), 2 * FIGURE_RTOL)
+    numbers = {"torque_ratio": torque, "speed_ratio": speed}
+    return _both("C2", better, close, numbers)
 
 
 def claim_C3(rec: Mapping) -> Verdict:
@@ -119,7 +131,8 @@ def claim_C5(rec: Mapping) -> Verdict:
     vals = _get(rec, "uio_iae_ratio")
     if vals is None:
         return Verdict("C5", None, reason="no UIO run")
-    return Verdict("C5", vals[0] < 1.0 + C5_BAND, {"iae_ratio": vals[0]})
+    holds = exceeds(1.0 + C5_BAND, vals[0], 2 * FIGURE_RTOL)
+    return _verdict("C5", holds, {"iae_ratio": vals[0]})
 
 
 def claim_C6(rec: Mapping) -> Verdict:
@@ -128,7 +141,8 @@ def claim_C6(rec: Mapping) -> Verdict:
     vals = _get(rec, *keys)
     if vals is None:
         return Verdict("C6", None, reason="a γ of Table I is missing")
-    return Verdict("C6", vals[2] > max(vals[0], vals[1]), dict(zip(keys, vals, strict=True)))
+    holds = exceeds(vals[2], max(vals[0], vals[1]), FIGURE_RTOL)
+    return _verdict("C6", holds, dict(zip(keys, vals, strict=True)))
 
 
 def claim_C7(rec: Mapping, description: str = "known") -> Verdict:
@@ -139,10 +153,11 @@ def claim_C7(rec: Mapping, description: str = "known") -> Verdict:
                     f"{description}_certified_AW_QcRc_DeltaAct")
         if vals is None:
             return Verdict("C7", None, reason="no known-actuator test")
-        qcrc, robust = bool(vals[0]), bool(vals[1])
-        return Verdict("C7", robust and not qcrc,
-                       {"AW_QcRc_certified": qcrc, "AW_QcRc_DeltaAct_certified": robust,
-                        "description": description})
+        qcrc = _known(rec, description, "AW_QcRc", bool(vals[0]))
+        robust = _known(rec, description, "AW_QcRc_DeltaAct", bool(vals[1]))
+        return _both("C7", robust, None if qcrc is None else not qcrc,
+                     {"AW_QcRc_certified": qcrc, "AW_QcRc_DeltaAct_certified": robust,
+                      "description": description})
     vals = _get(rec, f"{description}_gamma_AW_QcRc", f"{description}_gamma_AW_QcRc_DeltaAct",
                 f"{description}_needed")
     if description == "paper":
@@ -150,9 +165,36 @@ def claim_C7(rec: Mapping, description: str = "known") -> Verdict:
     if vals is None:
         return Verdict("C7", None, reason=f"no {description} bounds in the record")
     qcrc, robust, needed = vals
-    return Verdict("C7", robust > needed and not qcrc > needed,
-                   {"AW_QcRc": qcrc, "AW_QcRc_DeltaAct": robust, "needed": needed,
-                    "description": description})
+    covers = exceeds(robust, needed, FIGURE_RTOL)
+    misses = exceeds(needed, qcrc, FIGURE_RTOL)
+    return _both("C7", covers, misses, {"AW_QcRc": qcrc, "AW_QcRc_DeltaAct": robust,
+                                        "needed": needed, "description": description})
+
+
+def _known(rec: Mapping, description: str, design: str, certified: bool) -> bool | None:
+    """Whether the design is certified with the actuator itself in the loop, or ``None`` when
+    that turns on a frequency margin within ``MARGIN_ATOL`` of zero: a circle certificate
+    at such a margin (the relaxed multiplier then untried), or no certificate at all."""
+    margin = rec.get(f"known_margin_{design}")
+    if margin is None or (isinstance(margin, float) and math.isnan(margin)):
+        return certified
+    circle = negative(margin, MARGIN_ATOL)
+    if circle is None and (not certified or description == "known_circle" or margin < 0):
+        return None
+    return certified
+
+
+def _verdict(claim: str, holds: bool | None, numbers: dict) -> Verdict:
+    return Verdict(claim, holds, numbers, "" if holds is not None else
+                   "undecided: a comparison within the reproducibility tolerance "
+                   "(aw.reproducibility)")
+
+
+def _both(claim: str, a: bool | None, b: bool | None, numbers: dict) -> Verdict:
+    """``a and b`` in three-valued logic: False if either is False, None if either is
+    undecided and neither False."""
+    holds = False if (a is False or b is False) else (None if a is None or b is None else True)
+    return _verdict(claim, holds, numbers)
 
 
 #: the claims in order, as the sweep's columns ``claim_C1`` … ``claim_C7`` use them
@@ -175,4 +217,18 @@ def judge(rec: Mapping) -> dict[str, Verdict]:
                                 "(29) is outside its domain")
         else:
             out[name] = fn(rec)
+    return out
+
+
+def rejudge(row: Mapping) -> dict:
+    """A stored row with its verdicts ``claim_C1`` … ``claim_C7`` judged again from its own
+    numbers by today's rules (a complete study only; a failed point's verdicts stay ``None``).
+
+    A stored sweep keeps the verdicts of the code that computed it; a chapter that reads it
+    judges the stored numbers itself, so that a change of a rule (the undecided band, say)
+    reaches every stored point.
+    """
+    out = dict(row)
+    if row.get("ok"):
+        out.update({f"claim_{k}": v.holds for k, v in judge(row).items()})
     return out

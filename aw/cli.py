@@ -1,6 +1,8 @@
 """Command line: ``python -m aw design|margin|simulate …``.
 
-Exit codes: 0 success; 1 the LMIs are infeasible (the message names them); 2 bad input
+Exit codes: 0 success; 1 the LMIs are infeasible — only with a Farkas certificate of
+infeasibility re-checked in numpy (``aw.lmi.farkas``), whose numbers the message gives; a
+solver's status or a search that found nothing is exit 3; 2 bad input
 (malformed JSON, wrong shapes, unstable plant, non-finite numbers, bad options, an output file
 that cannot be written); 3 the solver could not decide or a simulation diverged (numerical
 trouble: the message names the problem and what to try); 4 any other (internal) error. Errors
@@ -34,7 +36,9 @@ from aw.analysis import Margin, allowable_uncertainty, analyse, known_actuator
 from aw.channels import Channels, read_channels
 from aw.errors import (
     AWInputError,
+    InfeasibleStatusError,
     LMIInfeasibleError,
+    NotCertifiedError,
     NumericalTroubleError,
     SimulationDivergedError,
 )
@@ -226,7 +230,8 @@ def _cmd_margin(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m aw", description="Robust observer-based anti-windup "
                      "(IQC/LMI design, analysis and simulation). Exit codes: 0 success, "
-                     "1 infeasible, 2 bad input, 3 numerical trouble, 4 internal error.")
+                     "1 infeasible (a re-checked Farkas certificate), 2 bad input, 3 numerical "
+                     "trouble, 4 internal error.")
     parser.add_argument("--debug", action="store_true",
                         help="print the traceback of an error (accepted anywhere)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -341,8 +346,14 @@ def _run(args: argparse.Namespace, checked: list[str], debug: bool) -> tuple[int
             return int(args.func(args)), ""
     except NumericalTroubleError as exc:
         return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
-    except LMIInfeasibleError as exc:
-        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug)
+    except InfeasibleStatusError as exc:  # a status: exit 1 only with a re-checked certificate
+        return _infeasible_status(exc, debug)
+    except NotCertifiedError as exc:  # an analysis's verdict (iqc): exit 1 by its contract
+        return _fail(EXIT_INFEASIBLE, "not certified", exc, debug,
+                     _first_line(exc).removeprefix("not certified: "))
+    except LMIInfeasibleError as exc:  # nothing certified, and nothing proved infeasible
+        return _fail(EXIT_NUMERICAL, "not certified", exc, debug,
+                     f"{_first_line(exc)} (not a proof of infeasibility)")
     except SimulationDivergedError as exc:
         return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
     except (AWInputError, OSError) as exc:
@@ -355,6 +366,32 @@ def _run(args: argparse.Namespace, checked: list[str], debug: bool) -> tuple[int
         return _fail(EXIT_INTERNAL, "internal error", exc, debug,
                      f"{type(exc).__name__}: {_first_line(exc)} (run with --debug for the "
                      "traceback)")
+
+
+def _infeasible_status(exc: InfeasibleStatusError, debug: bool) -> tuple[int, str]:
+    """Exit 1 with the certificate's numbers when a certificate of infeasibility re-checks;
+    otherwise exit 3 with what the re-check found and what to try."""
+    problem = exc.problem or _first_line(exc)
+    if exc.certify() is not None:
+        cert = exc.certify()
+        assert cert is not None
+        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug,
+                     f"{problem}: infeasible: {cert.describe()}")
+    said = (f"{problem}: the solver reports infeasible (solver {exc.solver}, status "
+            f"'{exc.status}')" if exc.problem else problem)
+    attempt = exc.attempt
+    advice = exc.note or "residualise the fast modes or rescale"
+    if attempt is not None and attempt.point_verified and not attempt.bounds:
+        text = (f"{said} but its LMIs are feasible: they hold strictly at the point of the "
+                f"margin problem, re-checked in numpy (largest eigenvalue "
+                f"{attempt.point_eigenvalue:.2g}); the solver failed on the problem with its "
+                f"objective; {advice}")
+    else:
+        why = (attempt.reason if attempt is not None else exc.certify_error
+               or "nothing to certify with")
+        text = (f"{said} but no certificate of infeasibility re-checks ({why}): the loop may "
+                f"be feasible beyond the solver's precision; {advice}")
+    return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug, text)
 
 
 def _first_line(exc: BaseException) -> str:

@@ -3,11 +3,13 @@
 system (``aw.iqc``), printed as strict JSON
 ``{"stable": bool, "l2_gain": float | null, "verified": bool, "multiplier": {...}}``.
 
-Exit codes: 0 certified (stable, and the bound when asked); 1 not certified (the LMI is
-infeasible or the solver failed: nothing is proved, ``stable`` is then ``false``); 2 bad
-input (one line); 3 numerical trouble (``aw.errors.NumericalTroubleError``: the solver could
-not decide, or reported success but the numpy re-check of the certificate failed; or the
-frequency twin disagrees with the LMI).
+Exit codes: 0 certified (stable, and the bound when asked); 1 not certified (the LMI's
+least eigenvalue bound is not negative, or the solver reports the LMI infeasible: nothing is
+proved, ``stable`` is then ``false``; the message says "infeasible" only when a Farkas
+certificate re-checks in numpy, ``aw.lmi.farkas``, and gives its numbers); 2 bad input (one
+line); 3 numerical trouble (``aw.errors.NumericalTroubleError``: the solver could not decide,
+or reported success but the numpy re-check of the certificate failed; or the frequency twin
+disagrees with the LMI).
 """
 
 from __future__ import annotations
@@ -17,7 +19,13 @@ import json
 
 import numpy as np
 
-from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
+from aw.errors import (
+    AWInputError,
+    InfeasibleStatusError,
+    LMIInfeasibleError,
+    NotCertifiedError,
+    NumericalTroubleError,
+)
 from aw.iqc.analysis import iqc_analysis
 from aw.iqc.lure import read_lure
 from aw.iqc.multipliers import MULTIPLIERS, STRUCTURES, Multiplier
@@ -46,11 +54,15 @@ def run_iqc(args: argparse.Namespace) -> int:
                               options=SolverOptions(args.solver))
     except NumericalTroubleError:
         raise
-    except LMIInfeasibleError:
+    except LMIInfeasibleError as exc:
         # nothing certified: the verdict on stdout, the reason as the error line (exit 1)
         print(json.dumps({"stable": False, "l2_gain": None, "verified": False,
                           "multiplier": mult.describe()}))
-        raise
+        if isinstance(exc, InfeasibleStatusError):
+            # exit 1 here claims "not certified", true without a proof; whether the LMI is
+            # infeasible is said only with a Farkas certificate that re-checks
+            raise NotCertifiedError(_not_certified(exc)) from None
+        raise NotCertifiedError(f"not certified: {exc}") from None
     except np.linalg.LinAlgError as exc:
         raise NumericalTroubleError(f"linear algebra failed: {exc}") from None
     print(json.dumps(result.as_dict(), allow_nan=False))
@@ -58,6 +70,22 @@ def run_iqc(args: argparse.Namespace) -> int:
         raise NumericalTroubleError("the LMI's certificate and its frequency twin (or the "
                                     "multiplier's constraints) disagree")
     return 0
+
+
+def _not_certified(exc: InfeasibleStatusError) -> str:
+    """The error line of a solver's "infeasible": proved by a re-checked certificate, or
+    not."""
+    problem = exc.problem or str(exc)
+    if exc.certify() is not None:
+        cert = exc.certify()
+        assert cert is not None
+        return f"not certified: {problem}: infeasible: {cert.describe()}"
+    said = (f"the solver reports infeasible (solver {exc.solver}, status '{exc.status}')"
+            if exc.problem else "the solver reports infeasible")
+    attempt = exc.attempt
+    why = attempt.reason if attempt is not None else exc.certify_error or "nothing to certify"
+    return (f"not certified: {problem}: {said}, not a proof: no certificate of infeasibility "
+            f"re-checks ({why})")
 
 
 def _positive(text: str) -> float:

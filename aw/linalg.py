@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
 
 __all__ = ["GRAMIAN_FLOOR", "as_matrix", "as_vector", "balancing_transformation",
+           "canonical_signs",
            "require_continuous",
            "check_hurwitz", "format_eigenvalues", "sym", "weight_matrix"]
 
@@ -171,6 +172,38 @@ def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
         return D[:, None] * T3, "square-root balancing"
     except (np.linalg.LinAlgError, ValueError):
         return np.diag(D), "diagonal balancing"
+
+
+def canonical_signs(A: np.ndarray, B: np.ndarray, C: np.ndarray,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The realisation with each state's sign fixed: the largest entry of each row of B (the
+    first of those within 1e-6 of it) is positive; a row of B that is zero is signed by its
+    column of C the same way.
+
+    A balanced realisation or an SVD fixes each state only up to its sign, and which sign
+    comes out depends on the BLAS kernel's rounding; the transfer function, and every figure
+    computed from it, does not. With the sign fixed, a gain on these states (the AW gain L)
+    is the same on every machine.
+
+    Examples
+    --------
+    >>> A, B, C = np.array([[-1.0]]), np.array([[-2.0]]), np.array([[3.0]])
+    >>> [M.item() for M in canonical_signs(A, B, C)]
+    [-1.0, 2.0, -3.0]
+    """
+    A, B, C = (np.array(M, dtype=float) for M in (A, B, C))
+    for i in range(A.shape[0]):
+        row = B[i] if np.any(B[i]) else C[:, i]
+        if not np.any(row):
+            continue
+        mag = np.abs(row)
+        k = int(np.argmax(mag >= mag.max() * (1 - 1e-6)))
+        if row[k] < 0:
+            A[i, :] *= -1.0
+            A[:, i] *= -1.0
+            B[i] *= -1.0
+            C[:, i] *= -1.0
+    return A, B, C
 
 
 def require_continuous(sys: object, name: str) -> None:

@@ -35,9 +35,13 @@ from aw.frequency import (
     sector_margin_frequency,
 )
 from aw.oscillation import sustained_oscillation
+from aw.reproducibility import FIGURE_RTOL, MARGIN_ATOL, negative, within
 from aw.study import DESIGNS, Study, iae
 
-__all__ = ["SCENARIO", "STALL_RPM", "failed_record", "study_record"]
+__all__ = ["SCENARIO", "STALL_RPM", "compare_records", "failed_record", "study_record"]
+
+#: entries of a record that describe the run, not the bench: never compared
+RUN_ENTRIES = frozenset({"seconds", "pid", "worker", "code_version"})
 
 #: name under which a scenario's reference profile is added to the bench
 SCENARIO = "scenario"
@@ -175,3 +179,58 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         rec[f"claim_{name}"] = verdict.holds
     rec["seconds"] = time.perf_counter() - t0
     return rec
+
+
+def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
+    """A recomputed record against its stored version, at the tolerances of
+    ``aw.reproducibility``.
+
+    Floats agree within ``FIGURE_RTOL`` (relative; ``MARGIN_ATOL`` absolute for the
+    known-actuator margins, which are differences near zero); strings, integers and flags
+    exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
+    whose margin lies within ``MARGIN_ATOL`` of zero on either side, and a claim's verdict
+    where either side is undecided (``None``; the stored verdicts are judged again from the
+    stored numbers by ``aw.claims.judge``, so a record stored before a claim's rule changed
+    is judged by today's rule).
+
+    Parameters
+    ----------
+    stored, fresh : records of one point (``study_record`` or a sweep row).
+
+    Returns
+    -------
+    (worst relative difference of the floats compared relatively, the mismatches as
+    ``"key: stored → fresh"``; empty when the records agree)
+    """
+    worst, bad = 0.0, []
+    rejudged = {f"claim_{k}": v.holds for k, v in judge(stored).items()} if stored.get(
+        "ok") else {}
+    edge = set()
+    for design in DESIGNS:
+        margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
+        if any(isinstance(m, float) and negative(m) is None for m in margins):
+            edge |= {f"known_certified_{design}", f"known_circle_certified_{design}"}
+    for key, old in stored.items():
+        if key in RUN_ENTRIES:
+            continue
+        new = fresh.get(key)
+        if key.startswith("claim_"):
+            old = rejudged.get(key, old)
+            if old is not None and new is not None and old != new:
+                bad.append(f"{key}: {old} → {new}")
+            continue
+        if isinstance(old, float) and isinstance(new, float):
+            if key.startswith("known_margin_"):
+                ok = within(new, old, FIGURE_RTOL, MARGIN_ATOL)
+            else:
+                ok = within(new, old)
+                scale = max(abs(new), abs(old))
+                if scale > 0 and np.isfinite(scale):
+                    worst = max(worst, abs(new - old) / scale)
+            if not ok:
+                bad.append(f"{key}: {old!r} → {new!r}")
+        elif key in edge:
+            continue
+        elif old != new and not (old is None and new is None):
+            bad.append(f"{key}: {old!r} → {new!r}")
+    return worst, bad

@@ -142,7 +142,10 @@ def _add_robust(prob: LMIProblem, lp: LureLoop, gd, relaxed: bool, S: np.ndarray
     def F(v, o):
         g = v.gamma_Delta if gd is None else gd
         Sv = o.diag(v.s) if S is None else S
-        return lmis.robust_lmi(lp, v.X, g, o.bmat, o.diag(v.v) if relaxed else None, S=Sv)
+        # at a fixed γ_Δ the norm-bound block is scaled to −S (an exact congruence)
+        t = 1.0 if gd is None else 1.0 / float(np.sqrt(gd))
+        return lmis.robust_lmi(lp, v.X, g, o.bmat, o.diag(v.v) if relaxed else None, S=Sv,
+                               t=t)
 
     prob.add(label, F)
     prob.add("X > 0", lambda v, o: v.X, ">0")
@@ -169,7 +172,9 @@ def _fixed(lp: LureLoop, S: np.ndarray, relaxed: bool, options: SolverOptions | 
              scalar=True)
     prob.minimise(lambda v: v.gamma_Delta)
     try:
-        sol = prob.solve(options)
+        # one strictness: at a scaling where (22) holds for no γ the solver fails rather
+        # than reporting infeasibility, and a larger δ would not change that
+        sol = prob.solve(options, escalate=False)
     except LMIInfeasibleError:
         return _Point(0.0, S, None, None)
     gd = float(sol.values.gamma_Delta)

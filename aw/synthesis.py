@@ -20,7 +20,13 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
+from aw.errors import (
+    AWInputError,
+    InfeasibleStatusError,
+    LMIInfeasibleError,
+    NumericalTroubleError,
+    reworded,
+)
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, Solution, SolverOptions
 from aw.lmi import conditions as lmis
@@ -164,15 +170,20 @@ def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def solve_on(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None) -> Solution:
-    """``prob.solve`` for a problem on this loop; numerical trouble on a stiff loop says so
-    (``aw.loop.stiffness_note``)."""
+    """``prob.solve`` for a problem on this loop; numerical trouble, or a status "infeasible"
+    (not a proof, ``InfeasibleStatusError``), on a stiff loop says so
+    (``aw.loop.stiffness_note``). The error keeps its attributes (``aw.errors.reworded``:
+    an ``InfeasibleStatusError`` its lazy certificate, with the note as its ``note``)."""
     try:
         return prob.solve(options)
-    except NumericalTroubleError as exc:
+    except (NumericalTroubleError, InfeasibleStatusError) as exc:
         note = stiffness_note(loop.A)
         if not note:
             raise
-        raise type(exc)(f"{exc}; {note}") from None
+        new = reworded(exc, f"{exc}; {note}")
+        if isinstance(new, InfeasibleStatusError):
+            new.note = note
+        raise new from None
 
 
 def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
@@ -202,7 +213,14 @@ def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
     (``NumericalTroubleError``, a re-check failing at every strictness included), the same
     problem in the unit the loop was given in, then in the neighbouring units of
     ``TIME_SCALE_RETRIES`` (every result is re-checked as usual, whatever the unit). The
-    first failure is raised when every unit fails; an infeasible problem is not retried."""
+    first failure is raised when every unit fails.
+
+    A status "infeasible" (``InfeasibleStatusError``) is not retried, though it is no proof:
+    the problem is the same in every unit, a retry would multiply by six the cost of every
+    genuinely infeasible design (the studies and the D–L iteration meet them and only ask
+    "certified?"), and on the 14-decade loop that prompted the Farkas certificates every unit
+    reports "infeasible" alike. Whether it is proved is decided where it matters, by the
+    error's own ``certify()`` (the command line's exit 1 or 3)."""
     omega = loop.balanced.omega
     units = [omega, 1.0] + [omega * f for f in TIME_SCALE_RETRIES]
     first: NumericalTroubleError | None = None

@@ -22,6 +22,8 @@ from aw.frequency import FrequencyResult
 from aw.loop import assemble_loop
 from aw.synthesis import nominal_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 
 @pytest.fixture(scope="module")
 def designed():

@@ -30,6 +30,8 @@ from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequenc
 from aw.loop import mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 LOOPS = {"distillation": distillation_loop, "random4": lambda: random_loop(4)}
 
 

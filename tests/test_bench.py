@@ -22,6 +22,8 @@ from aw.errors import AWInputError, UnstablePlantError
 from aw.loop import AWLoop, assemble_loop, closed_loop_matrices
 from aw.nonlinear import NonlinearPlant
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 BASELINE = json.loads((Path(__file__).parent / "data" / "regression_baseline.json").read_text())
 
 # ----------------------------------------------------------------------------- helpers

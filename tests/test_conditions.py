@@ -36,6 +36,8 @@ from aw.loop import assemble_loop, mismatch_system
 from aw.structured import structured_cap, structured_design, structured_margin
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 # ------------------------------------------------------------------------------ helpers
 
 

@@ -33,6 +33,8 @@ from aw.frequency import sector_margin_frequency
 from aw.lmi import conditions as lmis
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 
 @pytest.fixture(scope="module")
 def loop():

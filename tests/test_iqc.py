@@ -26,6 +26,8 @@ from aw.iqc import LureSystem, Multiplier, iqc_analysis
 from aw.iqc.loops import kothare_morari
 from aw.iqc.lure import lure_from_dict
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 KM_PUBLISHED = {"static": 7.8156, "diagonal": 4.1323, "full": 3.2327}
 
 

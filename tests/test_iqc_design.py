@@ -21,6 +21,8 @@ from aw.iqc.design import l2_design, zf_alternation
 from aw.iqc.loops import mismatch_channel, uncertainty_channel
 from aw.synthesis import nominal_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 
 @pytest.fixture(scope="module")
 def loop():

@@ -23,6 +23,8 @@ from aw.oscillation import (
 from aw.sim import simulate
 from aw.traces import SimulationResult
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 T = np.arange(0.0, 12.0 + 1e-9, 0.002)
 
 

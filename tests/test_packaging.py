@@ -13,7 +13,6 @@ shipped again. The copy is what ``pip wheel .`` at the repository root would see
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -29,7 +28,6 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = REPO_ROOT / "aw"
 DATA_FILES = ("aw/data/bench_parameters.json", "aw/data/bench_ranges.json",
               "aw/data/torque_map.csv")
-TABLE1_DESIGNS = ["AW", "AW_QcRc", "AW_QcRc_DeltaAct"]
 # Not part of a build: virtualenv, VCS, caches, earlier build outputs, the book's output.
 _IGNORE = shutil.ignore_patterns(".venv", ".git", "_build", "build", "dist", "*.egg-info",
                                  "__pycache__", ".pytest_cache", ".ruff_cache",
@@ -113,11 +111,27 @@ def test_installed_package_is_the_one_imported(target, tmp_path):
     assert "table1" in proc.stdout
 
 
-def test_installed_table1_json(target, tmp_path):
-    proc = _run([*PYTHON, "-m", "aw", "table1", "--json"], timeout=1200, cwd=tmp_path,
-                env=_isolated_env(target))
+@pytest.mark.xdist_group("study")
+def test_installed_bench_and_design(target, tmp_path, default_study):
+    """The README's promise, end to end from the installed wheel in another directory: the
+    bench from the package data (parameters, torque map; trim, linearisation, H∞
+    controller) gives this session's bench report (same code, same BLAS kernel: the same
+    numbers), and ``python -m aw design`` designs its loop and writes a verified DESIGN.json.
+    (``table1`` adds only the Study, which tests/test_study.py runs through the command.)"""
+    code = ("import json\nfrom aw.bench import Bench\nb = Bench.default()\n"
+            "print(json.dumps({'report': b.report, 'system': b.system}))")
+    proc = _run([*PYTHON, "-c", code], timeout=600, cwd=tmp_path, env=_isolated_env(target))
     assert proc.returncode == 0, proc.stderr
-    table = json.loads(proc.stdout, parse_constant=_reject_constant)
-    assert {"rows", "actuator_uncertainty_hinf"} <= set(table)
-    assert [row["design"] for row in table["rows"]] == TABLE1_DESIGNS
-    assert math.isfinite(table["actuator_uncertainty_hinf"])
+    got = json.loads(proc.stdout, parse_constant=_reject_constant)
+    def figures(report: dict) -> dict:  # the report's timings are not figures
+        return {k: v for k, v in report.items() if not k.endswith("_seconds")}
+
+    assert figures(got["report"]) == figures(json.loads(json.dumps(default_study.bench.report)))
+    system = tmp_path / "bench.json"
+    system.write_text(json.dumps(got["system"]))
+    proc = _run([*PYTHON, "-m", "aw", "design", str(system), "--out", str(tmp_path / "D.json")],
+                timeout=600, cwd=tmp_path, env=_isolated_env(target))
+    assert proc.returncode == 0, proc.stderr
+    design = json.loads((tmp_path / "D.json").read_text(), parse_constant=_reject_constant)
+    assert design["verified"] is True
+    assert len(design["L"]) == default_study.loop.n_controller

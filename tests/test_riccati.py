@@ -24,6 +24,8 @@ from aw.lmi.riccati import dual_kyp_form, riccati_solution
 from aw.loop import LureLoop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 
 def _bounded_real(a: float, h: float) -> LMIProblem:
     """‖1/(s + a)‖∞ < h by the bounded-real lemma in X-form (``small_gain_lmi`` with

@@ -35,6 +35,8 @@ from aw.examples import servo_loop
 from aw.loop import AWLoop, assemble_loop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 RTOL = 1e-4
 SCALES = (1e-6, 1e-3, 1e3, 1e6)
 #: units of time: a loop in hours (1/3600) to milliseconds (1e3), and beyond

@@ -18,7 +18,6 @@ The error measure of a signal is max |sim − ref| / (max ref − min ref), per 
 from __future__ import annotations
 
 import bisect
-import time
 
 import control
 import numpy as np
@@ -483,14 +482,15 @@ def test_default_step_follows_fastest_eigenvalue():
 
 
 def test_stiff_controller_pole_is_integrated_exactly():
-    """A controller pole at −1e7 must neither blow up nor force a tiny step."""
+    """A controller pole at −1e7 must neither blow up nor force a tiny step: the step stops
+    at the floor duration / 200 000 of the default-step rule (aw.sim.model), where ρh = 100
+    is integrated exactly (the run's cost is measured in benchmarks/, not asserted here)."""
     K = control.ss(np.diag([0.0, 0.0, -1e7]), np.vstack([KI, [[1e7, 0.0]]]),
                    np.hstack([np.eye(2), np.zeros((2, 1))]), KP)
-    t0 = time.perf_counter()
     res = simulate_system(plant(), K, (LOWER, UPPER), reference=R_STEP, duration=2.0)
-    assert time.perf_counter() - t0 < 5.0
     ref = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
                           duration=2.0, dt=res.t[1])
+    assert res.t[1] >= 2.0 / 200_000 * (1 - 1e-12)  # the floor, not 1/ρ = 1e-7
     np.testing.assert_allclose(res.y, ref.y, atol=1e-9)
     assert np.isfinite(res.x_c).all()
 
@@ -526,23 +526,16 @@ def test_zero_initial_plant_state_and_x0():
     np.testing.assert_allclose(res.y[0], CP @ x0)
 
 
-def test_30_state_loop_is_fast():
-    """~30 states (plant 6, controller 20, actuator 4) + saturation, 10 s: under 1 s.
-
-    Asserted on the CPU time of this process, so that other jobs on the machine do not make
-    it flaky; the wall time is printed, and the benchmark reports it too.
-    """
+def test_30_state_loop_runs_and_saturates():
+    """~30 states (plant 6, controller 20, actuator 4) + saturation, 10 s: runs, saturates on
+    both sides. Its time is measured by benchmarks/bench_simulator.py (README), not here."""
     P, K, act, L, lo, hi, r = thirty_state_loop()
     loop = assemble_loop(P, K, saturation=(lo, hi))
-    simulate(loop, L, reference=r, duration=0.1, actuator=act)  # warm-up
-    t0, c0 = time.perf_counter(), time.process_time()
     res = simulate(loop, L, reference=r, duration=10.0, actuator=act)
-    elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
-    print(f"30-state 10 s: {elapsed:.3f} s wall, {cpu:.3f} s CPU, h = {res.t[1]:g} s")
     assert res.x_c.shape[1] == 20 and res.u_act.shape[1] == 2
+    assert np.isfinite(res.y).all()
     assert np.any(res.u_act > hi + 1e-3, axis=0).any()
     assert np.any(res.u_act < lo - 1e-3, axis=0).any()
-    assert cpu < 1.0
 
 
 # ------------------------------------------------------------------------ bad input

@@ -13,17 +13,18 @@ import numpy as np
 import pytest
 
 from aw.analysis import allowable_uncertainty
-from aw.bench import Bench
 from aw.cli import main
 from aw.cli_bench import format_table1
 from aw.frequency import allowable_uncertainty_frequency
 from aw.io import read_system, write_json
 from aw.study import DESIGNS, PAPER_TABLE_I, WEIGHT_SPAN, Study
 
+pytestmark = [pytest.mark.xdist_group("study"), pytest.mark.pins]
+
 
 @pytest.fixture(scope="module")
-def study() -> Study:
-    return Study(Bench.default())
+def study(default_study) -> Study:
+    return default_study
 
 
 @pytest.fixture(scope="module")
@@ -112,11 +113,13 @@ def test_table1_text(table):
     assert len(out.splitlines()) == 2 + len(DESIGNS) + 2
 
 
-def test_table1_cli(capsys, table):
+def test_table1_cli(capsys, table, study, monkeypatch):
+    """The command prints the Study's table as JSON (the command's own fresh Study is run end
+    to end by tests/test_packaging.py, from the installed wheel, and compared there)."""
+    monkeypatch.setattr("aw.study.Study", lambda bench: study)
     assert main(["table1", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert len(data["rows"]) == 3
-    # a fresh Study in the command gives the same table as the module's Study
     assert data["rows"] == json.loads(json.dumps(table["rows"]))
 
 

@@ -31,6 +31,8 @@ from aw.lmi import SolverOptions
 from aw.loop import assemble_loop, mismatch_system
 from aw.synthesis import nominal_design, robust_design
 
+pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
+
 # ----------------------------------------------------------------------------- loops
 
 

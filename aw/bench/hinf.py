@@ -39,6 +39,7 @@ import numpy as np
 import scipy.linalg
 
 from aw.errors import AWInputError, UnstablePlantError
+from aw.linalg import canonical_signs
 from aw.loop import closed_loop_matrices
 
 __all__ = ["HinfDesign", "PostProcessed", "exact_integrators", "generalised_plant",
@@ -355,7 +356,9 @@ def exact_integrators(K: control.StateSpace, n_integrators: int, slow: float,
     nb = Ks.nstates
     Ab = np.zeros((n_integrators + nb, n_integrators + nb))
     Ab[n_integrators:, n_integrators:] = Ks.A
-    Kn = control.ss(Ab, np.vstack([Bi, Ks.B]), np.hstack([Ci, Ks.C]), D)
+    # the SVD and the balancing fix each state up to its sign only: fix the signs, so that
+    # the controller's coordinates — and a gain on them — are the same under every BLAS kernel
+    Kn = control.ss(*canonical_signs(Ab, np.vstack([Bi, Ks.B]), np.hstack([Ci, Ks.C])), D)
     return PostProcessed(K=Kn, n_integrators=n_integrators, replaced_poles=replaced,
                          n_residualised=n_res,
                          stable_part=control.ss(Ks.A, Ks.B, Ks.C, np.zeros_like(D)))

@@ -80,7 +80,7 @@ def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0, V=None):
     return bmat([[X @ lp.A.T + lp.A @ X, off], [off.T, d22]])
 
 
-def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None):
+def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None, t: float = 1.0):
     """First LMI of eq. (22), from (21) with the multiplier (20), in X-form::
 
         [[X Aᵀ + A X,  B1 S,     B2 V + X C2ᵀ K,          X C1ᵀ  ],
@@ -95,6 +95,11 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None):
     commutes with Δ̃; linear in S for fixed γ_Δ and in γ_Δ for fixed S. From the P-form by
     the congruence ``diag(X, S, V)`` (X = P⁻¹) and a Schur complement on
     ``γ² X C1ᵀ D C1 X`` (book appendix, :ref:`app-multiplier`).
+
+    ``t > 0`` applies the congruence ``diag(I, I, I, t I)``, which leaves the inequality's
+    truth unchanged: the last block row and column become ``t X C1ᵀ`` and ``−t² γ_Δ S``.
+    For a fixed γ_Δ, ``t = 1/√γ_Δ = γ`` makes that block ``−S`` whatever γ: a small γ then
+    no longer puts entries of 1/γ² into the solver's data.
     """
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
@@ -107,6 +112,8 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None):
         b12, d22, d23, d44 = lp.B1, -np.eye(m1), lp.D21.T @ K, -gamma_delta * np.eye(m1)
     else:
         b12, d22, d23, d44 = lp.B1 @ S, -S, S @ lp.D21.T @ K, -gamma_delta * S
+    if t != 1.0:
+        XC1, d44 = t * XC1, (t * t) * d44
     return bmat([
         [X @ lp.A.T + lp.A @ X, b12, b13, XC1],
         [b12.T, d22, d23, Z1],

@@ -12,6 +12,10 @@ is stated as an ``LMIProblem`` — variables, inequalities registered once, an o
    tolerances);
 5. the result carries the ``Certificate``.
 
+A solver's status "infeasible" raises ``InfeasibleStatusError``, whose ``certify()`` computes
+a Farkas certificate of infeasibility on demand and re-checks it in numpy
+(``LMIProblem.certify_infeasible``, ``aw.lmi.farkas``): the status alone proves nothing.
+
 ``LMIProblem.construct`` is the solver-free route for a feasibility problem in one symmetric
 variable whose LMI has the dual KYP shape: X from a Riccati equation (``aw.lmi.riccati``),
 re-checked by the same numpy checks (step 3).
@@ -45,18 +49,15 @@ from types import SimpleNamespace
 import cvxpy as cp
 import numpy as np
 
-from aw.errors import CertificateError, LMIInfeasibleError, NumericalTroubleError
+from aw.errors import CertificateError, InfeasibleStatusError, NumericalTroubleError
 from aw.linalg import sym
 from aw.lmi.certificate import Certificate, LMICheck, check_matrix, check_scalar
+from aw.lmi.farkas import InfeasibilityCertificate, farkas_certificate
+from aw.lmi.inequality import CVXPY_OPS, NUMPY_OPS, Builder, Inequality
 from aw.lmi.options import SolverOptions
 from aw.lmi.riccati import dual_kyp_form, riccati_solution
 
 __all__ = ["CVXPY_OPS", "NUMPY_OPS", "Inequality", "LMIProblem", "Solution"]
-
-#: operations for builders while the SDP is built
-CVXPY_OPS = SimpleNamespace(bmat=cp.bmat, trace=cp.trace, diag=cp.diag, backend="cvxpy")
-#: operations for builders while the solution is re-checked
-NUMPY_OPS = SimpleNamespace(bmat=np.block, trace=np.trace, diag=np.diag, backend="numpy")
 
 _INFEASIBLE = {cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE}
 _SCS_SETTINGS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200_000}
@@ -67,31 +68,6 @@ _SCS_TIGHT = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 400_000}
 #: what to try when the solver cannot decide
 _TRY = "try the other solver (--solver) or a better scaled model"
 
-Builder = Callable[[SimpleNamespace, SimpleNamespace], object]
-
-
-@dataclass(frozen=True)
-class Inequality:
-    """One registered inequality ``F(v) ≺ 0`` (``sense="<0"``) or ``F(v) ≻ 0`` (``">0"``).
-
-    Attributes
-    ----------
-    name : shown in the certificate and in error messages.
-    builder : ``(v, ops) -> F``, a matrix (or a scalar for ``scalar=True``).
-    sense : ``"<0"`` or ``">0"``.
-    imposed : imposed with strictness δ while solving; ``False`` for an inequality that is
-        implied by the others and only re-checked (e.g. X ≻ 0 from a Lyapunov LMI).
-    strict : the re-check margin uses δ (``max(δ/10, rounding)``); ``False`` checks it
-        against the rounding level only (margin of δ = 0).
-    scalar : a scalar inequality ``f ≷ 0`` (imposed ``f ≥ δ`` / ``f ≤ −δ``).
-    """
-
-    name: str
-    builder: Builder
-    sense: str = "<0"
-    imposed: bool = True
-    strict: bool = True
-    scalar: bool = False
 
 
 @dataclass(frozen=True)
@@ -151,6 +127,16 @@ class LMIProblem:
         """The cvxpy variables by name (for objectives written by the caller)."""
         return self._vars
 
+    @property
+    def inequalities(self) -> tuple[Inequality, ...]:
+        """The registered inequalities, in order (plain bounds left out)."""
+        return tuple(q for q in self._items if isinstance(q, Inequality))
+
+    @property
+    def bound_count(self) -> int:
+        """How many plain constraints (``bound``) are registered."""
+        return sum(not isinstance(q, Inequality) for q in self._items)
+
     def add(self, name: str, builder: Builder, sense: str = "<0", *, imposed: bool = True,
             strict: bool = True, scalar: bool = False) -> None:
         """Register an inequality (see ``Inequality``)."""
@@ -190,8 +176,9 @@ class LMIProblem:
     def _values(self) -> SimpleNamespace:
         vals = SimpleNamespace()
         for key, var in vars(self._vars).items():
-            if var.value is None:
-                raise LMIInfeasibleError(f"{self.name}: solver returned no value for {key}")
+            if var.value is None:  # a solver's failure: it reported success
+                raise NumericalTroubleError(f"{self.name}: solver returned no value for "
+                                            f"{key}; {_TRY}")
             setattr(vals, key, np.array(var.value, dtype=float))
         return vals
 
@@ -242,8 +229,11 @@ class LMIProblem:
         elapsed = time.perf_counter() - t0
         status = prob.status
         if status in (cp.INFEASIBLE, cp.UNBOUNDED):
-            raise LMIInfeasibleError(f"{self.name}: infeasible (solver {options.solver}, "
-                                     f"status '{status}')")
+            # a status, not a proof: the certificate of infeasibility is computed on demand
+            raise InfeasibleStatusError(
+                f"{self.name}: infeasible (solver {options.solver}, status '{status}')",
+                problem=self.name, solver=options.solver, status=str(status),
+                certify=lambda: self.certify_infeasible(options))
         if status in _INFEASIBLE or status is None or status == cp.SOLVER_ERROR:
             raise NumericalTroubleError(f"{self.name}: solver {options.solver} could not "
                                         f"decide (status '{status}'); {_TRY}")
@@ -300,15 +290,24 @@ class LMIProblem:
                            delta, tuple(checks))
         return Solution(values(X), cert.require())
 
+    def certify_infeasible(self, options: SolverOptions | None = None,
+                           ) -> InfeasibilityCertificate:
+        """A certificate of infeasibility of the imposed inequalities (theorem of
+        alternatives), re-checked in numpy: ``aw.lmi.farkas.farkas_certificate``. Look at
+        ``accepted`` — a candidate that does not re-check proves nothing."""
+        return farkas_certificate(self, options)
+
     def solve(self, options: SolverOptions | None = None, *, escalate: bool = True,
               ) -> Solution:
-        """Solve, re-check in numpy, escalate δ when the re-check fails.
+        """Solve, re-check in numpy, escalate δ when the re-check or the solver fails.
 
         At the optimum an LMI sits on its margin ``−δ I``; interior-point accuracy is
         relative to the size of the variables, so for large variables the re-check can miss
-        by a little. A larger δ moves the solution inside, at the price of a slightly more
-        conservative figure (the certificate records the δ used). Only a failed re-check is
-        retried: an infeasible problem stays infeasible with a larger δ.
+        by a little, and near a degenerate optimum the solver itself can fail (which of
+        those happens can depend on the BLAS kernel's rounding). A larger δ moves the
+        solution inside, at the price of a slightly more conservative figure (the
+        certificate records the δ used). A failed re-check or a failed solve is retried; a
+        status "infeasible" is not: an infeasible problem stays infeasible with a larger δ.
 
         Parameters
         ----------
@@ -321,21 +320,32 @@ class LMIProblem:
 
         Raises
         ------
-        LMIInfeasibleError : the solver reports infeasibility.
-        NumericalTroubleError : (a subclass) the solver failed or its status was inaccurate.
-        CertificateError : (a subclass of that) the re-check failed at every strictness
+        InfeasibleStatusError : (an ``LMIInfeasibleError``) the solver reports infeasibility;
+            not a proof until its ``certify()`` returns a certificate.
+        NumericalTroubleError : (a subclass) the solver failed, or its status was
+            inaccurate, at every strictness tried.
+        CertificateError : (a subclass of that) the re-check failed at the last strictness
             tried.
         """
         options = SolverOptions() if options is None else options
         attempts = options.attempts if escalate else 1
-        last: CertificateError | None = None
+        last: NumericalTroubleError | None = None
         tries = [(k, False) for k in range(attempts)]
         if options.solver == "scs" and escalate:  # a tighter solve at each δ before raising it
             tries = [(k, tight) for k in range(attempts) for tight in (False, True)]
         for k, tight in tries:
             delta = options.delta * 10.0**k
-            status, elapsed = self._solve_once(options, delta, tight)
-            vals = self._values()
+            try:
+                status, elapsed = self._solve_once(options, delta, tight)
+                vals = self._values()
+            except InfeasibleStatusError:
+                raise  # infeasible stays infeasible with a larger δ
+            except NumericalTroubleError as exc:
+                # the solver failed at this strictness (near a degenerate optimum an
+                # interior-point method can lose its way): a larger δ gives it a wider
+                # interior, as for a failed re-check
+                last = exc
+                continue
             cert = Certificate(self.name, options.solver, status, elapsed, delta,
                                tuple(self._checks(vals, delta)))
             try:
