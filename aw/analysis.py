@@ -29,11 +29,11 @@ from aw.frequency import (
     circle_margin_frequency,
     sector_margin_frequency,
 )
-from aw.linalg import weight_matrix
+from aw.linalg import unit_scale, weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
-from aw.loop import AWLoop, LureLoop, mismatch_system, time_scaled_system
-from aw.synthesis import add_h2_bound, add_h2_gramian, h2_gramian_bound, solve_on, unit_scale
+from aw.lmi.h2 import add_h2_bound, add_h2_gramian, h2_gramian_bound
+from aw.loop import AWLoop, LureLoop, mismatch_system, solve_on, time_scaled_system
 
 __all__ = [
     "AGREEMENT_RTOL",
@@ -405,7 +405,7 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
              h2_form: str = "gramian", solve: bool = True) -> Margin:
     """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
 
-    ``h2_form`` as in ``aw.synthesis.add_h2_bound`` (the paper's form or the Gramian form).
+    ``h2_form`` as in ``aw.lmi.h2.add_h2_bound`` (the paper's form or the Gramian form).
     In the Gramian form the least Gramian is first constructed (``LMIProblem.construct``);
     the SDP is solved when that fails, unless ``solve`` is false (value ∞, no certificate).
     """

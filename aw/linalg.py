@@ -16,6 +16,7 @@ from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlan
 
 __all__ = ["GRAMIAN_FLOOR", "as_matrix", "as_vector", "balancing_transformation",
            "canonical_signs",
+           "unit_scale",
            "require_continuous",
            "check_hurwitz", "format_eigenvalues", "sym", "weight_matrix"]
 
@@ -204,6 +205,18 @@ def canonical_signs(A: np.ndarray, B: np.ndarray, C: np.ndarray,
             B[i] *= -1.0
             C[:, i] *= -1.0
     return A, B, C
+
+
+def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(M / s, s)`` with ``s = ‖M‖₂`` (1 for a zero matrix).
+
+    The H2 bound of (13) is homogeneous of degree one in each of Qc and Rc, so the solver is
+    given unit-norm weights and the bound is multiplied back by ``s_Q s_R``: scaling a
+    weight by c then scales the bound by c exactly and leaves the gain L unchanged, whatever
+    the units of the weights (the strictness δ of the LMIs is absolute).
+    """
+    s = float(np.linalg.norm(M, 2)) if M.size else 0.0
+    return (M / s, s) if s > 0 and np.isfinite(s) else (M, 1.0)
 
 
 def require_continuous(sys: object, name: str) -> None:

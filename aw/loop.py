@@ -32,13 +32,21 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Any
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 
-from aw.errors import AWInputError, DimensionError, UnstablePlantError
+from aw.errors import (
+    AWInputError,
+    DimensionError,
+    InfeasibleStatusError,
+    NumericalTroubleError,
+    UnstablePlantError,
+    reworded,
+)
 from aw.linalg import (
     as_matrix,
     as_vector,
@@ -56,6 +64,7 @@ __all__ = [
     "assemble_loop",
     "closed_loop_matrices",
     "mismatch_system",
+    "solve_on",
 ]
 
 
@@ -563,3 +572,21 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
     B = loop.B(L) @ Rc_m
     return control.ss(loop.A, B, Qc_m @ loop.Cp_c, np.zeros((loop.n_controller, loop.m)))
+
+
+def solve_on(loop: AWLoop, prob: Any, options: Any = None) -> Any:
+    """``prob.solve(options)`` for an ``aw.lmi.LMIProblem`` on this loop (its ``Solution``);
+    numerical trouble, or a status "infeasible"
+    (not a proof, ``InfeasibleStatusError``), on a stiff loop says so
+    (``aw.loop.stiffness_note``). The error keeps its attributes (``aw.errors.reworded``:
+    an ``InfeasibleStatusError`` its lazy certificate, with the note as its ``note``)."""
+    try:
+        return prob.solve(options)
+    except (NumericalTroubleError, InfeasibleStatusError) as exc:
+        note = stiffness_note(loop.A)
+        if not note:
+            raise
+        new = reworded(exc, f"{exc}; {note}")
+        if isinstance(new, InfeasibleStatusError):
+            new.note = note
+        raise new from None

@@ -41,8 +41,9 @@ from aw.frequency import (
 )
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
+from aw.lmi.h2 import H2_FORMS
 from aw.loop import AWLoop, LureLoop, time_scaled_system
-from aw.synthesis import H2_FORMS, Design, nominal_design, robust_design
+from aw.synthesis import Design, nominal_design, robust_design
 
 __all__ = ["StructuredMargin", "structured_cap", "structured_design", "structured_margin"]
 

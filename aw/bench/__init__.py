@@ -23,7 +23,7 @@ One concept per module:
 
 from aw.bench.controller import BenchController, HinfSettings
 from aw.bench.linear import LinearBench, pade_realisation
-from aw.bench.model import PhysicalBench, ScaledBench
+from aw.bench.model import OperatingPoint, PhysicalBench, ScaledBench
 from aw.bench.parameters import (
     INPUT_NAMES,
     OUTPUT_NAMES,
@@ -34,7 +34,6 @@ from aw.bench.parameters import (
 from aw.bench.references import ReferenceProfile
 from aw.bench.testbench import Bench
 from aw.bench.torque_map import TorqueMap, TorqueMapRule
-from aw.bench.trim import OperatingPoint
 from aw.bench.uncertainty import ActuatorDynamics, lowpass_deviation_peak
 
 __all__ = [

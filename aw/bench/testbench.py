@@ -21,7 +21,7 @@ import numpy as np
 
 from aw.bench.controller import BenchController, HinfSettings, design_controller, hinf_weights
 from aw.bench.linear import LinearBench, linearise
-from aw.bench.model import PhysicalBench, ScaledBench
+from aw.bench.model import OperatingPoint, PhysicalBench, ScaledBench
 from aw.bench.parameters import (
     PARAMETERS_FILE,
     BenchParameters,
@@ -31,7 +31,7 @@ from aw.bench.parameters import (
 )
 from aw.bench.references import ReferenceProfile, profile_names, read_profile
 from aw.bench.torque_map import TorqueMap, TorqueMapRule, read_torque_map
-from aw.bench.trim import OperatingPoint, solve_trim
+from aw.bench.trim import solve_trim
 from aw.bench.uncertainty import ActuatorDynamics, delta_tilde_hinf
 from aw.errors import AWInputError
 from aw.loop import AWLoop, assemble_loop

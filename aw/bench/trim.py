@@ -2,65 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from aw.bench.model import PhysicalBench
-from aw.bench.parameters import RPM_PER_RAD_S, STATE_NAMES, BenchParameters
+from aw.bench.model import OperatingPoint, PhysicalBench
+from aw.bench.parameters import RPM_PER_RAD_S, BenchParameters
 from aw.bench.torque_map import TorqueMap
 from aw.errors import AWInputError
 
 __all__ = ["OperatingPoint", "solve_trim"]
-
-
-@dataclass(frozen=True, eq=False)
-class OperatingPoint:
-    """Trim of eq. (29) at engine speed n0 and shaft torque T_S0.
-
-    In steady state ω_E = ω_D = ω0, T_E = T_S = T_D (both inertias unaccelerated),
-    Δφ = T_S0 / c, and the pedal α0 solves T_E,Stat(n0, α0) = T_S0.
-
-    Attributes
-    ----------
-    x : numpy.ndarray
-        (8,) physical state.
-    u : numpy.ndarray
-        [α0 (%), T_D0 (Nm)].
-    y : numpy.ndarray
-        [T_S0 (Nm), n0 (rpm)].
-    residual : float
-        max |f(x, u)| in physical units.
-    """
-
-    x: np.ndarray
-    u: np.ndarray
-    y: np.ndarray
-    residual: float
-
-    @property
-    def alpha0(self) -> float:
-        """Trim pedal position α0 [%]."""
-        return float(self.u[0])
-
-    @property
-    def T_D0(self) -> float:
-        """Trim dynamometer torque T_D0 [Nm]."""
-        return float(self.u[1])
-
-    def report(self) -> dict[str, float]:
-        """Every trim value with its unit in the key.
-
-        Returns
-        -------
-        dict
-            The states by ``STATE_NAMES`` and ``alpha0_pct``, ``T_D0_Nm``, ``T_S0_Nm``,
-            ``n0_rpm``, ``residual``.
-        """
-        out = {f"{name}": float(v) for name, v in zip(STATE_NAMES, self.x, strict=True)}
-        out.update(alpha0_pct=self.alpha0, T_D0_Nm=self.T_D0, T_S0_Nm=float(self.y[0]),
-                   n0_rpm=float(self.y[1]), residual=self.residual)
-        return out
 
 
 def solve_trim(params: BenchParameters, tmap: TorqueMap) -> OperatingPoint:

@@ -35,8 +35,8 @@ from aw.frequency import sector_margin_frequency
 from aw.linalg import weight_matrix
 from aw.lmi import LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
+from aw.lmi.h2 import add_h2_bound
 from aw.loop import AWLoop
-from aw.synthesis import add_h2_bound
 
 __all__ = ["FeedthroughAnalysis", "allowable_uncertainty_ft", "analyse_feedthrough",
            "deficit_h2_norm", "h2_bound_ft", "h2_norm_ft", "sector_margin_ft"]

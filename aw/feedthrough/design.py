@@ -25,8 +25,9 @@ from aw.feedthrough.loop import FeedthroughLure, WellPosedness, feedthrough_lure
 from aw.linalg import weight_matrix
 from aw.lmi import Certificate, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
+from aw.lmi.h2 import add_h2_bound
 from aw.loop import AWLoop
-from aw.synthesis import _alpha, add_h2_bound, h2_scaling
+from aw.synthesis import _alpha, h2_scaling
 
 __all__ = ["STRUCTURES", "FeedthroughDesign", "feedthrough_design", "h2_floor"]
 

@@ -35,12 +35,11 @@ from aw.errors import LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
 from aw.iqc.loops import mismatch_channel
 from aw.iqc.multipliers import Multiplier
-from aw.linalg import weight_matrix
+from aw.linalg import unit_scale, weight_matrix
 from aw.lmi.certificate import Certificate
 from aw.lmi.options import SolverOptions
 from aw.lmi.problem import NUMPY_OPS, LMIProblem
 from aw.loop import AWLoop
-from aw.synthesis import unit_scale
 
 __all__ = ["Alternation", "AlternationStep", "L2Design", "l2_design", "zf_alternation"]
 
