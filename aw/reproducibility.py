@@ -36,9 +36,10 @@ __all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "exceeds", "negative", "w
 #: their exact twins, H2 bounds, IAE, oscillation tails, the UIO's ratio) recomputed against
 #: its stored value. Measured (``data/kernel_spread.json``, the three sweep points that
 #: chapter 7 re-checks): between the Haswell, Sandybridge and Prescott kernels at most 7e-7;
-#: between today's code and the stored rows (older code, another machine, the controller's
-#: states then signed by the kernel) at most 1.2e-4 — a figure of a gain on a flat optimum,
-#: whose solver path changed. About eight times that.
+#: between today's code run with one BLAS thread and the stored rows (older code, run with
+#: other BLAS settings) at most 1.2e-4 — a figure of a gain on a flat optimum, whose solver
+#: path changed (with today's code and the stored rows' settings they agree to 2e-15). About
+#: eight times that.
 FIGURE_RTOL = 1e-3
 
 #: relative tolerance of an SDP's optimal bound with no exact twin (the relaxed multiplier's
@@ -52,7 +53,8 @@ BOUND_RTOL = 2e-2
 #: absolute tolerance of a frequency-domain margin (the largest eigenvalue over frequency of
 #: the circle condition with the actuator in the loop, ``known_margin_<design>``: negative
 #: certifies, in the units of the condition's −2I). Measured: at most 8e-8 between kernels,
-#: 8e-5 between today's code and the stored rows (a margin of a gain on a flat optimum).
+#: 8e-5 between today's code with one BLAS thread and the stored rows (a margin of a gain on
+#: a flat optimum, whose solver path changed).
 #: About six times that: the sign of a margin within it is undecided.
 MARGIN_ATOL = 5e-4
 
