@@ -371,27 +371,10 @@ def _run(args: argparse.Namespace, checked: list[str], debug: bool) -> tuple[int
 def _infeasible_status(exc: InfeasibleStatusError, debug: bool) -> tuple[int, str]:
     """Exit 1 with the certificate's numbers when a certificate of infeasibility re-checks;
     otherwise exit 3 with what the re-check found and what to try."""
-    problem = exc.problem or _first_line(exc)
     if exc.certify() is not None:
-        cert = exc.certify()
-        assert cert is not None
-        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug,
-                     f"{problem}: infeasible: {cert.describe()}")
-    said = (f"{problem}: the solver reports infeasible (solver {exc.solver}, status "
-            f"'{exc.status}')" if exc.problem else problem)
-    attempt = exc.attempt
+        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug, exc.explain())
     advice = exc.note or "residualise the fast modes or rescale"
-    if attempt is not None and attempt.point_verified and not attempt.bounds:
-        text = (f"{said} but its LMIs are feasible: they hold strictly at the point of the "
-                f"margin problem, re-checked in numpy (largest eigenvalue "
-                f"{attempt.point_eigenvalue:.2g}); the solver failed on the problem with its "
-                f"objective; {advice}")
-    else:
-        why = (attempt.reason if attempt is not None else exc.certify_error
-               or "nothing to certify with")
-        text = (f"{said} but no certificate of infeasibility re-checks ({why}): the loop may "
-                f"be feasible beyond the solver's precision; {advice}")
-    return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug, text)
+    return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug, f"{exc.explain()}; {advice}")
 
 
 def _first_line(exc: BaseException) -> str:

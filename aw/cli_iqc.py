@@ -61,7 +61,7 @@ def run_iqc(args: argparse.Namespace) -> int:
         if isinstance(exc, InfeasibleStatusError):
             # exit 1 here claims "not certified", true without a proof; whether the LMI is
             # infeasible is said only with a Farkas certificate that re-checks
-            raise NotCertifiedError(_not_certified(exc)) from None
+            raise NotCertifiedError(f"not certified: {exc.explain()}") from None
         raise NotCertifiedError(f"not certified: {exc}") from None
     except np.linalg.LinAlgError as exc:
         raise NumericalTroubleError(f"linear algebra failed: {exc}") from None
@@ -70,22 +70,6 @@ def run_iqc(args: argparse.Namespace) -> int:
         raise NumericalTroubleError("the LMI's certificate and its frequency twin (or the "
                                     "multiplier's constraints) disagree")
     return 0
-
-
-def _not_certified(exc: InfeasibleStatusError) -> str:
-    """The error line of a solver's "infeasible": proved by a re-checked certificate, or
-    not."""
-    problem = exc.problem or str(exc)
-    if exc.certify() is not None:
-        cert = exc.certify()
-        assert cert is not None
-        return f"not certified: {problem}: infeasible: {cert.describe()}"
-    said = (f"the solver reports infeasible (solver {exc.solver}, status '{exc.status}')"
-            if exc.problem else "the solver reports infeasible")
-    attempt = exc.attempt
-    why = attempt.reason if attempt is not None else exc.certify_error or "nothing to certify"
-    return (f"not certified: {problem}: {said}, not a proof: no certificate of infeasibility "
-            f"re-checks ({why})")
 
 
 def _positive(text: str) -> float:

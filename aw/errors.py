@@ -95,6 +95,25 @@ class InfeasibleStatusError(LMIInfeasibleError):
         a = self._attempt
         return a if a is not None and a.accepted else None
 
+    def explain(self) -> str:
+        """One line: the infeasibility proved, with the certificate's numbers, or what the
+        re-check found instead (the certificate is computed at the first call)."""
+        problem = self.problem or str(self)
+        cert = self.certify()
+        if cert is not None:
+            return f"{problem}: infeasible: {cert.describe()}"
+        said = (f"{problem}: the solver reports infeasible (solver {self.solver}, status "
+                f"'{self.status}')" if self.problem else problem)
+        a = self._attempt
+        if a is not None and a.point_verified and not a.bounds:
+            return (f"{said} but its LMIs are feasible: they hold strictly at the point of "
+                    f"the margin problem, re-checked in numpy (largest eigenvalue "
+                    f"{a.point_eigenvalue:.2g}); the solver failed on the problem with its "
+                    "objective")
+        why = a.reason if a is not None else (self.certify_error or "nothing to certify with")
+        return (f"{said} but no certificate of infeasibility re-checks ({why}), not a proof: "
+                "the loop may be feasible beyond the solver's precision")
+
     @property
     def attempt(self) -> Any:
         """The re-checked candidate of the last ``certify()`` (accepted or not), or ``None``
