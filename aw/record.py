@@ -38,7 +38,8 @@ from aw.oscillation import sustained_oscillation
 from aw.reproducibility import FIGURE_RTOL, MARGIN_ATOL, negative, within
 from aw.study import DESIGNS, Study, iae
 
-__all__ = ["SCENARIO", "STALL_RPM", "compare_records", "failed_record", "study_record"]
+__all__ = ["SCENARIO", "STALL_RPM", "compare_records", "failed_record", "probe_rows",
+           "study_record"]
 
 #: entries of a record that describe the run, not the bench: never compared
 RUN_ENTRIES = frozenset({"seconds", "pid", "worker", "code_version"})
@@ -234,3 +235,11 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
         elif old != new and not (old is None and new is None):
             bad.append(f"{key}: {old!r} → {new!r}")
     return worst, bad
+
+
+def probe_rows(rows: list[Mapping]) -> list[Mapping]:
+    """The stored rows a build recomputes: the first complete study, the first failed point
+    and the complete study whose pedal saturates longest without AW."""
+    ok = [r for r in rows if r["ok"]]
+    return [ok[0], next(r for r in rows if not r["ok"]),
+            max(ok, key=lambda r: r["saturation_s_pedal"])]

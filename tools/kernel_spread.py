@@ -43,13 +43,11 @@ SKIP = {"seconds", "pid", "worker", "code_version"}
 
 
 def _probe_indices() -> list[tuple[int, int]]:
+    from aw.record import probe_rows
     from aw.sweep.store import read_sweep
 
     rows = read_sweep(ROOT / "data" / "sweep.parquet").to_pylist()
-    ok = [r for r in rows if r["ok"]]
-    probe = [next(r for r in rows if r["ok"]), next(r for r in rows if not r["ok"]),
-             max(ok, key=lambda r: r["saturation_s_pedal"])]
-    return [(int(r["index"]), int(r["seed"])) for r in probe]
+    return [(int(r["index"]), int(r["seed"])) for r in probe_rows(rows)]
 
 
 def compute() -> dict:
