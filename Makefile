@@ -4,6 +4,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# uv installs the pinned set (pip itself included, pinned in the lock) in seconds; pip
+# takes about 50 s for the same files.
+UV_PIN := uv==0.9.5
+UV := $(BIN)/python -m uv pip
 
 export RERUN_ANALYTICS := false
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
@@ -14,9 +18,9 @@ env: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -qq --upgrade pip
-	$(BIN)/python -m pip install -qq -r requirements.lock
-	$(BIN)/python -m pip install -qq --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV_PIN)
+	$(UV) install -q --python $(BIN)/python -r requirements.lock
+	$(UV) install -q --python $(BIN)/python --no-deps --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	$(BIN)/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
