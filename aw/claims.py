@@ -13,10 +13,17 @@ it rests on. The claims, in the paper's words and as we test them:
   AW_QcRc below that of AW (ratio < 1 − ``C2_TORQUE_GAIN``) and the engine-speed IAE within
   ``C2_SPEED_BAND`` of AW's.
 * **C3** (Section VII.C, Fig. 8): the actuator dynamics (31) drive the saturated loop with
-  AW_QcRc into a limit cycle — a sustained oscillation of the shaft torque
-  (``aw.oscillation``) in the run with (31).
+  AW_QcRc into a limit cycle *through the saturation* — a sustained oscillation of the
+  shaft torque (``aw.oscillation``) in the run with (31) while the saturation keeps
+  switching in the detector's tail (at least ``MIN_CROSSINGS`` switches); not testable
+  where the unconstrained loop with the same actuator oscillates by itself (a lightly
+  damped linear mode is not a limit cycle).
 * **C4** (Fig. 8): the robust design removes the oscillation — no sustained oscillation of
   AW_QcRc_DeltaAct with (31); testable only where C3 holds.
+
+C2–C4 are claims about anti-windup: they are testable only where windup is present on the
+scenario (the record's ``windup``, ``aw.windup.windup_present``: the run without AW tracks
+at least 1.5 times worse than the unconstrained run and an actuator saturates for 0.5 s).
 * **C5** (Section VI, Fig. 8): with the UIO the performance is kept comparable to the
   measured plant input — total IAE of AW_UIO over that of AW_QcRc_DeltaAct with the measured
   input below 1 + ``C5_BAND``.
@@ -44,6 +51,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+from aw.oscillation import MIN_CROSSINGS
 from aw.reproducibility import FIGURE_RTOL, MARGIN_ATOL, exceeds, negative
 
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
@@ -90,8 +98,22 @@ def claim_C1(rec: Mapping) -> Verdict:
     return Verdict("C1", all(bool(v) for v in vals), dict(zip(keys, vals, strict=True)))
 
 
+def _no_windup(rec: Mapping, claim: str) -> Verdict | None:
+    """The verdict ``None`` where the premise of the anti-windup claims fails."""
+    windup = rec.get("windup")
+    if windup is None:
+        return Verdict(claim, None, reason="no windup measures in the record")
+    if not windup:
+        return Verdict(claim, None, reason="no windup on this scenario: nothing for "
+                       "anti-windup to improve")
+    return None
+
+
 def claim_C2(rec: Mapping) -> Verdict:
-    """Qc, Rc improve shaft-torque tracking significantly, engine speed kept close."""
+    """Qc, Rc improve shaft-torque tracking significantly, engine speed kept close
+    (testable where windup is present)."""
+    if (premise := _no_windup(rec, "C2")) is not None:
+        return premise
     vals = _get(rec, "iae_torque_AW", "iae_torque_AW_QcRc", "iae_speed_AW",
                 "iae_speed_AW_QcRc")
     if vals is None or vals[0] <= 0 or vals[2] <= 0:
@@ -105,12 +127,22 @@ def claim_C2(rec: Mapping) -> Verdict:
 
 
 def claim_C3(rec: Mapping) -> Verdict:
-    """(31) drives AW_QcRc into a sustained oscillation of the shaft torque."""
-    vals = _get(rec, "oscillating_act_AW_QcRc")
+    """(31) drives AW_QcRc into a limit cycle through the saturation (testable where
+    windup is present and the unconstrained loop with (31) does not oscillate)."""
+    if (premise := _no_windup(rec, "C3")) is not None:
+        return premise
+    vals = _get(rec, "oscillating_act_AW_QcRc", "switches_act_AW_QcRc",
+                "oscillating_act_unconstrained")
     if vals is None:
         return Verdict("C3", None, reason="no run of AW_QcRc with the actuator (31)")
-    return Verdict("C3", bool(vals[0]), {"oscillating": bool(vals[0]),
-                                         "tail_p2p_Nm": rec.get("tail_p2p_act_AW_QcRc")})
+    oscillating, switches, linear = bool(vals[0]), int(vals[1]), bool(vals[2])
+    numbers = {"oscillating": oscillating, "switches": switches,
+               "unconstrained_oscillating": linear,
+               "tail_p2p_Nm": rec.get("tail_p2p_act_AW_QcRc")}
+    if linear:
+        return Verdict("C3", None, numbers, reason="the unconstrained loop with (31) "
+                       "oscillates by itself: an oscillation is not through the saturation")
+    return Verdict("C3", oscillating and switches >= MIN_CROSSINGS, numbers)
 
 
 def claim_C4(rec: Mapping) -> Verdict:

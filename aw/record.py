@@ -34,9 +34,10 @@ from aw.frequency import (
     circle_margin_frequency,
     sector_margin_frequency,
 )
-from aw.oscillation import sustained_oscillation
+from aw.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.reproducibility import FIGURE_RTOL, MARGIN_ATOL, negative, within
-from aw.study import DESIGNS, Study, iae
+from aw.study import DESIGNS, Study
+from aw.windup import measure, saturation_switches, windup_present
 
 __all__ = ["SCENARIO", "STALL_RPM", "compare_records", "failed_record", "probe_rows",
            "study_record"]
@@ -49,6 +50,9 @@ SCENARIO = "scenario"
 #: an engine speed below this [rpm] in any run counts as a stall (passenger-car idle
 #: speeds are 700–900 rpm; below about 500 rpm a real engine dies)
 STALL_RPM = 500.0
+#: the bench's outputs and actuators, in the order of the record's column names
+OUTPUTS = ("torque", "speed")
+ACTUATORS = ("pedal", "dyno")
 
 
 def _bench(params: Bench | Mapping, scenario: Mapping | None) -> tuple[Bench, str]:
@@ -62,12 +66,6 @@ def _bench(params: Bench | Mapping, scenario: Mapping | None) -> tuple[Bench, st
     raw.setdefault("references", {}).setdefault("profiles", {})[SCENARIO] = copy.deepcopy(
         dict(scenario))
     return Bench.from_dict(raw, torque_map=tmap), SCENARIO
-
-
-def _saturation_seconds(run) -> list[float]:
-    act_in = run.u_act if run.u_act is not None else run.u_c
-    dt = float(run.t[1] - run.t[0])
-    return (np.sum(np.abs(act_in - run.u_p) > 1e-9, axis=0) * dt).tolist()
 
 
 def failed_record(stage: str, exc: BaseException) -> dict:
@@ -97,7 +95,16 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
     -------
     dict
         Flat: numbers, booleans, strings and ``None``; ``ok``; ``seconds``;
-        ``claim_C1`` … ``claim_C7`` (True, False or None where not testable).
+        ``claim_C1`` … ``claim_C7`` (True, False or None where not testable). The windup
+        measures of ``aw.windup`` for the runs ``unconstrained`` (no limit on the input
+        path), ``linear`` (the linearised bench, no limit), ``no_AW``, ``AW`` and
+        ``AW_QcRc``: ``iae_<output>_<run>``, ``recovery_<output>_<run>``,
+        ``overshoot_<output>_<run>``, ``deviation_<output>_<run>`` (against the
+        unconstrained run), ``diverged_<run>``, ``saturation_s_<actuator>_<run>`` for the
+        saturated runs (``saturation_s_<actuator>`` without a suffix: no AW); ``windup``,
+        the premise of C2–C4 (``aw.windup.windup_present``). For the runs with (31):
+        ``oscillating_act_<run>``, ``tail_p2p_act_<run>`` and, for the saturated ones,
+        ``switches_act_<run>`` (saturation switches in the detector's tail).
     """
     t0 = time.perf_counter()
     rec: dict[str, Any] = {"ok": False, "error": None, "error_stage": None}
@@ -143,29 +150,48 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                                                     options=study.options) is not None
             rec[f"known_certified_{name}"] = bool(certified)
         stage = "simulation"
-        runs = {"no_AW": study.simulate(None, profile=profile),
-                "unconstrained": study.simulate(None, profile=profile, saturated=False)}
+        unc = study.simulate(None, profile=profile, saturated=False)
+        runs = {"unconstrained": unc,
+                "linear": study.simulate(None, profile=profile, saturated=False, linear=True),
+                "no_AW": study.simulate(None, profile=profile)}
         runs.update({name: study.simulate(designs[name].L, profile=profile)
                      for name in ("AW", "AW_QcRc")})
-        for name, run in runs.items():
-            e = iae(run)
-            rec[f"iae_torque_{name}"], rec[f"iae_speed_{name}"] = float(e[0]), float(e[1])
+        measures = {name: measure(run, None if name == "unconstrained" else unc)
+                    for name, run in runs.items()}
+        for name, m in measures.items():
+            for k, channel in enumerate(OUTPUTS):
+                rec[f"iae_{channel}_{name}"] = float(m.iae[k])
+                rec[f"recovery_{channel}_{name}"] = float(m.recovery[k])
+                rec[f"overshoot_{channel}_{name}"] = float(m.overshoot[k])
+                if m.deviation is not None:
+                    rec[f"deviation_{channel}_{name}"] = float(m.deviation[k])
+            rec[f"diverged_{name}"] = m.diverged
+            if name in ("no_AW", "AW", "AW_QcRc"):
+                for k, actuator in enumerate(ACTUATORS):
+                    rec[f"saturation_s_{actuator}_{name}"] = float(m.saturation_s[k])
         n0, n_range = bench.operating_point.y[1], bench.parameters.y_range[1]
         min_speed = min(float(np.min(run.y[:, 1])) * n_range + n0 for run in runs.values())
         rec["min_speed_rpm"] = min_speed
         # below idle the model (29) leaves its domain (no clutch, map clamped, ω may go < 0)
         rec["stalled"] = bool(min_speed < STALL_RPM)
-        sat = _saturation_seconds(runs["no_AW"])
-        rec["saturation_s_pedal"], rec["saturation_s_dyno"] = sat
+        # without a design suffix: the run without AW, the premise's run
+        rec["saturation_s_pedal"], rec["saturation_s_dyno"] = (
+            float(v) for v in measures["no_AW"].saturation_s)
+        rec["windup"] = windup_present(measures["no_AW"], measures["unconstrained"])
         y_range = bench.parameters.y_range
         act_runs = {name: study.simulate(designs[name].L, profile=study.actuator_profile,
                                          actuator=True)
                     for name in ("AW_QcRc", "AW_QcRc_DeltaAct")}
+        # the same actuator without any limit: an oscillation there is the linear loop's
+        act_runs["unconstrained"] = study.simulate(None, profile=study.actuator_profile,
+                                                   actuator=True, saturated=False)
         for name, run in act_runs.items():
             # "a limit cycle at the shaft torque tracking" (Section VII.C): output 0
             verdict = sustained_oscillation(run, output=0, inputs=False)
             rec[f"oscillating_act_{name}"] = bool(verdict.detected)
             rec[f"tail_p2p_act_{name}"] = float(verdict.tail_p2p("y")[0] * y_range[0])
+            if name != "unconstrained":
+                rec[f"switches_act_{name}"] = saturation_switches(run, 2 * DEFAULT_WINDOW)
         stage = "UIO"
         rec["uio_input_noise"] = study.uio.uio.input_noise
         rec["uio_circle_holds"] = bool(study.uio.circle_certified)

@@ -37,7 +37,7 @@ from aw.analysis import (
 )
 from aw.bench import Bench
 from aw.channels import Channels
-from aw.errors import UnstablePlantError
+from aw.errors import AWInputError, UnstablePlantError
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import SolverOptions
 from aw.loop import AWLoop
@@ -174,27 +174,35 @@ class Study:
 
     def simulate(self, L: np.ndarray | None, *, profile: str = "fig7",
                  actuator: bool | control.StateSpace = False, saturated: bool = True,
-                 estimator: control.StateSpace | None = None) -> SimulationResult:
+                 linear: bool = False, estimator: control.StateSpace | None = None,
+                 ) -> SimulationResult:
         """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed
         loop with the bench's controller.
 
         ``L``: AW gain (``None``: no AW); ``actuator``: ``True`` inserts Δ_act of eq. (31)
         (Fig. 4), a ``control.StateSpace`` (m × m) inserts that actuator instead;
-        ``saturated=False``: the unconstrained controller (no saturation); ``estimator``: the
-        UIO of Section VI in place of the measured plant input.
+        ``saturated=False``: the unconstrained reference — no limit anywhere on the input
+        path: no saturation, and the torque map continued past its pedal grid by its own
+        rule (``ScaledBench.unlimited``); ``linear=True`` (with ``saturated=False``): the
+        linearised bench instead, the loop of eq. (9) with the pedal dead time;
+        ``estimator``: the UIO of Section VI in place of the measured plant input.
         """
+        if linear and saturated:
+            raise AWInputError("the linearised bench is simulated without saturation: "
+                               "linear=True needs saturated=False")
         key = (None if L is None else np.asarray(L, dtype=float).tobytes(), profile,
-               actuator if isinstance(actuator, bool) else id(actuator), saturated,
+               actuator if isinstance(actuator, bool) else id(actuator), saturated, linear,
                None if estimator is None else id(estimator))
         if key in self._runs:  # the same run asked twice (e.g. by the weighting rule)
             return self._runs[key][0]
-        plant = self.bench.scaled
+        plant = self.bench.scaled if saturated else self.bench.scaled.unlimited()
         ref = self.bench.reference_profile(profile)
         if isinstance(actuator, control.StateSpace):
             act = actuator
         else:
             act = self.bench.actuator_uncertainty if actuator else None
-        run = simulate(self.loop, L, plant=plant, saturated=saturated, reference=ref,
+        run = simulate(self.loop, L, plant=None if linear else plant, saturated=saturated,
+                       reference=ref,
                        duration=ref.duration, actuator=act,
                        delay=np.array(plant.input_delays), estimator=estimator,
                        output_dt=self.output_dt, labels=LABELS)

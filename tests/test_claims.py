@@ -9,6 +9,7 @@ import pytest
 
 from aw.claims import C2_SPEED_BAND, C2_TORQUE_GAIN, C5_BAND, CLAIMS, judge
 from aw.errors import UnstablePlantError
+from aw.oscillation import MIN_CROSSINGS
 from aw.record import failed_record
 from aw.sweep.point import study_point
 
@@ -19,6 +20,8 @@ def base() -> dict:
     rec = {f"circle_certified_{d}": True for d in DESIGNS}
     rec.update(iae_torque_AW=1.0, iae_speed_AW=1.0, iae_torque_AW_QcRc=0.5, iae_speed_AW_QcRc=1.0,
                oscillating_act_AW_QcRc=True, oscillating_act_AW_QcRc_DeltaAct=False,
+               switches_act_AW_QcRc=MIN_CROSSINGS, oscillating_act_unconstrained=False,
+               windup=True,
                uio_iae_ratio=1.0, gamma_AW=1.8, gamma_AW_QcRc=1.6, gamma_AW_QcRc_DeltaAct=2.2,
                delta_norm=1.655, known_certified_AW_QcRc=False,
                known_certified_AW_QcRc_DeltaAct=True)
@@ -38,6 +41,15 @@ def test_the_papers_story_satisfies_every_claim():
     ({"oscillating_act_AW_QcRc": False}, "C3", False),
     ({"oscillating_act_AW_QcRc_DeltaAct": True}, "C4", False),
     ({"oscillating_act_AW_QcRc": False}, "C4", None),                  # nothing to remove
+    # an oscillation that does not switch the saturation is not a limit cycle through it
+    ({"switches_act_AW_QcRc": MIN_CROSSINGS - 1}, "C3", False),
+    # the loop with (31) oscillates without any limit: nothing to say about the saturation
+    ({"oscillating_act_unconstrained": True}, "C3", None),
+    # no windup on the scenario: the anti-windup claims are not testable
+    ({"windup": False}, "C2", None),
+    ({"windup": False}, "C3", None),
+    ({"windup": False}, "C4", None),
+    ({"windup": None}, "C2", None),
     ({"uio_iae_ratio": 1.0 + 2 * C5_BAND}, "C5", False),
     ({"gamma_AW": 2.5}, "C6", False),
     ({"known_certified_AW_QcRc": True}, "C7", False),                  # both certified

@@ -19,6 +19,12 @@ variable at the size of the data (``BalancedLoop.gain_scale``) moved the designs
 their flat optima once more; the figures with an exact twin stayed within 1e-4, those of the
 list below did not and are pinned at the tolerances given with them.
 
+The entries listed under ``updated`` in the file were rewritten once, deliberately: the
+unconstrained reference lost its last limit (the torque map is continued past its pedal grid)
+and Figs. 7/8 became a manoeuvre that winds up (``aw/data/bench_parameters.json``), so the
+Section-IV weights changed and with them every weighted design and every run. Every other
+entry was reproduced by the new code within the tolerances below before that rewrite.
+
 Under another OpenBLAS kernel (``make test`` runs this file under two) the figures pinned at
 RTOL moved by at most 3e-5 relative and the relaxed γ by 1.5e-4
 (``data/kernel_spread.json``), inside the tolerances below.

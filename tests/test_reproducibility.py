@@ -113,7 +113,7 @@ def test_c7_known_circle_is_undecided_whenever_its_margin_is():
 
 def test_c2_is_undecided_at_its_threshold():
     rec = {"iae_torque_AW": 1.0, "iae_torque_AW_QcRc": 1.0 - C2_TORQUE_GAIN,
-           "iae_speed_AW": 1.0, "iae_speed_AW_QcRc": 1.0}
+           "iae_speed_AW": 1.0, "iae_speed_AW_QcRc": 1.0, "windup": True}
     v = CLAIMS["C2"](rec)
     assert v.holds is None and "undecided" in v.reason
 

@@ -33,8 +33,10 @@ WINDUP = {
     "duration": 12.0,
 }
 #: Fig. 7's (and Fig. 8's) manoeuvre as a member of the family: (T_target, scenario).
-FIG7_MEMBER = (265.0, {"delta_n": 600.0, "t_start": 1.0, "ramp_time": 1.0,
-                       "step_phase": 0.5, "hold": 4.5, "settle": 5.0})
+#: Figs. 7/8 by their rule (aw/data/bench_parameters.json): the target 1.05 times the
+#: shipped full-load torque at 2600 rpm (280 Nm, the plateau of its full_load_curve)
+FIG7_MEMBER = (1.05 * 280.0, {"delta_n": 600.0, "t_start": 1.0, "ramp_time": 1.0,
+                              "step_phase": 0.5, "hold": 4.5, "settle": 5.0})
 #: Operating speed below which the assumed map's full-load curve still rises (map cell
 #: 1700-1900 rpm holds the start of the 1750 rpm plateau): linearisations there are not
 #: Hurwitz at part load (book appendix, app-plant-stability).

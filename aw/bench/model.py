@@ -239,6 +239,18 @@ class ScaledBench:
             [(p.alpha_min - u0[0]) / p.u_range[0], (p.T_D_min - u0[1]) / p.u_range[1]],
             [(p.alpha_max - u0[0]) / p.u_range[0], (p.T_D_max - u0[1]) / p.u_range[1]], 2)
 
+    def unlimited(self) -> ScaledBench:
+        """The same bench with no limit on its input path: the torque map continued past
+        its pedal grid by its own rule (``TorqueMap.unlimited``). Simulated with
+        ``saturated=False`` it is the unconstrained reference; the dynamometer has no limit
+        in the model besides the saturation (30).
+
+        Returns
+        -------
+        ScaledBench
+        """
+        return ScaledBench(self.p, self.tmap.unlimited(), self.op)
+
     @property
     def x0(self) -> np.ndarray:
         """The operating point in scaled deviation coordinates: zeros (8,)."""

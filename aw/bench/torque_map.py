@@ -187,7 +187,10 @@ class TorqueMap:
     """Bilinear interpolation of the static engine map T_E,Stat(n [rpm], α [%]) of eq. (29).
 
     Built for speed: the grid must be uniform in both axes, and one evaluation is a few float
-    operations (no scipy objects). Outside the grid both arguments are clamped to its edges.
+    operations (no scipy objects). Outside the grid the speed is clamped to its edges; so is
+    the pedal, unless ``pedal_beyond`` is set: then the edge cells are continued linearly in
+    the pedal, which is the map's own rule (affine in α) carried past 0 % and 100 % — the
+    engine of the unconstrained reference, whose input path has no limit (``unlimited``).
 
     Parameters
     ----------
@@ -197,6 +200,8 @@ class TorqueMap:
         (M,) uniform, increasing pedal positions [%], M >= 2.
     table : numpy.ndarray
         (N, M) finite torques [Nm].
+    pedal_beyond : bool
+        Continue the map linearly in the pedal outside its grid instead of clamping.
 
     Raises
     ------
@@ -204,7 +209,8 @@ class TorqueMap:
         Shapes do not fit, a grid is not uniform and increasing, or the table is not finite.
     """
 
-    def __init__(self, speeds: np.ndarray, pedals: np.ndarray, table: np.ndarray) -> None:
+    def __init__(self, speeds: np.ndarray, pedals: np.ndarray, table: np.ndarray, *,
+                 pedal_beyond: bool = False) -> None:
         speeds = np.asarray(speeds, dtype=float)
         pedals = np.asarray(pedals, dtype=float)
         table = np.asarray(table, dtype=float)
@@ -222,6 +228,16 @@ class TorqueMap:
         self._n0, self._dn, self._nn = float(speeds[0]), float(speeds[1] - speeds[0]), speeds.size
         self._a0, self._da, self._na = float(pedals[0]), float(pedals[1] - pedals[0]), pedals.size
         self._rows: list[list[float]] = table.tolist()
+        self.pedal_beyond = bool(pedal_beyond)
+
+    def unlimited(self) -> TorqueMap:
+        """The same map continued linearly in the pedal past its grid (``pedal_beyond``).
+
+        Returns
+        -------
+        TorqueMap
+        """
+        return TorqueMap(self.speeds, self.pedals, self.table, pedal_beyond=True)
 
     @classmethod
     def from_rule(cls, rule: TorqueMapRule) -> TorqueMap:
@@ -246,11 +262,12 @@ class TorqueMap:
         s = (n_rpm - self._n0) / self._dn
         a = (alpha - self._a0) / self._da
         n_in = 0.0 <= s <= self._nn - 1
-        a_in = 0.0 <= a <= self._na - 1
+        a_in = self.pedal_beyond or 0.0 <= a <= self._na - 1
         s = min(max(s, 0.0), self._nn - 1.0)
-        a = min(max(a, 0.0), self._na - 1.0)
+        if not self.pedal_beyond:
+            a = min(max(a, 0.0), self._na - 1.0)
         i = min(int(s), self._nn - 2)
-        j = min(int(a), self._na - 2)
+        j = min(max(int(math.floor(a)), 0), self._na - 2)
         return i, j, s - i, a - j, n_in, a_in
 
     def __call__(self, n_rpm: float, alpha: float) -> float:
