@@ -271,10 +271,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_more_commands(sub: argparse._SubParsersAction) -> None:
-    """The simulation and bench commands (simulate, table1)."""
-    from aw import cli_bench, cli_iqc, cli_sweep
+    """The simulation, bench, study, sweep and IQC commands."""
+    from aw import cli_bench, cli_iqc, cli_study, cli_sweep
 
     cli_bench.register(sub)
+    cli_study.register(sub)
     cli_sweep.register(sub)
     cli_iqc.register(sub)
 

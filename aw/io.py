@@ -36,8 +36,8 @@ from aw.linalg import as_matrix
 from aw.loop import AWLoop, assemble_loop
 from aw.traces import SimulationResult
 
-__all__ = ["check_output", "load_json", "read_design_feedthrough", "read_design_gain",
-           "read_system", "system_dict", "write_csv", "write_json"]
+__all__ = ["atomic_write", "check_output", "load_json", "read_design_feedthrough",
+           "read_design_gain", "read_system", "system_dict", "write_csv", "write_json"]
 
 
 #: a float holds integers of at most 309 decimal digits
@@ -212,7 +212,7 @@ def check_output(path: str | Path, what: str, inputs: tuple[str | Path, ...] = (
     return target
 
 
-def _atomic_write(path: str | Path, write: Any) -> None:
+def atomic_write(path: str | Path, write: Any) -> None:
     """``write(tmp)`` into a temporary file beside ``path``, then rename it onto ``path``:
     the file is either the complete new one or untouched; the temporary file never stays."""
     target = Path(path)
@@ -229,7 +229,7 @@ def _atomic_write(path: str | Path, write: Any) -> None:
 def write_json(path: str | Path, data: Any) -> None:
     """Write strict JSON atomically (non-finite floats are refused, never written as NaN)."""
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    _atomic_write(path, lambda tmp: tmp.write_text(text))
+    atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def write_csv(result: SimulationResult, path: str | Path) -> None:
@@ -239,6 +239,6 @@ def write_csv(result: SimulationResult, path: str | Path) -> None:
     header = (["t"] + [f"r{i + 1}" for i in range(p)] + [f"y{i + 1}" for i in range(p)]
               + [f"uc{i + 1}" for i in range(m)] + [f"up{i + 1}" for i in range(m)])
     data = np.column_stack([result.t, result.r, result.y, result.u_c, result.u_p])
-    _atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",",
+    atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",",
                                                header=",".join(header), comments="",
                                                fmt="%.10g"))

@@ -60,11 +60,13 @@ __all__ = [
     "LABELS",
     "PAPER_TABLE_I",
     "UIO_NOISE_GRID",
+    "WEIGHT_SEARCH_RC",
     "WEIGHT_SPAN",
     "AlphaChoice",
     "BenchUIO",
     "Study",
     "Weights",
+    "WeightingTrial",
     "iae",
     "peak_to_peak",
 ]
@@ -80,6 +82,10 @@ UIO_NOISE_GRID = (1e4, 1e6, 1e8, 1e10)
 #: weights of the Section-IV rule span [1, WEIGHT_SPAN].
 WEIGHT_SPAN = 10.0
 LABELS = {"y": ["shaft torque", "engine speed"], "u": ["pedal", "dynamometer"]}
+#: the weightings C2 is also asked of (``Study.weighting_search``): Qc the identity or the
+#: rule's, and Rc = diag(r_pedal, r_dyno) from no preference to either actuator weighted
+#: a hundredfold (the rule's own span is tenfold)
+WEIGHT_SEARCH_RC = ((1.0, 1.0), (10.0, 1.0), (100.0, 1.0), (1.0, 10.0), (1.0, 100.0))
 
 
 def iae(result: SimulationResult) -> np.ndarray:
@@ -102,6 +108,16 @@ class Weights:
     Rc: np.ndarray
     state_mismatch_rms: np.ndarray
     saturation_fraction: np.ndarray
+
+
+@dataclass(frozen=True)
+class WeightingTrial:
+    """One weighting of C2's search: the nominal design (14) with it and its run."""
+
+    Qc: str  # "identity" or "rule" (Section IV's)
+    Rc: tuple[float, ...]
+    iae: np.ndarray  # per output, on the weights profile (scaled units · s)
+    verified: bool
 
 
 @dataclass(frozen=True)
@@ -259,6 +275,21 @@ class Study:
         return {"AW": self.base_design,
                 "AW_QcRc": nominal_design(self.loop, w.Qc, w.Rc, options=self.options),
                 "AW_QcRc_DeltaAct": self.alpha_choice[1]}
+
+    @cached_property
+    def weighting_search(self) -> tuple[WeightingTrial, ...]:
+        """The nominal design (14) for every weighting of a small grid, each simulated on
+        the weights profile: Qc the identity or the Section-IV rule's, Rc each of
+        ``WEIGHT_SEARCH_RC``. C2 asks whether *the rule's* weighting improves the shaft
+        torque; this asks whether *any* of these does (``aw.claims.claim_C2`` on each)."""
+        trials = []
+        n = self.loop.n_controller
+        for qc_name, Qc in (("identity", np.eye(n)), ("rule", self.weights.Qc)):
+            for rc in WEIGHT_SEARCH_RC:
+                d = nominal_design(self.loop, Qc, np.diag(rc), options=self.options)
+                run = self.simulate(d.L, profile=self.weights_profile)
+                trials.append(WeightingTrial(qc_name, tuple(rc), iae(run), bool(d.verified)))
+        return tuple(trials)
 
     @cached_property
     def analyses(self) -> dict[str, Analysis]:

@@ -316,3 +316,15 @@ def test_windup_profile_saturates_for_two_seconds(base):
     assert seconds[0] >= 2.0, seconds
     speed = run.y[:, 1] * bench.parameters.y_range[1] + bench.operating_point.y[1]
     assert speed.min() > 1500.0  # winds up without stalling the engine
+
+
+def test_outside_names_every_value_beyond_its_plausible_range(space, base):
+    raw = copy.deepcopy(base.raw)
+    assert space.outside(raw) == []                          # the shipped bench is inside
+    raw["mechanics"]["theta_E"]["value"] = 4.0               # ten times the largest 0.4
+    raw["engine"]["full_load_curve"]["value"]["torque_Nm"] = [
+        1.2 * v for v in base.raw["engine"]["full_load_curve"]["value"]["torque_Nm"]]
+    lines = space.outside(raw)
+    assert len(lines) == 2
+    assert lines[0].startswith("mechanics.theta_E = 4.0") and "[0.1, 0.4]" in lines[0]
+    assert "engine.full_load_scale = factor 1.2" in lines[1] and "[0.75, 1.05]" in lines[1]

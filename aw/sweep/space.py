@@ -559,6 +559,46 @@ class ParameterSpace:
             [f.key for f in self._fixed]
         return any(_covers(k, tuple(path)) for k in keys)
 
+    def outside(self, raw: Mapping[str, Any]) -> list[str]:
+        """The ranged bench values of a parameter dict that lie outside their plausible
+        ranges, one line each (empty: every value is inside).
+
+        A ``set`` dimension compares the value at its path; a ``scale`` dimension the ratio of
+        every number of the list at its path to the base's (all ratios must lie in the range).
+
+        Parameters
+        ----------
+        raw : Mapping
+            A parameter dict in the shape of the base.
+
+        Returns
+        -------
+        list of str
+
+        Raises
+        ------
+        AWInputError
+            A ranged path does not lead to a value.
+        """
+        lines = []
+        for d in self._dimensions:
+            if d.group != "bench":
+                continue
+            value = _resolve(raw, d.key)
+            if d.transform == "scale":
+                base = np.asarray(_resolve(self._base, d.key), dtype=float)
+                ratio = np.asarray(value, dtype=float) / base
+                bad = ratio.shape != base.shape or not (
+                    d.low <= ratio.min() and ratio.max() <= d.high)
+                shown = f"factor {ratio.min():.4g}–{ratio.max():.4g}" if ratio.size else "empty"
+            else:
+                bad = not (_finite(value) and d.low <= float(value) <= d.high)
+                shown = f"{value}"
+            if bad:
+                lines.append(f"{d.name} = {shown} {d.unit} outside its plausible range "
+                             f"[{d.low:g}, {d.high:g}]")
+        return lines
+
     # ------------------------------------------------------------------ sampling
 
     def unit_point(self, index: int, seed: int) -> np.ndarray:

@@ -1,0 +1,89 @@
+"""Harmonic balance of the dead-zone loop (aw.harmonic) against independent results: the
+describing function against quadrature and the textbook saturation formula, a loop whose
+harmonic-balance solution is known in closed form, and the Loeb criterion's verdict on it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from aw.errors import AWInputError
+from aw.harmonic import confirm, dead_zone_harmonics, harmonic_balance
+from aw.loop import LureLoop
+
+
+@pytest.mark.parametrize("a, b, lower, upper", [
+    (2.0, 0.3, -1.0, 1.5), (0.5, 1.2, -1.0, 1.0), (5.0, -0.2, -0.4, 2.0),
+    (0.3, 0.0, -1.0, 1.0), (10.0, 3.0, -0.5, 0.5)])
+def test_dual_input_describing_function_against_quadrature(a, b, lower, upper):
+    th = np.linspace(0.0, 2.0 * np.pi, 400_001)
+    v = b + a * np.sin(th)
+    q = v - np.clip(v, lower, upper)
+    n0 = np.trapezoid(q, th) / (2 * np.pi)
+    n1 = np.trapezoid(q * np.sin(th), th) / (np.pi * a)
+    got = dead_zone_harmonics(a, b, lower, upper)
+    assert got[0] == pytest.approx(n0, abs=1e-9) and got[1] == pytest.approx(n1, abs=1e-9)
+
+
+def _saturation_df(a: float) -> float:
+    """The textbook describing function of the unit saturation (a > 1)."""
+    return (2 / math.pi) * (math.asin(1 / a) + (1 / a) * math.sqrt(1 - 1 / a**2))
+
+
+def test_symmetric_dead_zone_is_one_minus_the_saturation():
+    for a in (1.2, 2.0, 7.5):
+        n0, n1 = dead_zone_harmonics(a, 0.0, -1.0, 1.0)
+        assert n0 == pytest.approx(0.0, abs=1e-15)
+        assert n1 == pytest.approx(1.0 - _saturation_df(a), rel=1e-12)
+    with pytest.raises(AWInputError):
+        dead_zone_harmonics(0.0, 0.0, -1.0, 1.0)
+
+
+def _lure(P: control.StateSpace, copies: int = 1) -> LureLoop:
+    A = np.kron(np.eye(copies), P.A)
+    B = np.kron(np.eye(copies), P.B)
+    C = np.kron(np.eye(copies), P.C)
+    n = A.shape[0]
+    return LureLoop(A=A, B1=np.zeros((n, 0)), B2=B, C1=np.zeros((0, n)), C2=C,
+                    D21=np.zeros((copies, 0)), D22=np.zeros((copies, copies)),
+                    sector=np.eye(copies), Cz=np.zeros((1, n)))
+
+
+def test_the_classic_loop_has_its_closed_form_solution():
+    """v = G w, w = dz(v), G = −16/(s+1)³: G(jω) is real at ω = √3, G = 2, so the loop closes
+    where the dead-zone's gain is 1/2 — and the orbit is unstable (Loeb: the −1/N locus enters
+    the encircled region as the amplitude grows), so a run from it leaves it."""
+    lp = _lure(control.ss(control.tf([-16.0], [1.0, 3.0, 3.0, 1.0])))
+    lo, hi = np.array([-1.0]), np.array([1.0])
+    sols = harmonic_balance(lp, lo, hi)
+    a_star = brentq(lambda a: 1.0 - _saturation_df(a) - 0.5, 1.0001, 100.0)
+    assert len(sols) == 1
+    s = sols[0]
+    assert s.omega == pytest.approx(math.sqrt(3.0), rel=1e-8)
+    assert s.amplitude[0] == pytest.approx(a_star, rel=1e-8)
+    assert abs(s.bias[0]) < 1e-8 and s.saturating[0]
+    verdict = confirm(lp, lo, hi, s)
+    assert not verdict["persists"] and verdict["grew"]
+
+
+def test_two_decoupled_copies_give_the_same_frequency():
+    lp = _lure(control.ss(control.tf([-16.0], [1.0, 3.0, 3.0, 1.0])), copies=2)
+    sols = harmonic_balance(lp, np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+    assert sols and all(s.omega == pytest.approx(math.sqrt(3.0), rel=1e-6) for s in sols)
+
+
+def test_a_loop_whose_gain_never_reaches_one_has_no_limit_cycle():
+    """−4/(s+1)³ is real at ω = √3 with G = 1/2 < 1: a dead-zone gain (< 1) cannot close it."""
+    lp = _lure(control.ss(control.tf([-4.0], [1.0, 3.0, 3.0, 1.0])))
+    assert harmonic_balance(lp, np.array([-1.0]), np.array([1.0])) == []
+
+
+def test_bad_limits_are_refused():
+    lp = _lure(control.ss(control.tf([-4.0], [1.0, 3.0, 3.0, 1.0])))
+    with pytest.raises(AWInputError, match="contain 0"):
+        harmonic_balance(lp, np.array([0.5]), np.array([1.0]))
