@@ -53,6 +53,7 @@ from aw.uio import (
     extended_loop_stable_nominal,
 )
 from aw.weights import actuator_cover, bench_families, family_weight
+from aw.windup import saturated
 
 __all__ = [
     "ALPHA_GRID",
@@ -246,8 +247,7 @@ class Study:
         sat_run = self.simulate(self.base_design.L, profile=self.weights_profile)
         free_run = self.simulate(None, profile=self.weights_profile, saturated=False)
         mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
-        act_in = sat_run.u_act if sat_run.u_act is not None else sat_run.u_c
-        fraction = np.mean(np.abs(act_in - sat_run.u_p) > 1e-9, axis=0)
+        fraction = np.mean(saturated(sat_run), axis=0)
         return Weights(np.diag(_spread(mismatch, self.weight_span)),
                        np.diag(_spread(fraction, self.weight_span)), mismatch, fraction)
 

@@ -32,7 +32,7 @@ import numpy as np
 from aw.oscillation import last_reference_change
 from aw.traces import SimulationResult
 
-__all__ = ["WINDUP_RATIO", "WINDUP_SATURATION_S", "RunMeasures", "measure",
+__all__ = ["WINDUP_RATIO", "WINDUP_SATURATION_S", "RunMeasures", "measure", "saturated",
            "saturation_seconds", "saturation_switches", "windup_present"]
 
 #: premise: the no-AW IAE at least this multiple of the unconstrained IAE in some output.
@@ -73,6 +73,23 @@ def _integral(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.trapezoid(np.abs(x), t, axis=0)
 
 
+def saturated(run: SimulationResult) -> np.ndarray:
+    """Where each actuator's command (after the actuator dynamics, where there are any) is
+    clipped by the saturation.
+
+    Parameters
+    ----------
+    run : SimulationResult
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, m) bool.
+    """
+    demand = run.u_act if run.u_act is not None else run.u_c
+    return np.abs(demand - run.u_p) > 1e-9
+
+
 def saturation_seconds(run: SimulationResult) -> np.ndarray:
     """Time each actuator's command (after the actuator dynamics, where there are any) is
     clipped by the saturation [s].
@@ -86,9 +103,8 @@ def saturation_seconds(run: SimulationResult) -> np.ndarray:
     numpy.ndarray
         (m,) seconds.
     """
-    demand = run.u_act if run.u_act is not None else run.u_c
     dt = float(run.t[1] - run.t[0])
-    return np.sum(np.abs(demand - run.u_p) > 1e-9, axis=0) * dt
+    return np.sum(saturated(run), axis=0) * dt
 
 
 def saturation_switches(run: SimulationResult, last: float) -> int:
@@ -106,9 +122,7 @@ def saturation_switches(run: SimulationResult, last: float) -> int:
     -------
     int
     """
-    demand = run.u_act if run.u_act is not None else run.u_c
-    active = np.abs(demand - run.u_p) > 1e-9
-    tail = active[run.t >= run.t[-1] - last]
+    tail = saturated(run)[run.t >= run.t[-1] - last]
     return int(np.sum(tail[1:] != tail[:-1]))
 
 
