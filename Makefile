@@ -29,9 +29,14 @@ $(STAMP): requirements.lock pyproject.toml
 # --all drops Sphinx's own cache); a warning, e.g. a raising cell, fails the build.
 # tools/check_book.py then reads the pages as a reader would and fails on what must not be
 # there (unrendered roles, plumbing cells, wide output lines, duplicate scripts, ...).
+# Solver results are stored by the exact data of each SDP (aw.lmi.cache) in a directory that
+# each run starts empty, so a design the chapters and tests share is solved once per run and
+# every figure is still computed in the run; a result read back is re-checked in numpy.
+SOLVE_CACHE := $(CURDIR)/_build/.aw_solve_cache
+
 book: $(STAMP)
-	rm -rf _build/.jupyter_cache
-	$(BIN)/jupyter-book build --all -W --keep-going .
+	rm -rf _build/.jupyter_cache $(SOLVE_CACHE)/book
+	AW_SOLVE_CACHE=$(SOLVE_CACHE)/book $(BIN)/jupyter-book build --all -W --keep-going .
 	$(BIN)/python tools/check_book.py _build/html
 
 # The kernel matrix (tools/blas_kernels): numpy's and scipy's OpenBLAS choose their kernels
@@ -56,10 +61,13 @@ lint: $(STAMP)
 	$(BIN)/ruff check aw tests benchmarks tools
 
 test: $(STAMP) lint
-	OPENBLAS_CORETYPE=$(FIRST) $(PYTEST) $(NBVAL) tests book
+	rm -rf $(SOLVE_CACHE)/test
+	AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$(FIRST) OPENBLAS_CORETYPE=$(FIRST) \
+	  $(PYTEST) $(NBVAL) tests book
 	@for k in $(OTHERS); do \
 	  echo "kernel matrix: the pinning tests and the chapters under OPENBLAS_CORETYPE=$$k"; \
-	  OPENBLAS_CORETYPE=$$k $(PYTEST) $(NBVAL) -m pins tests book || exit 1; \
+	  AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$$k OPENBLAS_CORETYPE=$$k \
+	    $(PYTEST) $(NBVAL) -m pins tests book || exit 1; \
 	done
 
 bench: $(STAMP)

@@ -264,8 +264,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
 
 
 def probe_rows(rows: list[Mapping]) -> list[Mapping]:
-    """The stored rows a build recomputes: the first complete study, the first failed point
-    and the complete study whose pedal saturates longest without AW."""
+    """The stored rows a build recomputes: the first failed point (the failure path and its
+    message) and the complete study whose pedal saturates longest without AW (every figure of
+    a complete row, on the point that winds up most)."""
     ok = [r for r in rows if r["ok"]]
-    return [ok[0], next(r for r in rows if not r["ok"]),
-            max(ok, key=lambda r: r["saturation_s_pedal"])]
+    return [next(r for r in rows if not r["ok"]), max(ok, key=lambda r: r["saturation_s_pedal"])]

@@ -129,7 +129,7 @@ def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):
 
 def test_solver_panic_is_numerical_trouble_in_one_line(siso, tmp_path, monkeypatch, capsys):
     """A solver that raises a BaseException (as pyo3's PanicException is) maps to exit 3."""
-    import cvxpy as cp
+    from cvxpy.reductions.solvers.solving_chain import SolvingChain
 
     class Panic(BaseException):
         pass
@@ -137,7 +137,9 @@ def test_solver_panic_is_numerical_trouble_in_one_line(siso, tmp_path, monkeypat
     def boom(self, *a, **k):
         raise Panic("Eigval error: Eigen(1)")
 
-    monkeypatch.setattr(cp.Problem, "solve", boom)
+    # the solver itself must run: no result read back from a solve cache
+    monkeypatch.delenv("AW_SOLVE_CACHE", raising=False)
+    monkeypatch.setattr(SolvingChain, "solve_via_data", boom)
     out = tmp_path / "o.json"
     code = main(["design", str(siso), "--out", str(out)])
     err = capsys.readouterr().err

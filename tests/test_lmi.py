@@ -18,6 +18,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.sparse
 from loops import random_loop
 
 from aw.analysis import (
@@ -26,7 +27,12 @@ from aw.analysis import (
     lure_allowable_uncertainty,
     lure_circle_certificate,
 )
-from aw.errors import AWInputError, CertificateError, LMIInfeasibleError
+from aw.errors import (
+    AWInputError,
+    CertificateError,
+    LMIInfeasibleError,
+    NumericalTroubleError,
+)
 from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.lmi import DEFAULT_STRICTNESS, Certificate, LMICheck, LMIProblem, SolverOptions
 from aw.lmi import conditions as lmis
@@ -424,3 +430,76 @@ def test_lure_form_of_aw_loop_equals_allowable_uncertainty(kind):
     assert sector_margin_frequency(lp).value == sector_margin_frequency(loop.lure(L)).value
     assert lure_circle_certificate(lp) is not None
     assert circle_certificate(loop, L) is not None
+
+
+# ----------------------------------------------------------------------------- solve cache
+
+
+@pytest.mark.parametrize("solver", ["clarabel", "scs"])
+def test_solve_cache_reads_back_the_same_result_without_the_solver(solver, tmp_path,
+                                                                   monkeypatch):
+    """A second solve of the same data reads the stored result (the solver is not called)
+    and gives the first solve's variables bit for bit; the numpy re-check runs again."""
+    from cvxpy.reductions.solvers.solving_chain import SolvingChain
+
+    opts = SolverOptions(solver, cache=str(tmp_path))
+    first = lyapunov_problem().solve(opts)
+    assert len(list(tmp_path.rglob("*.npz"))) == 1
+
+    def no_solver(*a, **k):
+        raise AssertionError("the solver ran although the result was stored")
+
+    monkeypatch.setattr(SolvingChain, "solve_via_data", no_solver)
+    checked = []
+    again = lyapunov_problem(lambda v, o: checked.append(o.backend)
+                             or A2.T @ v.P + v.P @ A2 + Q2).solve(opts)
+    np.testing.assert_array_equal(again.values.P, first.values.P)
+    assert again.certificate.status == first.certificate.status
+    assert again.verified and "numpy" in checked
+    # other data: another key, so the solver is asked (and here refuses)
+    with pytest.raises(NumericalTroubleError, match="the solver ran"):
+        lyapunov_problem(lambda v, o: A2.T @ v.P + v.P @ A2 + 2 * Q2).solve(opts)
+
+
+def test_solve_cache_key_is_the_data_solver_settings_and_kernel(monkeypatch):
+    from aw.lmi.cache import data_key
+
+    A = scipy.sparse.csc_array(np.array([[1.0, 0.0], [2.0, 3.0]]))
+    data = {"A": A, "b": np.array([1.0, 2.0]), "c": np.array([0.0, 1.0]), "other": object()}
+    k = data_key(data, "clarabel", {})
+    assert k == data_key({**data, "other": None}, "clarabel", {})  # not given to the solver
+    assert k != data_key({**data, "b": np.array([1.0, 2.0 + 1e-15])}, "clarabel", {})
+    assert k != data_key({**data, "c": np.array([0.0, 1.0], dtype=np.float32)}, "clarabel", {})
+    assert k != data_key(data, "scs", {})
+    assert k != data_key(data, "clarabel", {"eps_abs": 1e-7})
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SomeOtherKernel")
+    assert k != data_key(data, "clarabel", {})
+
+
+def test_solve_cache_unreadable_entry_is_solved_again(tmp_path):
+    opts = SolverOptions(cache=str(tmp_path))
+    first = lyapunov_problem().solve(opts)
+    (entry,) = tmp_path.rglob("*.npz")
+    entry.write_bytes(b"not an npz file")
+    again = lyapunov_problem().solve(opts)
+    np.testing.assert_array_equal(again.values.P, first.values.P)
+
+
+def test_solve_cache_keeps_an_infeasible_status_a_status(tmp_path):
+    opts = SolverOptions(cache=str(tmp_path))
+    for _ in range(2):  # solved, then read back: the same verdict, still only a status
+        prob = LMIProblem("toy SDP")
+        prob.symmetric("X", 2)
+        prob.add("X > I", lambda v, o: v.X - np.eye(2), ">0")
+        prob.add("X < 0", lambda v, o: v.X, "<0")
+        with pytest.raises(LMIInfeasibleError, match="status 'infeasible'"):
+            prob.solve(opts)
+
+
+def test_solve_cache_default_is_the_environment(monkeypatch, tmp_path):
+    monkeypatch.setenv("AW_SOLVE_CACHE", str(tmp_path))
+    assert SolverOptions().cache == str(tmp_path)
+    monkeypatch.setenv("AW_SOLVE_CACHE", "")
+    assert SolverOptions().cache is None
+    with pytest.raises(AWInputError, match="cache must be a directory"):
+        SolverOptions(cache=3)

@@ -262,7 +262,8 @@ def falsify(target: object, design: str | ArrayLike | None, aset: ActuatorSet,
             m: int | None = None, samplers_inside: Sequence[Sampler] | None = None,
             samplers_outside: Sequence[Sampler] | None = None,
             oscillation: dict | None = None,
-            progress: Callable[[Trial], None] | None = None) -> FalsificationResult:
+            progress: Callable[[Trial], None] | None = None,
+            only: Sequence[int] | None = None) -> FalsificationResult:
     """Simulate actuators drawn inside and outside a set; count the oscillating ones.
 
     Parameters
@@ -294,6 +295,9 @@ def falsify(target: object, design: str | ArrayLike | None, aset: ActuatorSet,
         saturation spans.
     progress : callable, optional
         Called with each finished Trial.
+    only : sequence of int, optional
+        Simulate only the trials of these indices (the draws are made as for the whole run,
+        so trial k is the same actuator): one trial of a stored run recomputed.
 
     Returns
     -------
@@ -322,6 +326,8 @@ def falsify(target: object, design: str | ArrayLike | None, aset: ActuatorSet,
     osc_kwargs = {**osc_defaults, **(oscillation or {})}
     trials = []
     for k, (act, ratio) in enumerate([*ins, *outs]):
+        if only is not None and k not in only:
+            continue
         trial = _run(sim, L, k, k < len(ins), act, ratio, osc_kwargs)
         trials.append(trial)
         if progress is not None:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 
 from aw.errors import AWInputError
 
@@ -29,6 +30,10 @@ class SolverOptions:
         ``DEFAULT_STRICTNESS`` (book appendix, :ref:`app-balancing`).
     attempts : how many strictness levels δ, 10δ, 100δ, … are tried when the numpy
         re-check of a solution fails (1 = no escalation).
+    cache : a directory where solver results are stored by the exact data of each solve and
+        read back when the same data come again (``aw.lmi.cache``); the default is the
+        environment variable ``AW_SOLVE_CACHE`` (none when unset or empty). Every result
+        read back is re-checked in numpy as a fresh one is.
 
     Examples
     --------
@@ -39,6 +44,7 @@ class SolverOptions:
     solver: str = "clarabel"
     strictness: float | None = None
     attempts: int = 3
+    cache: str | None = field(default_factory=lambda: os.environ.get("AW_SOLVE_CACHE") or None)
 
     def __post_init__(self) -> None:
         name = str(self.solver).lower()
@@ -57,6 +63,8 @@ class SolverOptions:
             object.__setattr__(self, "strictness", d)
         if not isinstance(self.attempts, int) or self.attempts < 1:
             raise AWInputError(f"attempts must be a positive integer, got {self.attempts!r}")
+        if self.cache is not None and not isinstance(self.cache, str | os.PathLike):
+            raise AWInputError(f"cache must be a directory path, got {self.cache!r}")
 
     @property
     def delta(self) -> float:

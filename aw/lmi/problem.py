@@ -51,6 +51,7 @@ import numpy as np
 
 from aw.errors import CertificateError, InfeasibleStatusError, NumericalTroubleError
 from aw.linalg import sym
+from aw.lmi.cache import SolveCache, data_key
 from aw.lmi.certificate import Certificate, LMICheck, check_matrix, check_scalar
 from aw.lmi.farkas import InfeasibilityCertificate, farkas_certificate
 from aw.lmi.inequality import CVXPY_OPS, NUMPY_OPS, Builder, Inequality
@@ -80,6 +81,22 @@ class Solution:
     @property
     def verified(self) -> bool:
         return self.certificate.verified
+
+
+def _run_solver(prob: cp.Problem, options: SolverOptions, settings: dict) -> None:
+    """Compile ``prob``, solve its conic data (or read the result of the same data back from
+    ``options.cache``) and unpack the result into the problem's variables — what
+    ``prob.solve`` does, in cvxpy's documented three steps."""
+    solver = cp.CLARABEL if options.solver == "clarabel" else cp.SCS
+    data, chain, inverse = prob.get_problem_data(solver, solver_opts=settings)
+    store = None if options.cache is None else SolveCache(options.cache)
+    key = None if store is None else data_key(data, options.solver, settings)
+    raw = None if store is None else store.load(key)
+    if raw is None:
+        raw = chain.solve_via_data(prob, data, False, False, settings)
+        if store is not None:
+            store.store(key, raw)
+    prob.unpack_results(raw, chain, inverse)
 
 
 class LMIProblem:
@@ -212,8 +229,7 @@ class LMIProblem:
                       else {})
             t0 = time.perf_counter()
             try:
-                prob.solve(solver=cp.CLARABEL if options.solver == "clarabel" else cp.SCS,
-                           **kwargs)
+                _run_solver(prob, options, kwargs)
             except (KeyboardInterrupt, SystemExit):
                 raise
             except cp.error.SolverError as exc:
