@@ -227,6 +227,13 @@ def test_falsify_on_the_servo_loop():
     assert [t.actuator.params for t in again.trials] == [t.actuator.params for t in res.trials]
     summary = json.loads(json.dumps(res.as_dict()))
     assert summary["inside_oscillating"] == 0 and len(summary["trials"]) == 6
+    # one trial of a stored run recomputed alone: the same actuator, the same figures
+    from aw.falsify.bench import compare_trial
+
+    part = falsify(sim, None, fam, 3, 3, seed=7, only=[4], **kw)
+    assert [t.index for t in part.trials] == [4]
+    assert compare_trial(summary["trials"][4], part.trials[0]) == []
+    assert compare_trial(summary["trials"][3], part.trials[0]) != []
 
 
 def test_falsify_with_a_study_like_target_and_an_empty_set():

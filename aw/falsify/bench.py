@@ -34,8 +34,8 @@ from aw.falsify.sets import ActuatorSet, NormBall, WeightedSet
 from aw.oscillation import sustained_oscillation
 from aw.reproducibility import FIGURE_RTOL, within
 
-__all__ = ["N_DRAWS", "PROFILE", "SEED", "SLOW", "bench_sets", "compare_trial", "falsification",
-           "linear_cause", "record", "recompute"]
+__all__ = ["N_DRAWS", "PROFILE", "SEED", "SLOW", "bench_sets", "compare_sets", "compare_trial",
+           "falsification", "linear_cause", "record", "recompute"]
 
 SEED = 2024
 N_DRAWS = 4
@@ -116,6 +116,19 @@ def recompute(study, stored: Mapping[str, Mapping]) -> dict[str, list[tuple[dict
     fresh = falsification(study, only)
     return {label: [(next(t for t in stored[label]["trials"] if t["index"] == tr.index), tr)
                     for tr in res.trials] for label, res in fresh.items()}
+
+
+def compare_sets(table1: Mapping, stored: Mapping[str, Mapping],
+                 rtol: float = FIGURE_RTOL) -> list[str]:
+    """What differs between the sets of a stored run and those of ``table1`` now: the same
+    labels and designs, γ, k and weights within ``rtol`` relative. Empty when they agree."""
+    now = bench_sets(table1)
+    if now.keys() != stored.keys():
+        return [f"sets {sorted(stored)} stored, {sorted(now)} now"]
+    return [f"{label}: the set {rec['set']} stored, {now[label][1].describe()} now"
+            for label, rec in stored.items()
+            if rec["design"] != now[label][0] or not _close(now[label][1].describe(),
+                                                            rec["set"], rtol)]
 
 
 def compare_trial(stored: Mapping, trial: Trial, rtol: float = FIGURE_RTOL) -> list[str]:
