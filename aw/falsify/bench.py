@@ -133,15 +133,16 @@ def compare_sets(table1: Mapping, stored: Mapping[str, Mapping],
 
 def compare_trial(stored: Mapping, trial: Trial, rtol: float = FIGURE_RTOL) -> list[str]:
     """What differs between a stored trial and its recomputation: the same actuator (its
-    parameters), the same verdict, and ratio, IAE and tail peak-to-peak within ``rtol``
+    parameters within ``rtol``), the same verdict, and ratio, IAE and tail peak-to-peak within ``rtol``
     relative (what a change of BLAS kernel moves a figure by). Empty when they agree."""
     fresh = trial.as_dict()
     bad = []
     if fresh["inside"] != stored["inside"] or fresh["oscillating"] != stored["oscillating"]:
         bad.append(f"trial {trial.index}: inside/oscillating {fresh['inside']}/"
                    f"{fresh['oscillating']} against {stored['inside']}/{stored['oscillating']}")
+    # the drawn parameters: a ball's proper actuators carry γ, which moves within rtol
     a, b = fresh["actuator"], stored["actuator"]
-    if a["kind"] != b["kind"] or not _close(a["params"], b["params"], 1e-12):
+    if a["kind"] != b["kind"] or not _close(a["params"], b["params"], rtol):
         bad.append(f"trial {trial.index}: another actuator was drawn")
     for key in ("ratio", "iae", "tail_p2p"):
         if not _close(fresh[key], stored[key], rtol):
