@@ -29,7 +29,7 @@ $(STAMP): requirements.lock pyproject.toml
 # --all drops Sphinx's own cache); a warning, e.g. a raising cell, fails the build.
 # tools/check_book.py then reads the pages as a reader would and fails on what must not be
 # there (unrendered roles, plumbing cells, wide output lines, duplicate scripts, ...).
-# Solver results are stored by the exact data of each SDP (aw.lmi.cache) in a directory that
+# Solver results are stored by the exact data of each SDP (aw.core.lmi.cache) in a directory that
 # each run starts empty, so a design the chapters and tests share is solved once per run and
 # every figure is still computed in the run; a result read back is re-checked in numpy.
 SOLVE_CACHE := $(CURDIR)/_build/.aw_solve_cache

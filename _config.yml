@@ -3,7 +3,7 @@ title: "Robust observer-based anti-windup: a reproducible study"
 author: The aw developers
 copyright: "2026"
 only_build_toc_files: true
-# Where chapters write their rerun recordings (relative to this file; aw.recording reads
+# Where chapters write their rerun recordings (relative to this file; aw.io.recording reads
 # it). Each chapter links its recordings from here, and the build copies them to the HTML.
 recordings_dir: book/_recordings
 exclude_patterns: [".venv/*", "_build/*", "book/_ext/*", ".pytest_cache/*", ".ruff_cache/*", ".git/*", "**/.ipynb_checkpoints", "tests/*", "benchmarks/*", "data/*", "aw/*", "README.md"]

@@ -4,7 +4,7 @@ Every cell of a chapter runs in that chapter's kernel, in order: the cells of on
 form one xdist group (``--dist loadgroup``), so that two workers never split a notebook.
 Chapter 5 computes the default bench's study, as the test modules of the group ``"study"``
 do: it joins that group, so that it runs after them on the same worker and reads their SDP
-results back from the run's solve cache (``aw.lmi.cache``) instead of solving them at the
+results back from the run's solve cache (``aw.core.lmi.cache``) instead of solving them at the
 same time on the other core. Every
 chapter asserts numbers it computes, so its cells carry the marker ``pins``: the kernel
 matrix of ``make test`` runs them under every BLAS kernel.

@@ -7,10 +7,10 @@ dependencies:
   - pip
   - pip:
       - -r requirements.lock
-      # Imported by aw.recording; also pinned in requirements.lock and pyproject.toml.
+      # Imported by aw.io.recording; also pinned in requirements.lock and pyproject.toml.
       - pyarrow==26.0.1
       - PyYAML==6.0.4
-      # The sweep engine (aw.sweep); also pinned in requirements.lock and pyproject.toml.
+      # The sweep engine (aw.study.sweep); also pinned in requirements.lock and pyproject.toml.
       - dask==2026.11.0
       - distributed==2026.11.0
       - tqdm==4.70.1

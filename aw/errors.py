@@ -4,7 +4,7 @@
 non-finite data, malformed files. ``LMIInfeasibleError`` is raised when nothing was certified
 by a semidefinite program. Of its two subclasses, ``InfeasibleStatusError`` is raised when
 the solver's status said "infeasible" (not a proof: ``InfeasibleStatusError.certify``
-computes and re-checks a certificate of infeasibility on demand, ``aw.lmi.farkas``), and
+computes and re-checks a certificate of infeasibility on demand, ``aw.core.lmi.farkas``), and
 ``NumericalTroubleError`` when the solver could not decide (it failed or panicked, reported an
 inaccurate status, or returned variables whose numpy re-check does not pass:
 ``CertificateError``). The command line maps ``AWInputError`` to exit code 2,
@@ -50,7 +50,7 @@ class InfeasibleStatusError(LMIInfeasibleError):
     """The solver reported the problem infeasible (status ``'infeasible'``; also
     ``'unbounded'``, which the package's bounded objectives make a solver's confusion): not a
     proof. ``certify()`` computes a Farkas certificate for the problem's
-    imposed inequalities and re-checks it in numpy (``aw.lmi.farkas``), once, on demand — a
+    imposed inequalities and re-checks it in numpy (``aw.core.lmi.farkas``), once, on demand — a
     caller that catches ``LMIInfeasibleError`` as "not certified" pays nothing.
 
     Parameters
@@ -61,7 +61,7 @@ class InfeasibleStatusError(LMIInfeasibleError):
 
     Attributes
     ----------
-    note : a clause on what to try (e.g. ``aw.loop.stiffness_note``), or "".
+    note : a clause on what to try (e.g. ``aw.core.loop.stiffness_note``), or "".
     certify_error : why the certificate could not be computed (an exception while computing
         it: no certificate then), or "".
     """

@@ -17,7 +17,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from aw.loop import AWLoop, assemble_loop
+from aw.core.loop import AWLoop, assemble_loop
 
 __all__ = ["DISTILLATION_GAIN", "distillation_loop", "distillation_system", "servo_loop",
            "servo_system", "thirty_state_loop"]

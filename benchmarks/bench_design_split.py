@@ -19,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from bench_synthesis import make_loop  # noqa: E402
 
-from aw.lmi import SolverOptions  # noqa: E402
-from aw.loop import assemble_loop  # noqa: E402
-from aw.synthesis import nominal_design  # noqa: E402
+from aw.core.lmi import SolverOptions  # noqa: E402
+from aw.core.loop import assemble_loop  # noqa: E402
+from aw.core.synthesis import nominal_design  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

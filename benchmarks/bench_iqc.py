@@ -11,7 +11,7 @@ the bound γ and whether it verified. Prints markdown and writes
 ``benchmarks/results_iqc.md`` (``--output``).
 
 With ``--data FILE`` the script instead writes the bench's multiplier study
-(``aw.iqc.study.bench_multipliers``: Table I under the sector and Zames–Falb classes, the
+(``aw.study.iqc.bench_multipliers``: Table I under the sector and Zames–Falb classes, the
 H2 and L2 designs) as JSON, with the date and the git commit, for book chapter 8
 (``data/multipliers.json``).
 
@@ -53,8 +53,8 @@ def _cases() -> list[tuple[str, object, str, tuple[float, float]]]:
 def write_data(path: str) -> None:
     """The bench's multiplier study as JSON, with its provenance."""
     from aw.bench import Bench
-    from aw.iqc.study import bench_multipliers
     from aw.study import Study
+    from aw.study.iqc import bench_multipliers
 
     t0 = time.perf_counter()
     data = bench_multipliers(Study(Bench.default()))

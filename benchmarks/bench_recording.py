@@ -1,4 +1,4 @@
-"""Benchmark of aw.recording.write_recording: 8 signals of 100 000 samples in under 0.2 s.
+"""Benchmark of aw.io.recording.write_recording: 8 signals of 100 000 samples in under 0.2 s.
 
 The 8 signals are those of one design with one output, one actuator and two controller
 states: r, y, u_c, u_p, u_act, u_hat and x_c (2 channels), each of N samples. The time of
@@ -24,8 +24,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aw.recording import read_recording, recording_stats, verify_recording, write_recording  # noqa: E402
-from aw.traces import SimulationResult  # noqa: E402
+from aw.io.recording import read_recording, recording_stats, verify_recording, write_recording  # noqa: E402
+from aw.sim.traces import SimulationResult  # noqa: E402
 
 
 def make_result(n: int) -> SimulationResult:

@@ -30,8 +30,8 @@ import control
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from aw.core.loop import assemble_loop
 from aw.examples import thirty_state_loop
-from aw.loop import assemble_loop
 from aw.sim import simulate
 
 DURATION = 10.0

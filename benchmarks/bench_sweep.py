@@ -1,8 +1,8 @@
 """Cost of one study point and the sweep's throughput (issue 13, item 4).
 
-* one point: ``aw.sweep.point.study_point(index, seed)`` in this process, for complete studies
+* one point: ``aw.study.sweep.point.study_point(index, seed)`` in this process, for complete studies
   (points whose bench has a stable linearisation), wall time per point — target < 10 s;
-* the sweep: ``aw.sweep.runner.run_sweep`` over the same indices with 1 and with 2 Dask
+* the sweep: ``aw.study.sweep.runner.run_sweep`` over the same indices with 1 and with 2 Dask
   workers (a fresh ``LocalCluster`` each, its start-up included), points per minute.
 
 Usage: ``python benchmarks/bench_sweep.py [--points N] [--seed S]``. Prints a markdown table
@@ -24,8 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")  # one BLAS thread, as in the sweep's workers
 
-from aw.sweep.point import study_point  # noqa: E402
-from aw.sweep.runner import run_sweep  # noqa: E402
+from aw.study.sweep.point import study_point  # noqa: E402
+from aw.study.sweep.runner import run_sweep  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results_sweep.md"
 

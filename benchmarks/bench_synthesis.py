@@ -1,12 +1,12 @@
 """Benchmark of the AW synthesis LMIs: nominal design (14) and robust design (22), Clarabel vs SCS.
 
 Random stable loops of N = 10, 20, 40, 80 closed-loop states (plant + controller) are
-designed with ``aw.synthesis.nominal_design`` and ``aw.synthesis.robust_design`` by both
+designed with ``aw.core.synthesis.nominal_design`` and ``aw.core.synthesis.robust_design`` by both
 solvers. For every run the table gives the wall time of the design call (median of up to
 ``--repeats`` runs when the first run took under 10 s — the small N —, otherwise one run), its
 CPU time, whether the numpy certificate verified (``design.verified``; an
 ``LMIInfeasibleError`` / ``CertificateError`` counts as "failed" and its message is listed),
-the strictness δ the certificate was obtained with (``aw.lmi`` escalates δ, 10δ, 100δ), the
+the strictness δ the certificate was obtained with (``aw.core.lmi`` escalates δ, 10δ, 100δ), the
 H2 bound γ, its relative difference to the best (smallest) verified γ of the same loop and
 design, the worst certificate check (``design.certificate.worst``) with its slack beyond the
 verification margin, and the true ‖T_{zp,w1}‖₂ of the designed gain (``control.norm``).
@@ -23,7 +23,7 @@ Loops (fixed seeds ``1000 N + k``, the first k that is accepted):
 * controller, ``n_c = n_p + 2`` states: LQG with integral action — LQR (``control.lqr``) on
   the plant augmented with the integrals of the tracking error e = r − y, and a Kalman
   observer (``control.lqe``); ``ẋc = Ac xc + Bc e``, ``uc = Cc xc`` with xc = [x̂; ∫e].
-  So N = n_p + n_c = 2 n_p + 2. ``aw.loop.assemble_loop`` checks that it stabilises the
+  So N = n_p + n_c = 2 n_p + 2. ``aw.core.loop.assemble_loop`` checks that it stabilises the
   unsaturated loop (a seed it rejects is skipped).
 
 Every design runs in a separate worker process with a hard time budget (``--budget``,
@@ -65,9 +65,9 @@ import control  # noqa: E402
 import scipy.linalg  # noqa: E402
 
 from aw import synthesis  # noqa: E402
+from aw.core.lmi import DEFAULT_STRICTNESS, SolverOptions  # noqa: E402
+from aw.core.loop import assemble_loop, mismatch_system  # noqa: E402
 from aw.errors import LMIInfeasibleError, UnstablePlantError  # noqa: E402
-from aw.lmi import DEFAULT_STRICTNESS, SolverOptions  # noqa: E402
-from aw.loop import assemble_loop, mismatch_system  # noqa: E402
 
 SIZES = (10, 20, 40, 80)
 QUICK_SIZES = (10, 20)

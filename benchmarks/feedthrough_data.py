@@ -1,7 +1,7 @@
 """Store the bench part of the feedthrough chapter: ``data/feedthrough.json``.
 
 ``python benchmarks/feedthrough_data.py [--out data/feedthrough.json] [--no-scan]`` runs
-``aw.feedthrough.study.bench_record`` on ``aw.study.Study(aw.bench.Bench.default())``: the
+``aw.study.feedthrough.bench_record`` on ``aw.study.Study(aw.bench.Bench.default())``: the
 designs with and without L̃, their analyses (κ*, Table I's γ, H2 figures, with twins), the
 runs in the scenarios of Figs. 7 and 8 and the off-diagonal scan (a few minutes on two
 cores). The chapter reads the file and recomputes part of it on every build.
@@ -15,8 +15,8 @@ import subprocess
 from pathlib import Path
 
 from aw.bench import Bench
-from aw.feedthrough.study import bench_record
 from aw.study import Study
+from aw.study.feedthrough import bench_record
 
 
 def main() -> None:

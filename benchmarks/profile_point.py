@@ -3,7 +3,7 @@ solver time), every simulation, and the rest.
 
 It wraps, for the duration of one run and without changing any result, the calls that cost:
 ``cvxpy.Problem.solve`` (the canonicalisation cvxpy does before the solver, and the solver's
-own time from ``solver_stats``), ``aw.lmi.problem.LMIProblem._solve_once`` (which problem
+own time from ``solver_stats``), ``aw.core.lmi.problem.LMIProblem._solve_once`` (which problem
 each solve belongs to) and ``aw.sim.api.simulate_system``. Usage::
 
     python benchmarks/profile_point.py [--index I] [--seed S] [--default-study]
@@ -30,7 +30,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import cvxpy as cp  # noqa: E402
 
-import aw.lmi.problem as lmi_problem  # noqa: E402
+import aw.core.lmi.problem as lmi_problem  # noqa: E402
 import aw.sim.api as sim_api  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -103,7 +103,7 @@ def run(default_study: bool, index: int, seed: int) -> tuple[float, Recorder, st
             Study(Bench.default()).table1()
             what = "Study(Bench.default()).table1()"
         else:
-            from aw.sweep.point import study_point
+            from aw.study.sweep.point import study_point
 
             row = study_point(index, seed)
             what = f"study_point({index}, {seed}) (ok: {row['ok']})"

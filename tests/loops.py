@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aw.loop import AWLoop, assemble_loop
+from aw.core.loop import AWLoop, assemble_loop
 
 
 def random_parts(seed: int = 4):

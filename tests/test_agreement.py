@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from loops import random_loop
 
-import aw.analysis as an
-from aw.analysis import AGREEMENT_RTOL, Margin, agreement, analyse
+import aw.core.analysis as an
+from aw.core.analysis import AGREEMENT_RTOL, Margin, agreement, analyse
+from aw.core.frequency import FrequencyResult
+from aw.core.loop import assemble_loop
+from aw.core.synthesis import nominal_design
 from aw.errors import AWInputError
-from aw.frequency import FrequencyResult
-from aw.loop import assemble_loop
-from aw.synthesis import nominal_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -99,7 +99,7 @@ def test_static_controller_is_rejected():
 def test_scs_finishes_every_figure_and_agrees_to_its_tolerance(designed):
     """SCS (first order, strictness 1e-4) on the same loop: every figure certified, each
     within SCS's agreement tolerance of the exact twins and of Clarabel's figures."""
-    from aw.lmi import SolverOptions
+    from aw.core.lmi import SolverOptions
 
     loop, L = designed
     ref = analyse(loop, L)

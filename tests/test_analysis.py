@@ -1,7 +1,7 @@
-"""Tests of aw.analysis: sector margin (11), allowable uncertainty (21)/(22) with L fixed,
+"""Tests of aw.core.analysis: sector margin (11), allowable uncertainty (21)/(22) with L fixed,
 H2 bound (14) with L fixed, and ``analyse``.
 
-Cross-checks: the KYP twins of aw.frequency (on ``AWLoop.lure(L)``), and an own numpy
+Cross-checks: the KYP twins of aw.core.frequency (on ``AWLoop.lure(L)``), and an own numpy
 implementation of the KYP condition (book appendix, section app-kyp; one generalised
 eigenvalue problem per frequency), written here from the multiplier (20):
 with z1 = uc, w1 = Δ̃ z1 (‖Δ̃‖∞ < γ), w2 = dz(z1 + w1) in the sector [0, K],
@@ -23,12 +23,12 @@ import pytest
 import scipy.linalg
 from loops import random_loop
 
-from aw.analysis import allowable_uncertainty, analyse, h2_bound, sector_margin
+from aw.core.analysis import allowable_uncertainty, analyse, h2_bound, sector_margin
+from aw.core.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.core.loop import mismatch_system
+from aw.core.synthesis import nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.examples import distillation_loop
-from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
-from aw.loop import mismatch_system
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -99,7 +99,7 @@ def test_own_frequency_gamma_not_below_lmi(case):
 
 
 def test_own_gamma_agrees_with_aw_frequency_pointwise(case):
-    from aw.frequency import robust_condition
+    from aw.core.frequency import robust_condition
 
     loop, L = case
     omegas = np.array([0.0, 0.01, 0.3, 2.0, 50.0])
@@ -204,8 +204,8 @@ def test_analyse_without_antiwindup_json():
 def test_small_gain_bounds_every_certificate(make):
     """The bounded-real LMI is a principal submatrix of (22): no certified γ exceeds the
     small-gain margin 1/‖C(sI − A)⁻¹B(L)‖∞ of the same L, nor the best one over all L."""
-    from aw.analysis import small_gain_margin
-    from aw.synthesis import best_small_gain
+    from aw.core.analysis import small_gain_margin
+    from aw.core.synthesis import best_small_gain
 
     loop = make()
     best, L_best, cert = best_small_gain(loop)
@@ -258,7 +258,7 @@ def test_small_gain_margin_against_own_hinf_norm(make, kind):
     """``small_gain_margin`` (via ``control.linfnorm``) is 1/‖C (sI − A)⁻¹ [Bp; L]‖∞: checked
     against an own dense-grid H∞ norm from the plant/controller matrices (w1 enters the
     plant input, ``B1 = [Bp; L]`` of eq. 16)."""
-    from aw.analysis import small_gain_margin
+    from aw.core.analysis import small_gain_margin
 
     loop = make()
     L = {"none": lambda: np.zeros((loop.n_controller, loop.m)),

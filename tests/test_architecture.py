@@ -1,4 +1,9 @@
-"""The package's import graph has no cycle.
+"""The package's import graph has no cycle and no upward import; the folders are the layers.
+
+Layers, from the ground up (``LAYERS``): ``errors``; ``core`` (the loop, the LMIs, analysis
+and synthesis); ``sim``; ``iqc``; ``bench``; ``io``; ``study``; ``examples``; ``cli``;
+``__main__``. A module may import its own layer and the layers below it, never one above;
+``aw/__init__.py`` (the package's face, which imports nothing at import time) is exempt.
 
 The graph is read from the source with ``ast``: every ``import aw…`` and ``from aw… import``
 anywhere in a module — at its top, inside a function (a lazy import hides a cycle from the
@@ -97,9 +102,9 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_graph_is_read():
     graph = import_graph()
-    assert "aw.synthesis" in graph and "aw.analysis" in graph["aw.synthesis"]
-    assert "aw.lmi.problem" in graph["aw.lmi.farkas"] or "aw.lmi.inequality" in graph[
-        "aw.lmi.farkas"]
+    assert "aw.core.synthesis" in graph and "aw.core.analysis" in graph["aw.core.synthesis"]
+    farkas = graph["aw.core.lmi.farkas"]
+    assert "aw.core.lmi.problem" in farkas or "aw.core.lmi.inequality" in farkas
 
 
 def test_the_cycle_finder_finds_a_cycle():
@@ -109,3 +114,47 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycle_between_modules():
     assert cycles(import_graph()) == []
+
+
+#: the layers, from the ground up: a module of ``aw.<layer>`` imports only its own and lower
+LAYERS = ("errors", "core", "sim", "iqc", "bench", "io", "study", "examples", "cli", "__main__")
+#: the top of aw/: the package's face and at most five more modules
+TOP = {"__init__.py", "__main__.py", "errors.py", "examples.py"}
+
+
+def layer(module: str) -> int:
+    return LAYERS.index(module.split(".")[1])
+
+
+def upward(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """The arrows from a lower layer to a higher one (``aw`` itself, the face, exempt)."""
+    return sorted((a, b) for a, targets in graph.items() if a != "aw" for b in targets
+                  if b != "aw" and layer(b) > layer(a))
+
+
+def test_every_module_is_in_a_layer():
+    assert all(m == "aw" or m.split(".")[1] in LAYERS for m in import_graph())
+
+
+def test_the_upward_finder_finds_one():
+    assert upward({"aw.core.loop": {"aw.study.record"}, "aw.study.record": {"aw.core.loop"}}
+                  ) == [("aw.core.loop", "aw.study.record")]
+
+
+def test_no_upward_import():
+    assert upward(import_graph()) == []
+
+
+def test_the_top_of_the_package_is_its_face():
+    top = {p.name for p in AW.glob("*.py")}
+    assert top <= TOP and len(top) <= 8, top
+
+
+#: modules over the limit, not split yet: the list may only shrink
+LONG = {"study/sweep/space.py"}
+
+
+def test_no_module_over_700_lines():
+    long = {str(p.relative_to(AW)) for p in AW.rglob("*.py")
+            if len(p.read_text(encoding="utf-8").splitlines()) > 700}
+    assert long <= LONG, long - LONG

@@ -18,9 +18,9 @@ from aw.bench import Bench, ScaledBench, TorqueMap, hinf, lowpass_deviation_peak
 from aw.bench.parameters import RPM_PER_RAD_S, data_directory
 from aw.bench.references import ReferenceProfile
 from aw.bench.torque_map import generate_torque_map, read_torque_map, write_torque_map
+from aw.core.loop import AWLoop, assemble_loop, closed_loop_matrices
 from aw.errors import AWInputError, UnstablePlantError
-from aw.loop import AWLoop, assemble_loop, closed_loop_matrices
-from aw.nonlinear import NonlinearPlant
+from aw.sim.nonlinear import NonlinearPlant
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 

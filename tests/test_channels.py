@@ -1,4 +1,4 @@
-"""Tests of aw.channels: validation of every malformed channel, the realisation against the
+"""Tests of aw.core.channels: validation of every malformed channel, the realisation against the
 transfer function, the frequency response and deviation, and the JSON round trip.
 
 References are computed independently: ``control.tf(num, den)`` evaluated at jω for the
@@ -16,8 +16,9 @@ import control
 import numpy as np
 import pytest
 
-from aw.channels import Channels, read_channels
+from aw.core.channels import Channels
 from aw.errors import AWInputError
+from aw.io import read_channels
 
 LOWPASS_31 = ((250000.0,), (1.0, 400.0, 250000.0))   # ω_α = 500, ζ = 0.4 (eq. 31)
 LOWPASS_TD = ((1e6,), (1.0, 800.0, 1e6))             # ω_TD = 1000, ζ = 0.4 (eq. 31)

@@ -1,17 +1,17 @@
-"""The claims C1-C7 (aw.claims) on hand-made records, and records of failing points.
+"""The claims C1-C7 (aw.study.claims) on hand-made records, and records of failing points.
 
 Each expected verdict follows from the claim's statement in the paper and the thresholds of
-aw.claims, not from running a study."""
+aw.study.claims, not from running a study."""
 
 from __future__ import annotations
 
 import pytest
 
-from aw.claims import C2_SPEED_BAND, C2_TORQUE_GAIN, C5_BAND, CLAIMS, judge
 from aw.errors import UnstablePlantError
-from aw.oscillation import MIN_CROSSINGS
-from aw.record import failed_record
-from aw.sweep.point import study_point
+from aw.study.claims import C2_SPEED_BAND, C2_TORQUE_GAIN, C5_BAND, CLAIMS, judge
+from aw.study.oscillation import MIN_CROSSINGS
+from aw.study.record import failed_record
+from aw.study.sweep.point import study_point
 
 DESIGNS = ("AW", "AW_QcRc", "AW_QcRc_DeltaAct")
 

@@ -1,6 +1,6 @@
 """Tests of the command line ``python -m aw design|margin`` (aw.cli).
 
-Run in-process through ``aw.cli.main`` (capsys) and as subprocesses (no traceback on
+Run in-process through ``aw.cli.commands`` (capsys) and as subprocesses (no traceback on
 stderr). Exit codes: 0 success, 1 infeasible LMIs, 2 bad input; an error is exactly one
 line on stderr. SYSTEM.json files are written here by hand in the documented format
 (aw.io docstring), not with aw.io.

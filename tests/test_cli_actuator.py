@@ -4,7 +4,7 @@
 
 Every malformed ACT.json/WEIGHT.json must give exit code 2, exactly one line on stderr,
 no traceback and no file written. Files are written here by hand in the documented format
-(``{"channels": [{"num": [...], "den": [...]}, ...]}``), not with aw.channels.
+(``{"channels": [{"num": [...], "den": [...]}, ...]}``), not with aw.core.channels.
 """
 
 from __future__ import annotations

@@ -110,7 +110,7 @@ def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):
     """G = 1/((1e6 s + 1)(1e-8 s + 1)) under the PI controller 10 (1e6 s + 1)/(1e6 s): the
     closed loop's poles span 1e-6 … 1e8, fourteen decades, and no Lyapunov matrix of one
     SDP resolves both in double precision. Exit 3, one line, naming the stiffness and the
-    remedy (the threshold is aw.loop.STIFF_RATIO = 1e8)."""
+    remedy (the threshold is aw.core.loop.STIFF_RATIO = 1e8)."""
     system = {"plant": {"A": [[-1e8, 0.0], [0.0, -1e-6]], "B": [[1.0], [1e-7]],
                         "C": [[-1e-6, 10.0]], "D": [[0.0]]},
               "controller": {"A": [[0.0]], "B": [[0.01]], "C": [[0.001]], "D": [[10.0]]},
@@ -149,12 +149,12 @@ def test_solver_panic_is_numerical_trouble_in_one_line(siso, tmp_path, monkeypat
 
 def test_internal_error_is_exit_4_and_debug_prints_the_traceback(siso, tmp_path,
                                                                  monkeypatch, capsys):
-    import aw.cli
+    import aw.cli.commands
 
     def broken(*a, **k):
         raise ZeroDivisionError("something internal")
 
-    monkeypatch.setattr(aw.cli, "nominal_design", broken)
+    monkeypatch.setattr(aw.cli.commands, "nominal_design", broken)
     out = tmp_path / "o.json"
     assert main(["design", str(siso), "--out", str(out)]) == 4
     err = capsys.readouterr().err
@@ -217,12 +217,12 @@ def _design(siso: Path, tmp_path: Path) -> Path:
 
 
 def test_messages_show_numbers_not_numpy_reprs(siso, tmp_path, monkeypatch, capsys):
-    import aw.cli
+    import aw.cli.commands
 
     def bad(*a, **k):
-        raise aw.cli.AWInputError(f"alpha must be positive, got {(np.float64(-1.0), 2.0)!r}")
+        raise aw.cli.commands.AWInputError(f"alpha must be positive, got {(np.float64(-1.0), 2.0)!r}")
 
-    monkeypatch.setattr(aw.cli, "nominal_design", bad)
+    monkeypatch.setattr(aw.cli.commands, "nominal_design", bad)
     assert main(["design", str(siso), "--out", str(tmp_path / "o.json")]) == 2
     err = capsys.readouterr().err
     assert "np.float64" not in err and "(-1.0, 2.0)" in err

@@ -9,7 +9,7 @@ Independent references written here:
   ``G = [C1; C2] (jωI − A)⁻¹ [B1, B2] + [0; D21 D22]`` split into ``Gz`` (rows of z1) and
   ``Gv`` (rows of the dead-zone input), the condition at ω is
   ``N + γ² Gz* D Gz ≺ 0`` with ``N = −diag(D, 2W) + E2ᵀ W K Gv + Gv* K W E2``; vectorised over
-  ω by a Cholesky factor of −N (no code shared with ``aw.frequency``).
+  ω by a Cholesky factor of −N (no code shared with ``aw.core.frequency``).
 * ``parts_map``: the map from the dead-zone output w to the actuator output z2 of Fig. 4,
   solved frequency by frequency from the plant, the controller with its AW input and the
   actuator (no code shared with ``AWLoop.with_actuator``).
@@ -24,17 +24,17 @@ import pytest
 import scipy.optimize
 from loops import random_loop
 
-from aw.analysis import (
+from aw.core.analysis import (
     allowable_uncertainty,
     known_actuator,
     lure_allowable_uncertainty,
     small_gain_margin,
 )
+from aw.core.frequency import allowable_uncertainty_frequency
+from aw.core.loop import assemble_loop, mismatch_system
+from aw.core.structured import structured_cap, structured_design, structured_margin
+from aw.core.synthesis import nominal_design, robust_design
 from aw.examples import distillation_loop, servo_loop
-from aw.frequency import allowable_uncertainty_frequency
-from aw.loop import assemble_loop, mismatch_system
-from aw.structured import structured_cap, structured_design, structured_margin
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -144,7 +144,7 @@ def test_dscaled_lmi_equals_its_frequency_twin(robust_case, multiplier):
     # the bracket and the cap of any diagonal-Δ̃ certificate
     assert sm.value <= sm.upper <= structured_cap(loop.lure(L)) * (1 + 1e-9)
     paper = allowable_uncertainty(loop, L, multiplier=multiplier)
-    # allowable_uncertainty certifies just below the exact twin (aw.analysis.NEAR_TWIN: up to
+    # allowable_uncertainty certifies just below the exact twin (aw.core.analysis.NEAR_TWIN: up to
     # 5e-5 below), the structured routine optimises: both to the solver's accuracy
     assert rel(sm.paper, paper.value) < 1e-4
     assert sm.value >= paper.value * (1 - 1e-6)
@@ -214,8 +214,8 @@ def test_structured_design_where_the_paper_design_is_infeasible():
     margin above 1, so (22) with S = I is infeasible (book appendix, app-multiplier); the
     D-scaled design still certifies a diagonal Δ̃, which its twin at the returned scaling
     confirms, where the paper's multiplier certifies nothing for that gain."""
+    from aw.core.synthesis import best_small_gain
     from aw.errors import LMIInfeasibleError
-    from aw.synthesis import best_small_gain
 
     loop = triangular_loop(10.0)
     assert best_small_gain(loop)[0] < 1.0

@@ -1,4 +1,4 @@
-"""Falsification of actuator certificates (aw.falsify): realisations, set predicates, samplers
+"""Falsification of actuator certificates (aw.study.falsify): realisations, set predicates, samplers
 (checked by an independent dense grid) and a tiny falsification run on the servo loop."""
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import pytest
 from aw.bench.uncertainty import ActuatorDynamics, lowpass_deviation_peak
 from aw.errors import AWInputError
 from aw.examples import servo_loop
-from aw.falsify import (
+from aw.sim import simulate
+from aw.study.falsify import (
     Actuator,
     KnownActuator,
     LagDelaySampler,
@@ -25,7 +26,6 @@ from aw.falsify import (
     falsify,
     sup_over_frequency,
 )
-from aw.sim import simulate
 
 #: the independent check: 100 000 log-spaced points over 10 decades.
 DENSE = np.logspace(-3.0, 7.0, 100_000)
@@ -89,7 +89,7 @@ def test_actuator_validation():
 
 def test_actuator_holds_channels():
     """An Actuator is a Channels (validated, stored monic) plus its kind and parameters."""
-    from aw.channels import Channels
+    from aw.core.channels import Channels
 
     ch = Channels((([2.0], [2.0, 3.0]), ([1.0, 1.0], [1.0, 4.0])))
     act = Actuator(ch, "custom")
@@ -228,7 +228,7 @@ def test_falsify_on_the_servo_loop():
     summary = json.loads(json.dumps(res.as_dict()))
     assert summary["inside_oscillating"] == 0 and len(summary["trials"]) == 6
     # one trial of a stored run recomputed alone: the same actuator, the same figures
-    from aw.falsify.bench import compare_trial
+    from aw.study.falsify.bench import compare_trial
 
     part = falsify(sim, None, fam, 3, 3, seed=7, only=[4], **kw)
     assert [t.index for t in part.trials] == [4]

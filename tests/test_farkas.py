@@ -1,4 +1,4 @@
-"""Tests of the certificates of infeasibility (aw.lmi.farkas) and of what the command line
+"""Tests of the certificates of infeasibility (aw.core.lmi.farkas) and of what the command line
 claims with them: exit 1 only when a Farkas certificate re-checks in numpy, exit 3 when the
 solver's "infeasible" is all there is."""
 
@@ -14,6 +14,9 @@ from test_cli import infeasible_system_obj, one_line, run, system_obj, write
 from test_iqc import _lure_dict
 
 from aw.cli import main
+from aw.core.lmi import LMIProblem, SolverOptions
+from aw.core.lmi.farkas import RADIUS_MIN, InfeasibilityCertificate, farkas_certificate, recheck
+from aw.core.synthesis import nominal_design, robust_design
 from aw.errors import (
     CertificateError,
     InfeasibleStatusError,
@@ -22,9 +25,6 @@ from aw.errors import (
     reworded,
 )
 from aw.io import read_system
-from aw.lmi import LMIProblem, SolverOptions
-from aw.lmi.farkas import RADIUS_MIN, InfeasibilityCertificate, farkas_certificate, recheck
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # radii and margins a BLAS kernel could move
 
@@ -164,7 +164,7 @@ def test_status_error_is_lazy_and_keeps_its_certificate():
     assert calls == ["cvxpy"]  # no certificate computed, no numpy evaluation
     assert exc.problem == "Lyapunov" and exc.solver == "clarabel" and exc.status == "infeasible"
     assert re.match(r"Lyapunov: infeasible \(solver clarabel, status 'infeasible'\)$", str(exc))
-    # reworded (aw.synthesis.solve_on's note) keeps the lazy certificate
+    # reworded (aw.core.synthesis.solve_on's note) keeps the lazy certificate
     noted = reworded(exc, f"{exc}; a note")
     assert type(noted) is InfeasibleStatusError and str(noted).endswith("; a note")
     assert noted.certify() is not None and noted.attempt.accepted

@@ -1,11 +1,11 @@
-"""Tests of aw.feedthrough: the loop with the direct feedthrough L̃, well-posedness of its
+"""Tests of aw.core.feedthrough: the loop with the direct feedthrough L̃, well-posedness of its
 algebraic loop, the conditions with the D-term against their frequency-domain twins, and
 the joint designs (L, L̃).
 
 Independent references: the closed form of the scalar algebraic loop; a brute-force count
 of the solutions of ``u + L̃ dz(u) = ū`` over every saturation pattern; the closed loop
 with a static actuator gain assembled directly from the controller equations; the KYP
-twins (no solver); ``aw.synthesis`` for L̃ = 0; and the algebra of the re-parametrisation
+twins (no solver); ``aw.core.synthesis`` for L̃ = 0; and the algebra of the re-parametrisation
 ``(L, D) ~ (L (I + D)⁻¹, 0)`` for a diagonal D.
 """
 
@@ -16,10 +16,8 @@ import itertools
 import numpy as np
 import pytest
 
-from aw.errors import AWInputError, DimensionError, NonFiniteError
-from aw.examples import servo_loop
-from aw.feedthrough import check_well_posed, feedthrough_lure, well_posedness
-from aw.feedthrough.analysis import (
+from aw.core.feedthrough import check_well_posed, feedthrough_lure, well_posedness
+from aw.core.feedthrough.analysis import (
     allowable_uncertainty_ft,
     analyse_feedthrough,
     deficit_h2_norm,
@@ -27,11 +25,13 @@ from aw.feedthrough.analysis import (
     h2_norm_ft,
     sector_margin_ft,
 )
-from aw.feedthrough.conditions import allowable_uncertainty_frequency_ft, robust_lmi_ft
-from aw.feedthrough.design import feedthrough_design, h2_floor
-from aw.frequency import sector_margin_frequency
-from aw.lmi import conditions as lmis
-from aw.synthesis import nominal_design, robust_design
+from aw.core.feedthrough.conditions import allowable_uncertainty_frequency_ft, robust_lmi_ft
+from aw.core.feedthrough.design import feedthrough_design, h2_floor
+from aw.core.frequency import sector_margin_frequency
+from aw.core.lmi import conditions as lmis
+from aw.core.synthesis import nominal_design, robust_design
+from aw.errors import AWInputError, DimensionError, NonFiniteError
+from aw.examples import servo_loop
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -178,7 +178,7 @@ def test_zero_feedthrough_design_equals_nominal_and_robust_design(loop, nominal)
     d0 = feedthrough_design(loop, structure="zero")
     assert np.abs(d0.L - nominal.L).max() < 1e-6
     # the same problem and gain; the nominal design reports the tighter bound of the least
-    # Gramian of its gain (aw.synthesis._tight_h2), the feedthrough design its own
+    # Gramian of its gain (aw.core.synthesis._tight_h2), the feedthrough design its own
     assert nominal.h2_bound <= d0.h2_bound * (1 + 1e-9)
     assert d0.h2_bound == pytest.approx(nominal.h2_bound, rel=1e-4)
     assert not np.any(d0.L_tilde)
@@ -231,11 +231,11 @@ def test_design_and_analysis_errors(loop, nominal):
 
 
 def test_analysis_with_zero_feedthrough_matches_todays_analysis(loop, nominal):
-    from aw.analysis import analyse
+    from aw.core.analysis import analyse
 
     a = analyse(loop, nominal.L)
     b = analyse_feedthrough(loop, nominal.L, None)
-    # today's κ* is certified just below its exact twin (aw.analysis.NEAR_TWIN, 5e-5), the
+    # today's κ* is certified just below its exact twin (aw.core.analysis.NEAR_TWIN, 5e-5), the
     # feedthrough analysis optimises: equal to 1e-4
     assert b.sector_margin.value == pytest.approx(a.sector_margin.value, rel=1e-4)
     assert b.sector_margin_frequency == pytest.approx(a.sector_margin_frequency, rel=1e-9)

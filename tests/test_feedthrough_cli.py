@@ -3,7 +3,7 @@ beside ``"L"``; ``margin`` and ``simulate`` accept such a DESIGN.json (absent ``
 means zero); every new error path exits 2 with one line on stderr.
 
 The main paths run as subprocesses (``sys.executable -m aw``), the error paths in-process
-through ``aw.cli.main``. SYSTEM.json is written by hand in the documented format.
+through ``aw.cli.commands``. SYSTEM.json is written by hand in the documented format.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Harmonic balance of the dead-zone loop (aw.harmonic) against independent results: the
+"""Harmonic balance of the dead-zone loop (aw.core.harmonic) against independent results: the
 describing function against quadrature and the textbook saturation formula, a loop whose
 harmonic-balance solution is known in closed form, and the Loeb criterion's verdict on it.
 """
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from aw.core.harmonic import confirm, dead_zone_harmonics, harmonic_balance
+from aw.core.loop import LureLoop
 from aw.errors import AWInputError
-from aw.harmonic import confirm, dead_zone_harmonics, harmonic_balance
-from aw.loop import LureLoop
 
 
 @pytest.mark.parametrize("a, b, lower, upper", [

@@ -4,7 +4,7 @@
 Independent references: the L2 bound of a designed gain is re-derived by the analysis LMI in
 P-form (a different inequality from the design's X-form) and bounded below by the H∞ norm of
 the loop closed with every linear member φ(v) = κ v, κ ∈ [0, 1]; the Table-I margin of the
-sector class is compared with the paper's multiplier (20) (``aw.analysis``), which it can
+sector class is compared with the paper's multiplier (20) (``aw.core.analysis``), which it can
 only improve on (free weights), on the chapter-2 distillation loop.
 """
 
@@ -14,12 +14,12 @@ import control
 import numpy as np
 import pytest
 
-from aw.analysis import allowable_uncertainty, small_gain_margin
+from aw.core.analysis import allowable_uncertainty, small_gain_margin
+from aw.core.synthesis import nominal_design
 from aw.examples import distillation_loop, servo_loop
 from aw.iqc import Multiplier, iqc_analysis
 from aw.iqc.design import l2_design, zf_alternation
 from aw.iqc.loops import mismatch_channel, uncertainty_channel
-from aw.synthesis import nominal_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 

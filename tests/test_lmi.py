@@ -1,12 +1,12 @@
-"""Tests of aw.lmi: solver settings (``SolverOptions``), the problem abstraction
+"""Tests of aw.core.lmi: solver settings (``SolverOptions``), the problem abstraction
 (``LMIProblem``: solve, numpy re-check, ×10 strictness escalation, certificate), the
-certificates, and the conditions of ``aw.lmi.conditions`` on a general Lur'e loop.
+certificates, and the conditions of ``aw.core.lmi.conditions`` on a general Lur'e loop.
 
 Independent references: scipy's Lyapunov solver and a closed-form circle margin for the
 known-answer problems; for the general Lur'e loop (C1 ≠ C2, D21 ≠ I, D22 ≠ 0) the
-solver-free KYP twins of ``aw.frequency`` (book appendix, section app-kyp), which are
+solver-free KYP twins of ``aw.core.frequency`` (book appendix, section app-kyp), which are
 derived separately from the multiplier (20) (book appendix, section app-multiplier), so
-the general-form derivations in aw/lmi/conditions.py and aw/frequency.py are checked
+the general-form derivations in aw/core/lmi/conditions.py and aw/core/frequency.py are checked
 against each other.
 """
 
@@ -21,24 +21,24 @@ import scipy.linalg
 import scipy.sparse
 from loops import random_loop
 
-from aw.analysis import (
+from aw.core.analysis import (
     allowable_uncertainty,
     circle_certificate,
     lure_allowable_uncertainty,
     lure_circle_certificate,
 )
+from aw.core.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.core.lmi import DEFAULT_STRICTNESS, Certificate, LMICheck, LMIProblem, SolverOptions
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.certificate import check_matrix, check_scalar
+from aw.core.loop import LureLoop
+from aw.core.synthesis import nominal_design, robust_design
 from aw.errors import (
     AWInputError,
     CertificateError,
     LMIInfeasibleError,
     NumericalTroubleError,
 )
-from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
-from aw.lmi import DEFAULT_STRICTNESS, Certificate, LMICheck, LMIProblem, SolverOptions
-from aw.lmi import conditions as lmis
-from aw.lmi.certificate import check_matrix, check_scalar
-from aw.loop import LureLoop
-from aw.synthesis import nominal_design, robust_design
 
 # ----------------------------------------------------------------------------- SolverOptions
 
@@ -462,7 +462,7 @@ def test_solve_cache_reads_back_the_same_result_without_the_solver(solver, tmp_p
 
 
 def test_solve_cache_key_is_the_data_solver_settings_and_kernel(monkeypatch):
-    from aw.lmi.cache import data_key
+    from aw.core.lmi.cache import data_key
 
     A = scipy.sparse.csc_array(np.array([[1.0, 0.0], [2.0, 3.0]]))
     data = {"A": A, "b": np.array([1.0, 2.0]), "c": np.array([0.0, 1.0]), "other": object()}

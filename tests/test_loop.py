@@ -1,8 +1,8 @@
-"""Tests of aw.loop (and the helpers of aw.linalg it uses): closed-loop assembly (eq. 9),
+"""Tests of aw.core.loop (and the helpers of aw.core.linalg it uses): closed-loop assembly (eq. 9),
 the Lur'e loop (16) of ``AWLoop.lure``, the mismatch system (eq. 13), input validation and
 the balanced coordinates.
 
-References are independent of aw.loop: python-control's ``interconnect``/``feedback`` for
+References are independent of aw.core.loop: python-control's ``interconnect``/``feedback`` for
 the loop, and direct numpy evaluation of the transfer matrices from the plant and controller
 matrices (book appendix, sections app-signs and app-h2).
 """
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from loops import random_parts
 
+from aw.core.linalg import weight_matrix
+from aw.core.loop import assemble_loop, closed_loop_matrices, mismatch_system
 from aw.errors import AWInputError, DimensionError, NonFiniteError, UnstablePlantError
 from aw.examples import distillation_system
-from aw.linalg import weight_matrix
-from aw.loop import assemble_loop, closed_loop_matrices, mismatch_system
 
 OMEGAS = np.array([0.0, 1e-3, 0.05, 0.3, 1.0, 4.0, 30.0])
 

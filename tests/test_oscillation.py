@@ -1,4 +1,4 @@
-"""The one oscillation test (aw.oscillation): synthetic traces, a real loop in a limit cycle,
+"""The one oscillation test (aw.study.oscillation): synthetic traces, a real loop in a limit cycle,
 and the bench numbers its thresholds are argued from."""
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ import pytest
 
 from aw.errors import AWInputError
 from aw.examples import servo_loop
-from aw.oscillation import (
+from aw.sim import simulate
+from aw.sim.traces import SimulationResult
+from aw.study.oscillation import (
     BENCH_SLOWEST_POLE,
     DECAY_RATIO,
     DEFAULT_WINDOW,
@@ -20,8 +22,6 @@ from aw.oscillation import (
     sustained_oscillation,
     window_for_decay,
 )
-from aw.sim import simulate
-from aw.traces import SimulationResult
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 

@@ -1,4 +1,4 @@
-"""Tests of aw.recording: rerun .rrd files of the traces of one figure.
+"""Tests of aw.io.recording: rerun .rrd files of the traces of one figure.
 
 Round trip precision: values come back bit-for-bit (stored as float64); times are stored as
 whole nanoseconds, so they come back as round(t * 1e9) / 1e9 exactly, within 1e-9 s of t.
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import rerun.blueprint as rrb
 
-from aw import recording as rec
 from aw.errors import AWInputError, NonFiniteError
-from aw.traces import SimulationResult
+from aw.io import recording as rec
+from aw.sim.traces import SimulationResult
 
 FIGURE = "fig5"
 

@@ -9,7 +9,7 @@ python-control and closed forms when it was written.
 
 The structure refactor reproduced it to 1e-6 relative (most figures bit-identically). The
 scale- and realisation-free conditioning that followed (unit-norm weights, the three-step
-balancing of ``aw.linalg.balancing_transformation``) changes the coordinates the solver works
+balancing of ``aw.core.linalg.balancing_transformation``) changes the coordinates the solver works
 in, so every LMI figure moves within the solver's accuracy: by at most 3.6e-5 relative when
 that change was made. The test now pins the study at 1e-4 relative — the tolerance to which a
 change of realisation may move a reported figure.
@@ -38,12 +38,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aw.analysis import allowable_uncertainty, sector_margin, small_gain_margin
+from aw.core.analysis import allowable_uncertainty, sector_margin, small_gain_margin
+from aw.core.frequency import sector_margin_frequency
+from aw.core.synthesis import best_small_gain, nominal_design, robust_design
+from aw.core.uio import extended_loop
 from aw.examples import distillation_loop, servo_loop
-from aw.frequency import sector_margin_frequency
 from aw.study import Study, iae, peak_to_peak
-from aw.synthesis import best_small_gain, nominal_design, robust_design
-from aw.uio import extended_loop
 
 RTOL = 1e-4
 #: figures an LMI optimisation gives with no exact twin to pin them (the relaxed multiplier's
@@ -82,7 +82,7 @@ def test_table1(study):
         # — re-checked in numpy — and by its figures above, never pinned. (Under another BLAS
         # kernel one controller state came out of the balancing with the other sign, and with
         # it a row of L: 0.2025 against −0.2025; the states' signs are now canonical,
-        # aw.linalg.canonical_signs, and the gains of two kernels agree to the solver's
+        # aw.core.linalg.canonical_signs, and the gains of two kernels agree to the solver's
         # accuracy on the flat optimum, data/kernel_spread.json.)
         design = study.designs[row["design"]]
         assert design.verified and design.certificate.verified

@@ -1,6 +1,6 @@
-"""The reproducibility tolerances (aw.reproducibility) against the spread they are measured
+"""The reproducibility tolerances (aw.study.reproducibility) against the spread they are measured
 from, the three-valued comparisons, knife-edge verdicts of the claims, and the re-check of a
-stored record (aw.record.compare_records).
+stored record (aw.study.record.compare_records).
 
 The independent reason for the tolerances is the measurement in data/kernel_spread.json
 (tools/kernel_spread.py: the same figures recomputed under several OpenBLAS kernels); the
@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from aw.claims import C2_TORQUE_GAIN, CLAIMS
-from aw.record import compare_records
-from aw.reproducibility import BOUND_RTOL, FIGURE_RTOL, MARGIN_ATOL, exceeds, negative, within
+from aw.study.claims import C2_TORQUE_GAIN, CLAIMS
+from aw.study.record import compare_records
+from aw.study.reproducibility import BOUND_RTOL, FIGURE_RTOL, MARGIN_ATOL, exceeds, negative, within
 
 SPREAD = json.loads((Path(__file__).parents[1] / "data" / "kernel_spread.json").read_text())
 
@@ -59,7 +59,7 @@ def test_no_flag_or_verdict_differed_between_kernels():
 
 
 def test_the_gain_is_the_same_in_every_kernel_once_its_signs_are_fixed():
-    """The controller's states carry canonical signs (aw.linalg.canonical_signs): no entry of
+    """The controller's states carry canonical signs (aw.core.linalg.canonical_signs): no entry of
     an AW gain of Table I flips its sign between kernels. (The entries themselves are the
     argument of a flat optimum, never pinned: the robust design at α2 = 1e-4 moves them by
     up to 1.7e-3 of its largest entry between kernels, its certified figures by 1e-6.)"""

@@ -1,8 +1,8 @@
-"""Tests of the solver-free certificates of ``aw.lmi.riccati`` and ``LMIProblem.construct``.
+"""Tests of the solver-free certificates of ``aw.core.lmi.riccati`` and ``LMIProblem.construct``.
 
 Independent references: closed forms (the H∞ norm of a first-order lag, 1/a for
 ``1/(s + a)``; the circle margin of the same lag), and the exact KYP twins of
-``aw.frequency``, which never call the Riccati code. A constructed certificate passes only
+``aw.core.frequency``, which never call the Riccati code. A constructed certificate passes only
 the problem's own numpy re-check, so it can never certify a value the KYP lemma excludes:
 the tests show it stops at the twin from below.
 """
@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 from loops import random_loop
 
-from aw.analysis import lure_circle_certificate, lure_robust_certificate
+from aw.core.analysis import lure_circle_certificate, lure_robust_certificate
+from aw.core.frequency import allowable_uncertainty_frequency, sector_margin_frequency
+from aw.core.lmi import LMIProblem, SolverOptions
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.options import CONSTRUCTED_STRICTNESS
+from aw.core.lmi.riccati import dual_kyp_form, riccati_solution
+from aw.core.loop import LureLoop, mismatch_system
+from aw.core.synthesis import nominal_design, robust_design
 from aw.examples import servo_loop
-from aw.frequency import allowable_uncertainty_frequency, sector_margin_frequency
-from aw.lmi import LMIProblem, SolverOptions
-from aw.lmi import conditions as lmis
-from aw.lmi.options import CONSTRUCTED_STRICTNESS
-from aw.lmi.riccati import dual_kyp_form, riccati_solution
-from aw.loop import LureLoop, mismatch_system
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 

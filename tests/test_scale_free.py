@@ -30,10 +30,10 @@ import pytest
 import scipy.linalg
 from loops import random_parts
 
-from aw.analysis import analyse
+from aw.core.analysis import analyse
+from aw.core.loop import AWLoop, assemble_loop, mismatch_system
+from aw.core.synthesis import nominal_design, robust_design
 from aw.examples import servo_loop
-from aw.loop import AWLoop, assemble_loop, mismatch_system
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -105,7 +105,7 @@ def test_plant_coordinates_change_no_figure(case):
 
 def _balancing(sys: control.StateSpace) -> np.ndarray:
     """The inverse of a balancing transformation of the plant alone (independent of
-    aw.linalg): x_bal = Tb x with Tb from the Cholesky factors of python-control's Gramians."""
+    aw.core.linalg): x_bal = Tb x with Tb from the Cholesky factors of python-control's Gramians."""
     Wc = control.gram(sys, "c")
     Wo = control.gram(sys, "o")
     Lc = np.linalg.cholesky(Wc)

@@ -24,11 +24,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from aw.core.loop import assemble_loop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 from aw.examples import thirty_state_loop
-from aw.loop import assemble_loop
 from aw.sim import simulate, simulate_system
-from aw.traces import SimulationResult
+from aw.sim.traces import SimulationResult
 
 TOL = 1e-3  # the brief's requirement, relative to each signal's range
 

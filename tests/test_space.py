@@ -1,4 +1,4 @@
-"""Tests of the sweep's parameter space (aw.sweep.space, aw/data/bench_ranges.json): the
+"""Tests of the sweep's parameter space (aw.study.sweep.space, aw/data/bench_ranges.json): the
 ranges cover every parameter, points are deterministic and prefix-stable, values respect
 their ranges and scales, sampled benches build, and the windup scenario winds up."""
 
@@ -16,7 +16,7 @@ from aw.bench import Bench
 from aw.bench.parameters import PARAMETERS_FILE, package_data, read_parameters
 from aw.errors import AWInputError, UnstablePlantError
 from aw.study import Study
-from aw.sweep.space import (
+from aw.study.sweep.space import (
     SCENARIO_PARAMETERS,
     ParameterSpace,
     bench_for,

@@ -12,10 +12,10 @@ import sys
 import numpy as np
 import pytest
 
-from aw.analysis import allowable_uncertainty
 from aw.cli import main
-from aw.cli_bench import format_table1
-from aw.frequency import allowable_uncertainty_frequency
+from aw.cli.bench import format_table1
+from aw.core.analysis import allowable_uncertainty
+from aw.core.frequency import allowable_uncertainty_frequency
 from aw.io import read_system, write_json
 from aw.study import DESIGNS, PAPER_TABLE_I, WEIGHT_SPAN, Study
 

@@ -1,4 +1,4 @@
-"""The sweep engine (issue 13 item 3): aw.sweep.store, aw.sweep.runner and ``python -m aw sweep``.
+"""The sweep engine: aw.study.sweep.store, aw.study.sweep.runner and ``python -m aw sweep``.
 
 The point functions are the cheap real ones of ``tests/sweep_points.py`` (a damped loop at a
 Sobol point), not the study. One LocalCluster of two workers is shared by the in-process tests
@@ -29,8 +29,8 @@ from distributed import Client
 
 from aw.cli import main
 from aw.errors import AWInputError
-from aw.sweep.runner import BLAS_ENV, local_cluster, run_sweep
-from aw.sweep.store import (
+from aw.study.sweep.runner import BLAS_ENV, local_cluster, run_sweep
+from aw.study.sweep.store import (
     BASE_COLUMNS,
     SweepJournal,
     SweepSchema,
@@ -464,7 +464,7 @@ def test_cli_bad_arguments_exit_2_in_one_line(tmp_path, capsys, monkeypatch):
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and err.startswith("aw: "), (args, err)
     # the study point function missing (or broken): exit 4, one line
-    monkeypatch.setattr("aw.cli_sweep.STUDY_POINT", "aw.sweep.no_such_point:study_point")
+    monkeypatch.setattr("aw.cli.sweep.STUDY_POINT", "aw.study.sweep.no_such_point:study_point")
     assert main(["sweep", "--points", "3", "--seed", "1", "--out", out]) == 4
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and err.startswith("aw: internal error: ")

@@ -1,4 +1,4 @@
-"""Tests of aw.synthesis: the nominal design (14) and the robust design (22).
+"""Tests of aw.core.synthesis: the nominal design (14) and the robust design (22).
 
 The LMI variables are not returned, so the tests check the *consequences* of the
 certificates with independent numpy/scipy code:
@@ -6,7 +6,7 @@ certificates with independent numpy/scipy code:
 * the H2 bound γ is never below ‖T_{zp,w1}‖₂ at the returned L (book appendix, section
   app-h2), computed by ``control.norm`` and by our own Lyapunov equation;
 * the circle criterion holds for the returned L on a dense frequency grid (our own
-  frequency response, not aw.frequency);
+  frequency response, not aw.core.frequency);
 * when the circle constraint is inactive, the optimum of (14) is the unconstrained H2
   minimiser, which has a closed form (below), so L and γ can be predicted exactly.
 
@@ -25,11 +25,11 @@ import pytest
 import scipy.linalg
 from loops import random_loop
 
+from aw.core.lmi import SolverOptions
+from aw.core.loop import assemble_loop, mismatch_system
+from aw.core.synthesis import nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.examples import distillation_loop
-from aw.lmi import SolverOptions
-from aw.loop import assemble_loop, mismatch_system
-from aw.synthesis import nominal_design, robust_design
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -203,7 +203,7 @@ def sweep(loop):
 
 
 def test_robust_verified_and_gamma_below_allowable(loop, sweep):
-    from aw.analysis import allowable_uncertainty
+    from aw.core.analysis import allowable_uncertainty
 
     for d, a in zip(sweep, ALPHAS, strict=True):
         assert d.verified and d.method == "robust (22)" and d.alpha == a

@@ -1,4 +1,4 @@
-"""aw.tables: the chapters' HTML tables parse back to the cells they were given."""
+"""aw.io.tables: the chapters' HTML tables parse back to the cells they were given."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from html.parser import HTMLParser
 import pytest
 
 from aw.errors import AWInputError
-from aw.tables import Markup, Table
+from aw.io.tables import Markup, Table
 
 
 class _Cells(HTMLParser):

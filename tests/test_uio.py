@@ -1,11 +1,12 @@
-"""Tests of aw.uio: the unknown input observer of Section VI (eqs. 24–28, ``aw.uio.observer``)
-and the stability of the loop it closes (Fig. 5, ``aw.uio.extended``) with the robust AW gain
+"""Tests of aw.core.uio: the unknown input observer of Section VI (eqs. 24–28,
+``aw.core.uio.observer``)
+and the stability of the loop it closes (Fig. 5, ``aw.core.uio.extended``) with the robust AW gain
 of (22) fixed.
 
 Independent checks: the extended Lur'e loop against a direct simulation of the loop with
 the UIO (``aw.sim.simulate_system`` with ``estimator=``), the LMI margin against its
-solver-free KYP twin (``aw.frequency`` on ``extended_loop(...)``), and the limit of a very
-fast observer against the measured-input margin of ``aw.analysis.allowable_uncertainty``.
+solver-free KYP twin (``aw.core.frequency`` on ``extended_loop(...)``), and the limit of a very
+fast observer against the measured-input margin of ``aw.core.analysis.allowable_uncertainty``.
 """
 
 from __future__ import annotations
@@ -17,19 +18,19 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from aw import uio as ob
-from aw.analysis import allowable_uncertainty
-from aw.errors import AWInputError, UnstablePlantError
-from aw.examples import servo_loop, servo_system
-from aw.frequency import (
+from aw.core import uio as ob
+from aw.core.analysis import allowable_uncertainty
+from aw.core.frequency import (
     allowable_uncertainty_frequency,
     robust_condition,
     sector_margin_frequency,
 )
-from aw.lmi import conditions
-from aw.lmi.certificate import check_matrix
+from aw.core.lmi import conditions
+from aw.core.lmi.certificate import check_matrix
+from aw.core.synthesis import robust_design
+from aw.errors import AWInputError, UnstablePlantError
+from aw.examples import servo_loop, servo_system
 from aw.sim import simulate_system
-from aw.synthesis import robust_design
 
 
 @functools.lru_cache(maxsize=1)

@@ -1,4 +1,4 @@
-"""Tests of aw.weights: the family envelope against brute-force sampling of the family, the
+"""Tests of aw.study.weights: the family envelope against brute-force sampling of the family, the
 cover of fitted weights on an independent dense grid, peaks between grid points, the tails,
 the bench's family bounds and the actuator of eq. (31).
 
@@ -17,9 +17,9 @@ import pytest
 
 from aw.bench.parameters import PARAMETERS_FILE, package_data, read_parameters
 from aw.bench.uncertainty import ActuatorDynamics, lowpass_deviation_peak
-from aw.channels import Channels
+from aw.core.channels import Channels
 from aw.errors import AWInputError
-from aw.weights import (
+from aw.study.weights import (
     BENCH_FAMILY_KEYS,
     LowpassFamily,
     actuator_cover,

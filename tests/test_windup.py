@@ -1,4 +1,4 @@
-"""The windup measures (aw.windup) on signals with closed-form values, the torque map
+"""The windup measures (aw.study.windup) on signals with closed-form values, the torque map
 continued past its pedal grid, and the unconstrained reference without any input limit.
 
 Expected values come from the definitions (integrals of exponentials and of piecewise-constant
@@ -11,9 +11,9 @@ import pytest
 
 from aw.bench import Bench
 from aw.errors import AWInputError
+from aw.sim.traces import SimulationResult
 from aw.study import Study
-from aw.traces import SimulationResult
-from aw.windup import (
+from aw.study.windup import (
     WINDUP_RATIO,
     WINDUP_SATURATION_S,
     RunMeasures,

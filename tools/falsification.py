@@ -1,4 +1,4 @@
-"""The falsification of chapter 5, stored in data/falsification.json (``aw.falsify.bench``).
+"""The falsification of chapter 5, stored in data/falsification.json (``aw.study.falsify.bench``).
 
 Three certified sets of the default bench (the paper's ball of the robust design, the
 weighted classes of the robust design and of AW_QcRc), 4 actuators drawn inside and 4 outside
@@ -14,10 +14,10 @@ import argparse
 import time
 
 from aw.bench import Bench
-from aw.falsify.bench import N_DRAWS, PROFILE, SEED, record
 from aw.io import write_json
 from aw.study import Study
-from aw.sweep.store import code_version
+from aw.study.falsify.bench import N_DRAWS, PROFILE, SEED, record
+from aw.study.sweep.store import code_version
 
 
 def main() -> None:

@@ -5,7 +5,7 @@ numpy's and scipy's OpenBLAS choose their kernels from the CPU at run time; the 
 per kernel and reports, per figure, the largest relative and absolute difference between
 kernels, and every boolean or verdict that differs:
 
-- the three sweep points that chapter 7 recomputes (``aw.sweep.point.study_point``);
+- the three sweep points that chapter 7 recomputes (``aw.study.sweep.point.study_point``);
 - the live entry of chapter 8 (the robust design's sector γ of the stored gain);
 - Table I of the default bench (the designs' gains, which sit on flat optima, and their
   certified figures);
@@ -43,8 +43,8 @@ SKIP = {"seconds", "pid", "worker", "code_version"}
 
 
 def _probe_indices() -> list[tuple[int, int]]:
-    from aw.record import probe_rows
-    from aw.sweep.store import read_sweep
+    from aw.study.record import probe_rows
+    from aw.study.sweep.store import read_sweep
 
     rows = read_sweep(ROOT / "data" / "sweep.parquet").to_pylist()
     return [(int(r["index"]), int(r["seed"])) for r in probe_rows(rows)]
@@ -55,13 +55,13 @@ def compute() -> dict:
     import numpy as np
 
     from aw.bench import Bench
+    from aw.core.synthesis import nominal_design
     from aw.examples import servo_loop
     from aw.iqc import iqc_analysis
     from aw.iqc.design import l2_design
     from aw.iqc.loops import mismatch_channel, uncertainty_channel
     from aw.study import Study
-    from aw.sweep.point import study_point
-    from aw.synthesis import nominal_design
+    from aw.study.sweep.point import study_point
 
     out: dict = {}
     for index, seed in _probe_indices():
@@ -103,7 +103,7 @@ def _run(kernel: str) -> dict:
 def stored_spread(results: dict[str, dict]) -> dict:
     """Per float of a recomputed sweep point: the largest difference from its stored row
     over the kernels (relative to the larger magnitude, and absolute)."""
-    from aw.sweep.store import read_sweep
+    from aw.study.sweep.store import read_sweep
 
     rows = {int(r["index"]): r for r in read_sweep(ROOT / "data" / "sweep.parquet").to_pylist()}
     out = {}

@@ -1,7 +1,7 @@
 """The targeted limit-cycle search of chapter 5 (claim C3), stored in data/limit_cycles.json.
 
 For each design of Table I on the default bench, harmonic balance of the loop of Fig. 4
-(``aw.harmonic.limit_cycle_search``) with: the actuator (31); a grid over the bench's actuator
+(``aw.core.harmonic.limit_cycle_search``) with: the actuator (31); a grid over the bench's actuator
 families (``uncertainty`` section of the parameter file: ω_n from ω_min to 2 ω_min, ζ from
 ζ_min to ζ_max, both channels at the same point of their ranges); and, outside the families,
 the slow and lightly damped low-passes of chapter 5's falsification (ω_n 15–150 rad/s,
@@ -16,11 +16,11 @@ import argparse
 import time
 
 from aw.bench import Bench
-from aw.harmonic import limit_cycle_search, lowpass_actuator
+from aw.core.harmonic import limit_cycle_search, lowpass_actuator
 from aw.io import write_json
 from aw.study import Study
-from aw.sweep.store import code_version
-from aw.weights import bench_families
+from aw.study.sweep.store import code_version
+from aw.study.weights import bench_families
 
 
 def actuator_grid(bench: Bench) -> dict[str, tuple[str, object]]:

@@ -11,7 +11,7 @@ One concept per module:
 - ``parameters`` — the parameter file (package data), ``BenchParameters``, names, units;
 - ``torque_map`` — the static engine map T_E,Stat(n, α): rule, grid, CSV io, ``TorqueMap``;
 - ``model`` — ``PhysicalBench`` (eq. 29 in physical units) and ``ScaledBench`` (scaled
-  deviation coordinates, an ``aw.nonlinear.NonlinearPlant``);
+  deviation coordinates, an ``aw.sim.nonlinear.NonlinearPlant``);
 - ``trim`` — ``OperatingPoint``;
 - ``linear`` — ``LinearBench``: analytic Jacobians + Padé pedal dead time, Hurwitz check;
 - ``hinf`` — generic mixed-sensitivity H∞ design with exact integrators;

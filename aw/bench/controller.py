@@ -17,9 +17,9 @@ import numpy as np
 from aw.bench import hinf
 from aw.bench.linear import LinearBench
 from aw.bench.parameters import entry
+from aw.core.linalg import check_hurwitz
+from aw.core.loop import closed_loop_matrices
 from aw.errors import AWInputError, UnstablePlantError
-from aw.linalg import check_hurwitz
-from aw.loop import closed_loop_matrices
 
 __all__ = ["HALF_POWER_DB", "BenchController", "EffortWeight", "HinfSettings",
            "SensitivityWeight", "design_controller", "hinf_weights"]

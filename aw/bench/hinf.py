@@ -38,9 +38,9 @@ import control
 import numpy as np
 import scipy.linalg
 
+from aw.core.linalg import canonical_signs
+from aw.core.loop import closed_loop_matrices
 from aw.errors import AWInputError, UnstablePlantError
-from aw.linalg import canonical_signs
-from aw.loop import closed_loop_matrices
 
 __all__ = ["HinfDesign", "PostProcessed", "exact_integrators", "generalised_plant",
            "mixed_sensitivity", "optimal_gamma", "split_modes", "tracking_loop"]
@@ -378,7 +378,7 @@ def tracking_loop(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, K: control.Sta
     Returns
     -------
     control.StateSpace
-        T on the states [x_p; x_c]; its A is ``aw.loop.closed_loop_matrices``' A.
+        T on the states [x_p; x_c]; its A is ``aw.core.loop.closed_loop_matrices``' A.
     """
     Ac, Bc, Cc, Dc = (np.asarray(M) for M in (K.A, K.B, K.C, K.D))
     A, _ = closed_loop_matrices(Ap, Bp, Cp, Ac, Bc, Cc, Dc)

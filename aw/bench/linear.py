@@ -8,8 +8,8 @@ import control
 import numpy as np
 
 from aw.bench.model import ScaledBench
+from aw.core.linalg import check_hurwitz
 from aw.errors import UnstablePlantError
-from aw.linalg import check_hurwitz
 
 __all__ = ["LinearBench", "linearise", "pade_realisation"]
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from aw.bench.parameters import RPM_PER_RAD_S, STATE_NAMES, BenchParameters
 from aw.bench.torque_map import TorqueMap
-from aw.loop import Saturation
+from aw.core.loop import Saturation
 
 __all__ = ["OperatingPoint", "PhysicalBench", "ScaledBench"]
 
@@ -194,7 +194,7 @@ class PhysicalBench:
 
 
 class ScaledBench:
-    """eq. (29) in scaled deviation coordinates; implements ``aw.nonlinear.NonlinearPlant``.
+    """eq. (29) in scaled deviation coordinates; implements ``aw.sim.nonlinear.NonlinearPlant``.
 
     x = (x_phys − x_op) / x_range, u = (u_phys − u0) / u_range, y = (y_phys − y0) / y_range,
     with the ranges of ``BenchParameters`` (``x_range`` documents the state scaling). The

@@ -33,8 +33,8 @@ from aw.bench.references import ReferenceProfile, profile_names, read_profile
 from aw.bench.torque_map import TorqueMap, TorqueMapRule, read_torque_map
 from aw.bench.trim import solve_trim
 from aw.bench.uncertainty import ActuatorDynamics, delta_tilde_hinf
+from aw.core.loop import AWLoop, assemble_loop
 from aw.errors import AWInputError
-from aw.loop import AWLoop, assemble_loop
 
 __all__ = ["Bench"]
 
@@ -219,7 +219,7 @@ class Bench:
     @cached_property
     def scaled(self) -> ScaledBench:
         """The nonlinear bench in scaled deviation coordinates (an
-        ``aw.nonlinear.NonlinearPlant``, with ``saturation`` and ``input_delays``)."""
+        ``aw.sim.nonlinear.NonlinearPlant``, with ``saturation`` and ``input_delays``)."""
         return ScaledBench(self.parameters, self.torque_map, self.operating_point)
 
     @cached_property
@@ -272,7 +272,7 @@ class Bench:
     @cached_property
     def loop(self) -> AWLoop:
         """The anti-windup loop of eq. (9): ``linear`` with ``controller.K`` and the scaled
-        saturation (``aw.loop.assemble_loop``)."""
+        saturation (``aw.core.loop.assemble_loop``)."""
         lb, K, sat = self.linear, self.controller.K, self.scaled.saturation
         return assemble_loop((lb.A, lb.B, lb.C, lb.D),
                              tuple(np.asarray(M) for M in (K.A, K.B, K.C, K.D)),

@@ -22,14 +22,14 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from aw.core.linalg import balancing_transformation
+from aw.core.lmi.certificate import Certificate
+from aw.core.lmi.options import SolverOptions
+from aw.core.lmi.problem import LMIProblem
 from aw.errors import LMIInfeasibleError
 from aw.iqc.frequency import TwinResult, iqc_twin
 from aw.iqc.lure import LureSystem
 from aw.iqc.multipliers import Multiplier
-from aw.linalg import balancing_transformation
-from aw.lmi.certificate import Certificate
-from aw.lmi.options import SolverOptions
-from aw.lmi.problem import LMIProblem
 
 __all__ = ["IQCResult", "iqc_analysis", "iqc_problem", "kyp_maps"]
 

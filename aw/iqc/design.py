@@ -31,15 +31,15 @@ from types import SimpleNamespace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.linalg import unit_scale, weight_matrix
+from aw.core.lmi.certificate import Certificate
+from aw.core.lmi.options import SolverOptions
+from aw.core.lmi.problem import NUMPY_OPS, LMIProblem
+from aw.core.loop import AWLoop
 from aw.errors import LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
 from aw.iqc.loops import mismatch_channel
 from aw.iqc.multipliers import Multiplier
-from aw.linalg import unit_scale, weight_matrix
-from aw.lmi.certificate import Certificate
-from aw.lmi.options import SolverOptions
-from aw.lmi.problem import NUMPY_OPS, LMIProblem
-from aw.loop import AWLoop
 
 __all__ = ["Alternation", "AlternationStep", "L2Design", "l2_design", "zf_alternation"]
 

@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.linalg
 
-from aw.frequency import extremum_over_frequency, frequency_grid, frequency_response
+from aw.core.frequency import extremum_over_frequency, frequency_grid, frequency_response
 from aw.iqc.lure import LureSystem
 from aw.iqc.multipliers import Multiplier
 

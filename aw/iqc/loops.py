@@ -17,9 +17,9 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from aw.core.loop import AWLoop
 from aw.errors import AWInputError
 from aw.iqc.lure import LureSystem
-from aw.loop import AWLoop
 
 __all__ = ["kothare_morari", "mismatch_channel", "uncertainty_channel"]
 

@@ -20,17 +20,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import control
 import numpy as np
 
+from aw.core.linalg import check_hurwitz
 from aw.errors import AWInputError, DimensionError, NonFiniteError
-from aw.io import load_json
-from aw.linalg import check_hurwitz
 
-__all__ = ["LURE_KEYS", "LureSystem", "read_lure"]
+__all__ = ["LURE_KEYS", "LureSystem", "lure_from_dict"]
 
 LURE_KEYS = ("A", "B", "C", "D", "n_w", "sector", "slope", "odd", "repeated")
 
@@ -212,8 +210,3 @@ def lure_from_dict(data: Any, where: str = "LURE.json") -> LureSystem:
                       sector=_bound(data["sector"], "sector", False),
                       slope=_bound(data["slope"], "slope", True),
                       odd=data["odd"], repeated=data["repeated"])
-
-
-def read_lure(path: str | Path) -> LureSystem:
-    """Read and validate LURE.json (``lure_from_dict``)."""
-    return lure_from_dict(load_json(path, "LURE"), f"LURE file '{path}'")

@@ -28,9 +28,9 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from aw.core.lmi.problem import LMIProblem
 from aw.errors import AWInputError
 from aw.iqc.lure import LureSystem
-from aw.lmi.problem import LMIProblem
 
 __all__ = ["MULTIPLIERS", "STRUCTURES", "Multiplier"]
 

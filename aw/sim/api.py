@@ -1,4 +1,4 @@
-"""The simulator's entry points: ``simulate`` on an :class:`aw.loop.AWLoop` (the object the
+"""The simulator's entry points: ``simulate`` on an :class:`aw.core.loop.AWLoop` (the object the
 LMIs take) and ``simulate_system``, the general engine on separate parts."""
 
 from __future__ import annotations
@@ -10,14 +10,14 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.loop import AWLoop
 from aw.errors import AWInputError, NonFiniteError
-from aw.loop import AWLoop
-from aw.nonlinear import NonlinearPlant
 from aw.sim import validate
 from aw.sim.integrator import integrate
 from aw.sim.model import build_model, time_grid
+from aw.sim.nonlinear import NonlinearPlant
 from aw.sim.output import traces
-from aw.traces import SimulationResult
+from aw.sim.traces import SimulationResult
 
 __all__ = ["simulate", "simulate_system"]
 
@@ -47,7 +47,7 @@ def simulate(
 
     Parameters
     ----------
-    loop : the validated loop of eq. (9) (``aw.loop.assemble_loop``).
+    loop : the validated loop of eq. (9) (``aw.core.loop.assemble_loop``).
     L : anti-windup gain of eq. (2), (n_c, m); ``None`` means zero (no anti-windup).
         Validated by ``loop.gain``.
     reference : callable ``r(t) -> (p,)`` or a (p,) array meaning a step at t = 0.
@@ -74,7 +74,7 @@ def simulate(
 
     Examples
     --------
-    >>> from aw.loop import assemble_loop
+    >>> from aw.core.loop import assemble_loop
     >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
     ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]), saturation=([-1], [1]))
     >>> res = simulate(loop, [[0.5]], reference=[2.0], duration=5.0)
@@ -82,7 +82,7 @@ def simulate(
     (True, 1001)
     """
     if not isinstance(loop, AWLoop):
-        raise AWInputError(f"loop must be an aw.loop.AWLoop (aw.loop.assemble_loop), got "
+        raise AWInputError(f"loop must be an aw.core.loop.AWLoop (aw.core.loop.assemble_loop), got "
                            f"{type(loop).__name__}")
     gain = loop.gain(L)
     if plant is None:
@@ -96,7 +96,7 @@ def simulate(
             )
         sys = plant
     else:
-        raise AWInputError("plant must be an aw.nonlinear.NonlinearPlant replacing the loop's "
+        raise AWInputError("plant must be an aw.sim.nonlinear.NonlinearPlant replacing the loop's "
                            f"linear plant, or None; got {type(plant).__name__}")
     sat = loop.saturation
     limits = (sat.lower, sat.upper) if saturated and sat is not None else None
@@ -126,13 +126,13 @@ def simulate_system(
 ) -> SimulationResult:
     """Simulate the observer-based AW loop of eq. (2) / Fig. 1, Fig. 4, Fig. 5 from its parts.
 
-    The general engine, for loops outside ``aw.loop.AWLoop``'s validation: ±inf limits,
+    The general engine, for loops outside ``aw.core.loop.AWLoop``'s validation: ±inf limits,
     unstable parts, loops that diverge.
 
     Parameters
     ----------
     plant : P of eq. (1): ``control.StateSpace`` (A_p, B_p, C_p, D_p = 0) with m inputs and
-        p outputs, or an :class:`aw.nonlinear.NonlinearPlant` (e.g. eq. 29). Starts at
+        p outputs, or an :class:`aw.sim.nonlinear.NonlinearPlant` (e.g. eq. 29). Starts at
         ``x0_plant``, else at zero (StateSpace) or ``plant.x0``.
     controller : (A_c, B_c, C_c, D_c) of eq. (2), p inputs (e = r − y), m outputs (u_c).
     saturation : ``(lower, upper)``, each of length m (a scalar is broadcast), ±inf allowed;
@@ -155,7 +155,7 @@ def simulate_system(
         the plant's labels.
     x0_estimator : initial estimator state (n_e,).
     L_tilde : direct feedthrough of the controller's output equation (m, m),
-        ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.feedthrough``); ``None`` means none.
+        ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.core.feedthrough``); ``None`` means none.
         ``I + L̃`` must be a P-matrix (the algebraic loop through the saturation then has
         one solution, found exactly at each evaluation: ``aw.sim.pwl``). Not with an
         estimator.

@@ -14,11 +14,11 @@ The loop, in continuous time and in the controller's coordinates:
 * optional input dead times (the pedal): the plant sees ``u_p,i(t − τ_i)``; the AW term uses
   ``u_p`` before the delay; before ``t = 0`` the plant input is 0 (the operating point);
 * the plant P of eq. (1): a ``control.StateSpace`` with D = 0 or an
-  :class:`aw.nonlinear.NonlinearPlant`;
+  :class:`aw.sim.nonlinear.NonlinearPlant`;
 * optional unknown-input observer (Section VI, eq. 26, Fig. 5), driven by ``y`` with output
   ``û_p``, which then replaces ``u_p`` in the AW term;
 * optional direct feedthrough L̃ in the controller's output equation,
-  ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.feedthrough``): with ``ū`` the L̃-free
+  ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.core.feedthrough``): with ``ū`` the L̃-free
   output and ``N = (I + L̃)⁻¹``, ``u_c = N (ū + L̃ u_p)`` and the AW term is
   ``L N (u_p − ū)``; the saturation input is ``s = v + G u_p`` with ``v`` affine in the
   state and ``G = N L̃`` (``G = D_a N L̃`` with an actuator), an algebraic loop through the
@@ -56,10 +56,10 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.loop import closed_loop_matrices
 from aw.errors import AWInputError, DimensionError, NonFiniteError
-from aw.loop import closed_loop_matrices
-from aw.nonlinear import NonlinearPlant
 from aw.sim import validate
+from aw.sim.nonlinear import NonlinearPlant
 from aw.sim.pwl import check_loop_well_posed
 
 __all__ = ["DT_FACTOR", "MAX_STEPS", "MIN_STEPS", "LoopModel", "TimeGrid", "build_model",
@@ -188,7 +188,7 @@ def _plant(plant: object, x0_plant: ArrayLike | None):
         Ap, Bp, Cp = _jacobians(plant, x0p)
         return Ap, Bp, Cp, x0p, plant
     raise AWInputError(
-        "plant must be a control.StateSpace or an aw.nonlinear.NonlinearPlant, "
+        "plant must be a control.StateSpace or an aw.sim.nonlinear.NonlinearPlant, "
         f"got {type(plant).__name__}"
     )
 

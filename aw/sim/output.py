@@ -1,4 +1,4 @@
-"""The traces of a simulation (:class:`aw.traces.SimulationResult`) from the stacked states."""
+"""The traces of a simulation (:class:`aw.sim.traces.SimulationResult`) from the stacked states."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from aw.sim.model import LoopModel
 from aw.sim.pwl import PWLSaturation
-from aw.traces import SimulationResult
+from aw.sim.traces import SimulationResult
 
 __all__ = ["traces"]
 

@@ -2,7 +2,7 @@
 ``DimensionError`` / ``NonFiniteError`` subclasses) naming the offending quantity.
 
 The checks are deliberately those of a general engine: ±inf saturation limits, unstable or
-diverging loops and static controllers are accepted (``aw.loop.assemble_loop`` is where the
+diverging loops and static controllers are accepted (``aw.core.loop.assemble_loop`` is where the
 paper's assumptions are enforced).
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.errors import AWInputError, DimensionError, NonFiniteError
-from aw.nonlinear import NonlinearPlant
+from aw.sim.nonlinear import NonlinearPlant
 
 __all__ = ["check_nonlinear", "delays", "feedthrough", "labels", "matrix", "positive", "reference",
            "saturation_limits", "statespace", "vector"]
@@ -190,7 +190,7 @@ def labels(plant: object, p: int, m: int, given: dict[str, list[str]] | None,
 def feedthrough(value: ArrayLike, m: int) -> np.ndarray:
     """The feedthrough gain L̃ (m × m, finite), with ``I + L̃`` a P-matrix so that the
     algebraic loop through the saturation has exactly one solution
-    (``aw.feedthrough.check_well_posed``)."""
-    from aw.feedthrough.loop import check_well_posed
+    (``aw.core.feedthrough.check_well_posed``)."""
+    from aw.core.feedthrough.loop import check_well_posed
 
     return check_well_posed(matrix("L_tilde", value, (m, m)), m)

@@ -1,0 +1,394 @@
+"""Command line: ``python -m aw design|margin|simulate …``.
+
+Exit codes: 0 success; 1 the LMIs are infeasible — only with a Farkas certificate of
+infeasibility re-checked in numpy (``aw.core.lmi.farkas``), whose numbers the message gives; a
+solver's status or a search that found nothing is exit 3; 2 bad input
+(malformed JSON, wrong shapes, unstable plant, non-finite numbers, bad options, an output file
+that cannot be written); 3 the solver could not decide or a simulation diverged (numerical
+trouble: the message names the problem and what to try); 4 any other (internal) error. Errors
+are one line on stderr, never a traceback (``--debug`` prints it); warnings never reach
+stderr. Output files are checked before any work, written atomically, and removed when the
+command fails, so no stale or half-written file remains.
+
+``margin --actuator ACT.json`` adds the known-actuator verdict (Fig. 4) and ``margin --weight
+WEIGHT.json`` the largest certified k of ``Δ_act = I + δ W``, ‖δ‖∞ < k; ``design --robust
+--weight WEIGHT.json`` designs against that class. Both files are
+``{"channels": [{"num": [...], "den": [...]}, ...]}`` (``aw.core.channels``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import re
+import sys
+import tempfile
+import traceback
+import warnings
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from aw.core.analysis import Margin, allowable_uncertainty, analyse, known_actuator
+from aw.core.channels import Channels
+from aw.core.lmi import SOLVERS, SolverOptions
+from aw.core.loop import AWLoop
+from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.errors import (
+    AWInputError,
+    InfeasibleStatusError,
+    LMIInfeasibleError,
+    NotCertifiedError,
+    NumericalTroubleError,
+    SimulationDivergedError,
+)
+from aw.io import (
+    check_output,
+    read_channels,
+    read_design_feedthrough,
+    read_design_gain,
+    read_system,
+    write_json,
+)
+
+EXIT_INFEASIBLE = 1
+EXIT_BAD_INPUT = 2
+EXIT_NUMERICAL = 3
+EXIT_INTERNAL = 4
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        self.exit(EXIT_BAD_INPUT, f"aw: error: {message}\n")
+
+
+def _numbers(text: str | None, what: str, count: int) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        vals = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise AWInputError(f"{what} must be comma-separated numbers, got '{text}'") from None
+    if vals.size == 1:
+        vals = np.full(count, vals[0])
+    if vals.size != count:
+        raise AWInputError(f"{what} needs {count} comma-separated values (or one for all), "
+                           f"got {vals.size}")
+    if not np.all(np.isfinite(vals)):
+        raise AWInputError(f"{what} has a non-finite value")
+    return vals
+
+
+def _alpha(text: str | None) -> np.ndarray:
+    """``--alpha α1,α2``: exactly two positive finite numbers (default 1,1)."""
+    if text is None:
+        return np.array([1.0, 1.0])
+    parts = text.split(",")
+    try:
+        vals = np.array([float(v) for v in parts])
+    except ValueError:
+        raise AWInputError(f"--alpha must be two comma-separated numbers α1,α2, got "
+                           f"'{text}'") from None
+    if vals.size != 2 or not np.all(np.isfinite(vals)) or np.any(vals <= 0):
+        raise AWInputError(f"--alpha must be two positive finite numbers α1,α2, got '{text}'")
+    return vals
+
+
+def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
+    """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate."""
+    # the design's own certificates prove its H2 bound (and, robust, its γ) for this L: they
+    # are reused where they agree with the exact twins, so the analysis adds few solves
+    own = Margin(design.h2_bound, design.h2_certificate or design.certificate,
+                 note="the design's certificate")
+    plain_robust = design.certificate.problem == "robust AW design (22)"  # not weighted
+    gam = (Margin(design.gamma_certified, design.certificate, note="the design's certificate")
+           if plain_robust and design.gamma_certified is not None else None)
+    analysis = analyse(loop, design.L, design.Qc, design.Rc, options=options, known_h2=own,
+                       known_gamma=gam)
+    verified = bool(design.verified and analysis.sector_margin.verified
+                    and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
+    return {
+        "L": design.L.tolist(),
+        "h2_bound": design.h2_bound,
+        "gamma_margin": analysis.gamma_margin.value,
+        "verified": verified,
+        "method": design.method,
+        "gamma_certified_by_design": design.gamma_certified,
+        "alpha": list(design.alpha) if design.alpha else None,
+        "Qc_diag": np.diag(design.Qc).tolist(),
+        "Rc_diag": np.diag(design.Rc).tolist(),
+        "sector_margin": analysis.sector_margin.value,
+        "circle_certified": analysis.circle_certified,
+        "h2_norm": analysis.h2_norm,
+        "solver": options.solver,
+        "certificate": design.certificate.as_dict(),
+        "analysis": analysis.as_dict()["certificates"],
+    }
+
+
+def _cmd_design_feedthrough(args: argparse.Namespace) -> int:
+    """``design --feedthrough [STRUCTURE]``: (L, L̃) jointly (``aw.core.feedthrough.records``)."""
+    from aw.core.feedthrough.records import design_record_ft
+
+    if args.weight is not None:
+        raise AWInputError("--feedthrough does not combine with --weight")
+    if args.alpha is not None and not args.robust:
+        raise AWInputError("--alpha needs --robust")
+    loop = read_system(args.system)
+    Qc = _numbers(args.qc, "--qc", loop.n_controller)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    alpha = _alpha(args.alpha)
+    record = design_record_ft(loop, Qc, Rc, robust=args.robust, alpha=(alpha[0], alpha[1]),
+                              structure=args.feedthrough, options=SolverOptions(args.solver))
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in ("h2_bound", "gamma_margin", "verified",
+                                             "L_tilde")}))
+    return 0
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    if getattr(args, "feedthrough", None) is not None:
+        return _cmd_design_feedthrough(args)
+    if args.weight is not None and not args.robust:
+        raise AWInputError("--weight needs --robust (the weighted class Δ_act = I + δ W is a "
+                           "robust design, eq. 22)")
+    loop = read_system(args.system)
+    Qc = _numbers(args.qc, "--qc", loop.n_controller)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    if args.alpha is not None and not args.robust:
+        raise AWInputError("--alpha needs --robust")
+    weight: Channels | None = None
+    if args.weight is not None:
+        weight = read_channels(args.weight, "weight", m=loop.m)
+    options = SolverOptions(args.solver)
+    if args.robust:
+        alpha = _alpha(args.alpha)
+        design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), options=options,
+                               weight=None if weight is None else weight.statespace())
+    else:
+        design = nominal_design(loop, Qc, Rc, options=options)
+    record = design_record(loop, design, options)
+    summary = ["h2_bound", "gamma_margin", "verified"]
+    if weight is not None:
+        # k: the certified bound on ‖δ‖∞ of Δ_act = I + δ W (gamma_certified of the design)
+        record["weight"] = weight.as_json()["channels"]
+        record["k"] = design.gamma_certified
+        summary.append("k")
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in summary}))
+    return 0
+
+
+def _cmd_margin(args: argparse.Namespace) -> int:
+    loop = read_system(args.system)
+    L, data = read_design_gain(args.gain, loop)
+    Qc = _numbers(args.qc, "--qc", loop.n_controller)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    if Qc is None and isinstance(data.get("Qc_diag"), list):
+        Qc = _numbers(",".join(str(v) for v in data["Qc_diag"]), "DESIGN Qc_diag",
+                      loop.n_controller)
+    if Rc is None and isinstance(data.get("Rc_diag"), list):
+        Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
+    L_tilde = read_design_feedthrough(data, loop)
+    if L_tilde is not None and np.any(L_tilde):  # the pair (L, L̃): aw.core.feedthrough
+        from aw.core.feedthrough.records import margin_record_ft
+
+        if args.actuator or args.weight or args.relaxed:
+            raise AWInputError("--actuator, --weight and --relaxed are not available for a "
+                               "design with a nonzero \"L_tilde\"")
+        out = margin_record_ft(loop, L, L_tilde, Qc, Rc, SolverOptions(args.solver))
+        print(json.dumps(out, indent=2, allow_nan=False))
+        return 0
+    actuator = None if args.actuator is None else read_channels(args.actuator, "actuator",
+                                                                  m=loop.m)
+    weight = None if args.weight is None else read_channels(args.weight, "weight", m=loop.m)
+    options = SolverOptions(args.solver)
+    analysis = analyse(loop, L, Qc, Rc, relaxed=args.relaxed, options=options)
+    out = analysis.as_dict()
+    if actuator is not None:
+        out["known_actuator"] = known_actuator(loop, L, actuator.statespace(),
+                                               options=options).as_dict()
+    if weight is not None:
+        wk = allowable_uncertainty(loop, L, weight=weight.statespace(), options=options)
+        out["weighted_k"] = wk.value
+        out["weighted_k_verified"] = wk.verified
+        out["weight"] = weight.as_json()["channels"]
+        if actuator is not None:
+            from aw.study.weights import actuator_cover
+
+            ratio = max(actuator_cover(actuator.channel(i), weight.channel(i)).worst
+                        for i in range(loop.m))
+            # the actuator is in {I + δW : ‖δ‖∞ < k} iff max_ω |Δ̃_i|/|W_i| < k
+            out["weighted_cover_ratio"] = ratio if np.isfinite(ratio) else None
+            out["weighted_covers_actuator"] = bool(ratio < wk.value)
+    print(json.dumps(out, indent=2, allow_nan=False))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m aw", description="Robust observer-based anti-windup "
+                     "(IQC/LMI design, analysis and simulation). Exit codes: 0 success, "
+                     "1 infeasible (a re-checked Farkas certificate), 2 bad input, 3 numerical "
+                     "trouble, 4 internal error.")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an error (accepted anywhere)")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    d = sub.add_parser("design", help="design the AW gain L by (14), or by (22) with --robust")
+    d.add_argument("system", help="SYSTEM.json")
+    d.add_argument("--qc", help="diagonal of Qc (n_c values, or one for all)")
+    d.add_argument("--rc", help="diagonal of Rc (m values, or one for all)")
+    d.add_argument("--robust", action="store_true", help="robust design (22)")
+    d.add_argument("--alpha", help="α1,α2 of (22) (default 1,1)")
+    d.add_argument("--weight", help="WEIGHT.json: design against Δ_act = I + δ W, ‖δ‖∞ < k "
+                   "(needs --robust; DESIGN.json then records the weight and k)")
+    d.add_argument("--feedthrough", nargs="?", const="offdiagonal",
+                   choices=("full", "diagonal", "offdiagonal"),
+                   help="design (L, L̃) jointly, with the direct feedthrough L̃ of the "
+                   "controller's output equation (default structure offdiagonal: a "
+                   "diagonal L̃ only re-scales L); DESIGN.json then holds \"L_tilde\"")
+    d.add_argument("--solver", choices=SOLVERS, default="clarabel")
+    d.add_argument("--out", required=True, help="DESIGN.json to write")
+    d.set_defaults(func=_cmd_design, inputs=("system", "weight"), outputs=("out",))
+    m = sub.add_parser("margin", help="analyse a given L: circle certificate, allowable "
+                       "uncertainty (Table I), H2 bound; prints JSON")
+    m.add_argument("system", help="SYSTEM.json")
+    m.add_argument("--gain", required=True, help="DESIGN.json holding \"L\" (and "
+                   "\"L_tilde\", absent = 0)")
+    m.add_argument("--qc", help="diagonal of Qc for the H2 bound (default: the design's)")
+    m.add_argument("--rc", help="diagonal of Rc for the H2 bound (default: the design's)")
+    m.add_argument("--relaxed", action="store_true",
+                   help="also the relaxed multiplier (free diagonal sector weight)")
+    m.add_argument("--actuator", help="ACT.json: also the verdict for this known actuator "
+                   "between controller and saturation (Fig. 4)")
+    m.add_argument("--weight", help="WEIGHT.json: also the largest certified k of "
+                   "Δ_act = I + δ W, ‖δ‖∞ < k")
+    m.add_argument("--solver", choices=SOLVERS, default="clarabel")
+    m.set_defaults(func=_cmd_margin, inputs=("system", "gain", "actuator", "weight"))
+    _add_more_commands(sub)
+    return parser
+
+
+def _add_more_commands(sub: argparse._SubParsersAction) -> None:
+    """The simulation, bench, study, sweep and IQC commands."""
+    from aw.cli import bench, iqc, study, sweep
+
+    bench.register(sub)
+    study.register(sub)
+    sweep.register(sub)
+    iqc.register(sub)
+
+
+def _paths(args: argparse.Namespace, key: str) -> list[str]:
+    return [getattr(args, k) for k in getattr(args, key, ()) if getattr(args, k, None)]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    checked: list[str] = []  # outputs that passed the check: removed again on failure
+    with _quiet_stderr() as captured:
+        code, message = _run(args, checked, debug)
+    if code != 0:
+        for path in checked:
+            Path(path).unlink(missing_ok=True)
+    if debug and captured.stat().st_size:
+        sys.stderr.write(captured.read_text(errors="replace"))
+    captured.unlink(missing_ok=True)
+    if message:
+        print(message, file=sys.stderr)
+    return code
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[Path]:
+    """Send file descriptor 2 to a temporary file while the command runs — solvers written in
+    other languages (Clarabel's Rust panic handler) print there directly — while Python's
+    ``sys.stderr`` (progress bars, messages) keeps writing to the real stderr. Yields the
+    temporary file's path."""
+    fd, name = tempfile.mkstemp(prefix="aw-stderr-", suffix=".txt")
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(fd, 2)
+    os.close(fd)
+    python_stderr = sys.stderr
+    try:
+        on_fd2 = python_stderr.fileno() == 2
+    except (AttributeError, OSError, ValueError):  # a captured stream (tests): keep it
+        on_fd2 = False
+    if on_fd2:
+        sys.stderr = open(saved, "w", closefd=False, buffering=1,  # noqa: SIM115
+                          encoding=getattr(python_stderr, "encoding", None) or "utf-8",
+                          errors="backslashreplace")
+    try:
+        yield Path(name)
+    finally:
+        sys.stderr.flush()
+        if on_fd2:
+            sys.stderr.close()
+            sys.stderr = python_stderr
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _run(args: argparse.Namespace, checked: list[str], debug: bool) -> tuple[int, str]:
+    """Run the command: ``(exit code, error line or "")``."""
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            inputs = tuple(_paths(args, "inputs"))
+            for path in _paths(args, "outputs"):
+                check_output(path, "output file", inputs)
+                checked.append(path)
+            return int(args.func(args)), ""
+    except NumericalTroubleError as exc:
+        return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
+    except InfeasibleStatusError as exc:  # a status: exit 1 only with a re-checked certificate
+        return _infeasible_status(exc, debug)
+    except NotCertifiedError as exc:  # an analysis's verdict (iqc): exit 1 by its contract
+        return _fail(EXIT_INFEASIBLE, "not certified", exc, debug,
+                     _first_line(exc).removeprefix("not certified: "))
+    except LMIInfeasibleError as exc:  # nothing certified, and nothing proved infeasible
+        return _fail(EXIT_NUMERICAL, "not certified", exc, debug,
+                     f"{_first_line(exc)} (not a proof of infeasibility)")
+    except SimulationDivergedError as exc:
+        return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug)
+    except (AWInputError, OSError) as exc:
+        return _fail(EXIT_BAD_INPUT, "bad input", exc, debug)
+    except KeyboardInterrupt as exc:
+        return _fail(130, "interrupted", exc, debug)
+    except SystemExit:
+        raise
+    except BaseException as exc:  # noqa: BLE001 — internal errors, a Rust panic included
+        return _fail(EXIT_INTERNAL, "internal error", exc, debug,
+                     f"{type(exc).__name__}: {_first_line(exc)} (run with --debug for the "
+                     "traceback)")
+
+
+def _infeasible_status(exc: InfeasibleStatusError, debug: bool) -> tuple[int, str]:
+    """Exit 1 with the certificate's numbers when a certificate of infeasibility re-checks;
+    otherwise exit 3 with what the re-check found and what to try."""
+    if exc.certify() is not None:
+        return _fail(EXIT_INFEASIBLE, "infeasible", exc, debug, exc.explain())
+    advice = exc.note or "residualise the fast modes or rescale"
+    return _fail(EXIT_NUMERICAL, "numerical trouble", exc, debug, f"{exc.explain()}; {advice}")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else ""
+
+
+def _fail(code: int, kind: str, exc: BaseException, debug: bool,
+          text: str | None = None) -> tuple[int, str]:
+    if debug:
+        traceback.print_exception(exc)
+    text = _first_line(exc) if text is None else text
+    # numpy scalars' reprs (np.float64(0.5)) read as their numbers
+    text = re.sub(r"np\.(?:float|int|bool_)\d*\(([^()]*)\)", r"\1", text)
+    return code, f"aw: {kind}: {text}" if text else f"aw: {kind}"

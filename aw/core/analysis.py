@@ -1,0 +1,637 @@
+"""Analysis of a given AW gain L (L = 0: no anti-windup) by LMIs, with numpy re-checks.
+
+* ``sector_margin``: the circle criterion (11) — the largest κ for which the loop is certified
+  for the sector [0, κK]; κ > 1 certifies global stability with the saturation.
+* ``allowable_uncertainty``: the largest γ for which (21) holds with L fixed, i.e. stability
+  for every ``Δ_act = I + Δ̃`` with ‖Δ̃‖∞ < γ (eq. 19) — the figure of Table I (multiplier 20),
+  or with the relaxed multiplier (free diagonal weight on the sector term; book appendix,
+  :ref:`app-multiplier`).
+* ``h2_bound``: the smallest γ of the H2 part of (14) with L fixed (≥ ‖T_{zp,w1}‖₂, and equal
+  to it in the limit; :ref:`app-h2`).
+* ``small_gain_margin``: 1/‖C (sI − A)⁻¹ B(L)‖∞, the cap on any certificate of (22).
+* ``analyse``: all of them plus ``control.h2norm`` and the frequency-domain twins.
+
+The conditions themselves (``lure_*`` below) take the Lur'e loop ``aw.core.loop.LureLoop``, so
+they serve the loop (16) and the loop closed through the UIO alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.frequency import (
+    allowable_uncertainty_frequency,
+    circle_margin_frequency,
+    sector_margin_frequency,
+)
+from aw.core.linalg import unit_scale, weight_matrix
+from aw.core.lmi import Certificate, LMIProblem, SolverOptions
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, h2_gramian_bound
+from aw.core.loop import AWLoop, LureLoop, mismatch_system, solve_on, time_scaled_system
+from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
+
+__all__ = [
+    "AGREEMENT_RTOL",
+    "AGREEMENT_RTOL_SCS",
+    "GAMMA_SQ_CAP",
+    "KAPPA_UNBOUNDED",
+    "agreement",
+    "agreement_rtol",
+    "bisect_certified",
+    "lure_robust_certificate",
+    "Analysis",
+    "Margin",
+    "ActuatorVerdict",
+    "allowable_uncertainty",
+    "analyse",
+    "known_actuator",
+    "circle_certificate",
+    "h2_bound",
+    "lure_allowable_uncertainty",
+    "lure_circle_certificate",
+    "sector_margin",
+    "small_gain_margin",
+]
+
+#: γ² is capped here so that an (almost) unconstrained problem stays bounded.
+GAMMA_SQ_CAP = 1e8
+MULTIPLIERS = ("paper", "relaxed")
+
+
+@dataclass(frozen=True)
+class Margin:
+    """A certified scalar and its certificate (``None`` when nothing could be certified)."""
+
+    value: float
+    certificate: Certificate | None
+    note: str = ""
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate is not None and self.certificate.verified
+
+
+# ------------------------------------------------------------------- conditions on a LureLoop
+
+
+def _circle_problem(lp: LureLoop, name: str, t: float | None, impose_x: bool,
+                    relaxed: bool = False) -> LMIProblem:
+    """The circle LMI (11) for the sector [0, K/t] (t a variable when ``None``), or for the
+    sector [0, K] with the relaxed diagonal multiplier V (``relaxed``)."""
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    if relaxed:
+        prob.vector("v", lp.m)
+        prob.add("circle LMI of (14), relaxed multiplier",
+                 lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, V=o.diag(v.v)))
+        prob.bound(lambda v, d: [v.v >= d])
+        prob.add("V = W^-1 > 0", lambda v, o: o.diag(v.v), ">0", imposed=False)
+    elif t is None:
+        prob.scalar("t")
+        label = "circle LMI of (14), sector [0, K/t]"
+        prob.add(label, lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, v.t))
+        prob.bound(lambda v, d: [v.t >= d])
+        prob.minimise(lambda v: v.t)
+    else:
+        prob.add(f"circle LMI of (14), sector [0, K/{t:.6g}]",
+                 lambda v, o: lmis.circle_lmi(lp, v.X, o.bmat, t))
+    prob.add("X > 0", lambda v, o: v.X, ">0", imposed=impose_x, strict=impose_x)
+    return prob
+
+
+def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)",
+                            t: float = 1.0, impose_x: bool = False, escalate: bool = False,
+                            relaxed: bool = False, options: SolverOptions | None = None,
+                            ) -> Certificate | None:
+    """Feasibility of the circle LMI (11) for the sector [0, K/t] of a Lur'e loop (or, with
+    ``relaxed``, for [0, K] with a free diagonal multiplier): the re-checked certificate, or
+    ``None`` when none was found (infeasible, or the re-check failed at every strictness
+    tried)."""
+    return _feasible(_circle_problem(lp, name, t, impose_x, relaxed), options, escalate)
+
+
+def _feasible(prob: LMIProblem, options: SolverOptions | None, escalate: bool,
+              ) -> Certificate | None:
+    """A feasibility problem's certificate: constructed from the Riccati equation when that
+    passes the re-check, else solved; ``None`` when neither gives one (infeasible, or the
+    re-check failed at every strictness tried)."""
+    built = prob.construct(options)  # None proves nothing
+    if built is not None:
+        return built.certificate
+    try:
+        return prob.solve(options, escalate=escalate).certificate
+    except LMIInfeasibleError:  # includes CertificateError
+        return None
+
+
+def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
+                               multiplier: str = "paper", dscale: np.ndarray | None = None,
+                               options: SolverOptions | None = None) -> Margin:
+    """Largest γ with (21) feasible for a Lur'e loop: minimise γ_Δ = 1/γ² subject to
+    ``aw.core.lmi.conditions.robust_lmi`` ≺ 0 and X ≻ 0 (γ² capped at ``GAMMA_SQ_CAP``).
+
+    ``multiplier="relaxed"`` adds a free diagonal ``V = W⁻¹ ≻ 0`` on the sector term;
+    ``dscale`` fixes diagonal D-scales ``S = D⁻¹`` of a diagonal Δ̃. Returns value 0 with no
+    certificate when no γ > 0 is certified (the note says why).
+    """
+    if multiplier not in MULTIPLIERS:
+        raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
+    relaxed = multiplier == "relaxed"
+    if relaxed and np.any(lp.D22):
+        raise AWInputError("the relaxed multiplier is not linear with a feedthrough D22 ≠ 0 "
+                           "(robust_lmi with a free V); use multiplier='paper'")
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    prob.scalar("gamma_Delta")
+    if relaxed:
+        prob.vector("v", lp.m)
+    prob.add(check_name, lambda v, o: lmis.robust_lmi(
+        lp, v.X, v.gamma_Delta, o.bmat, o.diag(v.v) if relaxed else None, S=dscale))
+    prob.add("X > 0", lambda v, o: v.X, ">0")
+    prob.bound(lambda v, d: [v.gamma_Delta >= 1.0 / GAMMA_SQ_CAP])
+    if relaxed:
+        prob.bound(lambda v, d: [v.v >= d])
+    prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", imposed=False, strict=False,
+             scalar=True)
+    if relaxed:
+        prob.add("V = W^-1 > 0", lambda v, o: o.diag(v.v), ">0", imposed=False)
+    prob.minimise(lambda v: v.gamma_Delta)
+    try:
+        sol = prob.solve(options)
+    except LMIInfeasibleError as exc:  # includes a re-check failing at every strictness
+        return Margin(0.0, None, note=str(exc))
+    gdv = float(sol.values.gamma_Delta)
+    m = Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
+    if relaxed and dscale is None:
+        # with the V found fixed, (21) has an exact twin: certify just below it when the
+        # optimisation stopped short (the figure is still an LMI's, V a valid multiplier)
+        V = np.diag(np.asarray(sol.values.v, dtype=float))
+        twin = allowable_uncertainty_frequency(lp, W=np.linalg.inv(V)).value
+
+        def at(g: float) -> Certificate | None:
+            return lure_robust_certificate(lp, g, name=f"{name}, V fixed", options=options,
+                                           V=V)
+
+        near = _near_twin(at, twin, agreement_rtol(options))
+        if near is not None and near.value > m.value:
+            m = Margin(near.value, near.certificate,
+                       note="certified with the optimisation's V fixed, just below its twin")
+    return m
+
+
+def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
+                            options: SolverOptions | None = None, V: np.ndarray | None = None,
+                            ) -> Certificate | None:
+    """Feasibility of (21) (``robust_lmi`` with the multiplier (20), or with the relaxed
+    multiplier's V fixed) at the fixed γ, i.e. γ_Δ = 1/γ²: the re-checked certificate, or
+    ``None`` when none was found."""
+    prob = LMIProblem(name)
+    prob.symmetric("X", lp.n)
+    what = "" if V is None else ", relaxed multiplier V fixed"
+    prob.add(f"robust LMI of (22), L fixed{what}, gamma = {gamma:.6g}",
+             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat, V))
+    # X ≻ 0 follows from the (1, 1) block, A X + X Aᵀ ≺ 0 with A Hurwitz: re-checked at the
+    # rounding level, as in the circle criterion (the SDP still imposes X ⪰ δI)
+    prob.add("X > 0", lambda v, o: v.X, ">0", strict=False)
+    return _feasible(prob, options, escalate=False)
+
+
+def bisect_certified(feasible, good: float, bad: float, rtol: float, max_steps: int = 40,
+                     ) -> tuple[float, Certificate | None]:
+    """Bisection between a certified value ``good`` and a value ``bad`` not certified (or
+    not yet tried): ``feasible(x)`` returns a certificate or ``None``. Returns the largest
+    certified x found (``good`` itself with ``None`` when nothing better was certified)."""
+    best, cert = good, None
+    for _ in range(max_steps):
+        if abs(bad - best) <= rtol * max(abs(bad), abs(best)):
+            break
+        mid = 0.5 * (best + bad)
+        c = feasible(mid)
+        if c is None:
+            bad = mid
+        else:
+            best, cert = mid, c
+    return best, cert
+
+
+# ------------------------------------------------------------------- the AW loop with L fixed
+
+
+def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
+                       options: SolverOptions | None = None) -> Certificate | None:
+    """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
+    fixed: the re-checked certificate, or ``None`` when none was found."""
+    Lv = loop.gain(L)
+    return lure_circle_certificate(loop.balanced.scaled.lure(Lv), options=options)
+
+
+def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
+                  options: SolverOptions | None = None, rtol: float = 1e-5) -> Margin:
+    """The largest κ for which the circle criterion (11) certifies the sector [0, κK].
+
+    κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). One
+    SDP, minimising t = 1/κ in ``aw.core.lmi.conditions.circle_lmi``. When the infimum is not
+    attained — κ* = 1 reached only at ω = 0, as for an integrating controller without AW —
+    interior-point solvers may stop with a numerical error; κ* is then found by bisection on
+    t over feasibility problems (relative tolerance ``rtol``), each re-checked in numpy, and
+    the largest certified κ is returned (a lower bound of κ* within ``rtol``).
+
+    The exact frequency-domain twin (``aw.core.frequency.sector_margin_frequency``) says where κ*
+    is: one feasibility LMI just below it is tried first (``NEAR_TWIN``), and a value the
+    optimisation leaves more than ``AGREEMENT_RTOL`` below it is raised by bisection toward
+    it. The figure returned is always the LMI's, re-checked.
+
+    Returns
+    -------
+    Margin with value κ (0 with no certificate when no sector is certified).
+    """
+    Lv = loop.gain(L)
+    lp = loop.balanced.scaled.lure(Lv)  # same LMI, better-conditioned coordinates and time
+    kf = sector_margin_frequency(lp).value
+    target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
+
+    def at(k: float) -> Certificate | None:
+        return lure_circle_certificate(lp, t=1.0 / k, options=options)
+
+    m = _near_twin(at, target, agreement_rtol(options))
+    if m is None:
+        m = _sector_margin_optimised(lp, options, rtol)
+        m = _raise_toward(m, at, target, agreement_rtol(options))
+    return m
+
+
+def _sector_margin_optimised(lp: LureLoop, options: SolverOptions | None, rtol: float,
+                             ) -> Margin:
+    """κ* by the SDP minimising t = 1/κ, or by bisection on t when that fails."""
+    try:
+        sol = _circle_problem(lp, "circle criterion (11)", None, False).solve(
+            options, escalate=False)
+        return Margin(1.0 / float(sol.values.t), sol.certificate)
+    except LMIInfeasibleError:
+        pass
+
+    def feasible(tv: float) -> Certificate | None:
+        return lure_circle_certificate(lp, t=tv, options=options)
+
+    hi, cert_hi = 1.0, feasible(1.0)
+    while cert_hi is None and hi < 2.0**40:
+        hi *= 2.0
+        cert_hi = feasible(hi)
+    if cert_hi is None:
+        return Margin(0.0, None, note="no sector [0, κK] certified for κ ≥ 2^-40")
+    t, cert = bisect_certified(feasible, hi, 0.0, rtol, max_steps=200)
+    return Margin(1.0 / t, cert_hi if cert is None else cert,
+                  note="found by bisection (infimum not attained)")
+
+
+def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
+                          multiplier: str = "paper", weight: control.StateSpace | None = None,
+                          options: SolverOptions | None = None) -> Margin:
+    """Largest γ with (21) feasible for the fixed L: ‖Δ̃_act‖∞ < γ is then certified.
+
+    ``multiplier="paper"`` uses (20) as printed (unit S-procedure weights; Table I) — the
+    same inequality the robust design imposes, with L fixed. ``"relaxed"`` lets the sector
+    term carry a free diagonal weight W ≻ 0 (valid for decentralised saturation). With a
+    stable m × m ``weight`` W(s) the description is ``Δ_act = I + δ W`` and the value is the
+    largest certified k with ‖δ‖∞ < k (``LureLoop.with_weight``; twin:
+    ``allowable_uncertainty_frequency(loop.lure(L).with_weight(W))``). Returns value 0 with
+    no certificate when nothing is certified.
+
+    For the paper's multiplier without weight the exact twin says where γ is: one
+    feasibility LMI just below it first, then the optimisation, raised by bisection toward
+    the twin when it stops more than ``AGREEMENT_RTOL`` below (the figure is the LMI's).
+    """
+    if multiplier not in MULTIPLIERS:
+        raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
+    Lv = loop.gain(L)
+    lp = loop.balanced.scaled.lure(Lv)  # γ does not depend on the unit of time
+    what = ""
+    if weight is None and multiplier == "paper":
+        return _gamma_near_twin(lp, options)
+    if weight is not None:
+        # the weight in the loop's time too
+        lp = lp.with_weight(time_scaled_system(weight, loop.balanced.omega))
+        what = ", weighted"
+    return lure_allowable_uncertainty(
+        lp, name=f"robust stability (21), multiplier {multiplier}{what}",
+        check_name=f"robust LMI of (22), L fixed, {multiplier} multiplier{what}",
+        multiplier=multiplier, options=options)
+
+
+def _gamma_near_twin(lp: LureLoop, options: SolverOptions | None) -> Margin:
+    gf = allowable_uncertainty_frequency(lp).value
+    if gf == 0.0:
+        return Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
+
+    def at(g: float) -> Certificate | None:
+        return lure_robust_certificate(lp, g, name="robust stability (21), multiplier paper, "
+                                       "at fixed gamma", options=options)
+
+    m = _near_twin(at, gf, agreement_rtol(options))
+    if m is None:
+        m = lure_allowable_uncertainty(
+            lp, name="robust stability (21), multiplier paper",
+            check_name="robust LMI of (22), L fixed, paper multiplier", options=options)
+        m = _raise_toward(m, at, gf, agreement_rtol(options))
+    return m
+
+
+@dataclass(frozen=True)
+class ActuatorVerdict:
+    """Is this known actuator certified with this L (Fig. 4, ``AWLoop.with_actuator``)?
+
+    Attributes
+    ----------
+    certified : the circle criterion (11) or its relaxed multiplier holds on the augmented
+        loop (a numpy-verified LMI certificate).
+    margin : ``sup_ω λmax(K G + G* K) − 2`` on the augmented loop (the frequency-domain twin
+        of the circle criterion with the paper's multiplier): negative iff it holds; +inf
+        when the unsaturated loop with the actuator is unstable.
+    circle, relaxed : the certificates (``None`` when none was found).
+    note : why nothing was certified, where that is known.
+    """
+
+    certified: bool
+    margin: float
+    circle: Certificate | None
+    relaxed: Certificate | None
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        return {"certified": self.certified,
+                "margin": self.margin if np.isfinite(self.margin) else None,
+                "circle_certified": self.circle is not None,
+                "relaxed_certified": self.relaxed is not None}
+
+
+def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpace, *,
+                   options: SolverOptions | None = None) -> ActuatorVerdict:
+    """The circle criterion (11), with the paper's and with the relaxed (diagonal)
+    multiplier, on the loop with this actuator between controller and saturation.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (``None``: no AW).
+    actuator : the actuator (m × m, stable, proper), e.g. eq. (31).
+    options : solver settings.
+
+    Returns
+    -------
+    ActuatorVerdict
+    """
+    try:
+        lp = loop.with_actuator(L, actuator)
+    except UnstablePlantError as exc:
+        return ActuatorVerdict(False, float("inf"), None, None, note=str(exc))
+    margin = circle_margin_frequency(lp).value
+    work, _, _ = lp.balanced()
+    circle = lure_circle_certificate(work, name="circle criterion (11) with the actuator",
+                                     escalate=True, options=options)
+    relaxed = lure_circle_certificate(work, name="circle criterion (11) with the actuator, "
+                                      "relaxed multiplier", relaxed=True, escalate=True,
+                                      options=options)
+    return ActuatorVerdict(circle is not None or relaxed is not None, float(margin), circle,
+                           relaxed)
+
+
+def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+             Rc: ArrayLike | None = None, *, options: SolverOptions | None = None,
+             h2_form: str = "gramian", solve: bool = True) -> Margin:
+    """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
+
+    ``h2_form`` as in ``aw.core.lmi.h2.add_h2_bound`` (the paper's form or the Gramian form).
+    In the Gramian form the least Gramian is first constructed (``LMIProblem.construct``);
+    the SDP is solved when that fails, unless ``solve`` is false (value ∞, no certificate).
+    """
+    Lv = loop.gain(L)
+    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
+    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    lp = loop.balanced.scaled.lure(Lv)  # in the loop's own time: the bound is √ω times this
+    time = float(np.sqrt(loop.balanced.omega))
+    # the bound is homogeneous of degree one in Qc Cz and in B(L) Rc: the solver sees both at
+    # unit norm, and the bound is scaled back (free of the units of the weights and of L)
+    Qn, sq = unit_scale(Qc_m @ lp.Cz)
+    Gn, sg = unit_scale(lp.B2 @ Rc_m)
+    Rn = Rc_m / sg
+    Qn = Qc_m / sq
+    if h2_form == "gramian":  # the least Gramian from its Riccati (Lyapunov) equation first
+        built = LMIProblem("H2 bound (14), Gramian form")
+        add_h2_gramian(built, lambda v: lp, Rn)
+        sol = built.construct(options, minimal=True)
+        if sol is not None:
+            return Margin(h2_gramian_bound(lp, sol.values.W, Qn) * sq * sg * time,
+                          sol.certificate)
+    if not solve:
+        return Margin(float("inf"), None, note="no Gramian constructed, and no SDP asked for")
+    prob = LMIProblem("H2 bound (14)")
+    objective, gamma = add_h2_bound(prob, lambda v: lp, Qn, Rn, h2_form)
+    prob.minimise(objective)
+    sol = solve_on(loop, prob, options)
+    return Margin(gamma(sol.values) * sq * sg * time, sol.certificate)
+
+
+def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
+    """``1/‖C (sI − A)⁻¹ B(L)‖∞`` (``control.linfnorm``): the largest γ for which the
+    *unsaturated* loop with the AW gain L is stable for every ‖Δ̃‖∞ < γ at the controller
+    output (small gain). No multiplier (20) certifies more (``small_gain_lmi`` is a principal
+    submatrix of (22); book appendix, :ref:`app-multiplier`)."""
+    lp = loop.lure(loop.gain(L))
+    G = control.ss(lp.A, lp.B1, lp.C1, np.zeros((lp.m1, lp.B1.shape[1])))
+    peak = float(control.linfnorm(G)[0])
+    return float("inf") if peak <= 0 else 1.0 / peak
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything the study reports about one AW gain.
+
+    ``gamma_margin`` is Table I's "allowable norm bounded actuator uncertainty" (multiplier
+    20); ``*_frequency`` are the KYP twins computed without a solver; ``agreement`` says, per
+    figure, whether the LMI's value agrees with its twin to ``AGREEMENT_RTOL`` (the H2 bound
+    with ``h2_norm``). ``verified`` needs every certificate and every agreement.
+    """
+
+    L: np.ndarray
+    sector_margin: Margin
+    circle_certified: bool
+    gamma_margin: Margin
+    gamma_margin_relaxed: Margin | None
+    h2_bound: Margin
+    h2_norm: float
+    sector_margin_frequency: float
+    gamma_margin_frequency: float
+    agreement: dict[str, bool] = field(default_factory=dict)
+
+    @property
+    def agrees(self) -> bool:
+        """Every LMI figure agrees with its frequency-domain twin (``AGREEMENT_RTOL``)."""
+        return all(self.agreement.values())
+
+    @property
+    def verified(self) -> bool:
+        return bool(self.sector_margin.verified and self.h2_bound.verified
+                    and (self.gamma_margin.verified or self.gamma_margin.value == 0.0)
+                    and self.agrees)
+
+    def as_dict(self) -> dict:
+        out = {
+            "L": self.L.tolist(),
+            "circle_certified": self.circle_certified,
+            "sector_margin": self.sector_margin.value,
+            "sector_margin_frequency": self.sector_margin_frequency,
+            "gamma_margin": self.gamma_margin.value,
+            "gamma_margin_frequency": self.gamma_margin_frequency,
+            "h2_bound": self.h2_bound.value,
+            "h2_norm": self.h2_norm,
+            "agreement": self.agrees,
+            "agreement_detail": dict(self.agreement),
+            "verified": self.verified,
+            "certificates": {
+                "sector_margin": self.sector_margin.certificate.as_dict()
+                if self.sector_margin.certificate else None,
+                "gamma_margin": self.gamma_margin.certificate.as_dict()
+                if self.gamma_margin.certificate else None,
+                "h2_bound": self.h2_bound.certificate.as_dict()
+                if self.h2_bound.certificate else None,
+            },
+        }
+        if self.gamma_margin_relaxed is not None:
+            out["gamma_margin_relaxed"] = self.gamma_margin_relaxed.value
+        # JSON has no infinity: an unbounded sector margin (sup λmax(KG + G*K) ≤ 0) is null
+        for key in ("sector_margin", "sector_margin_frequency"):
+            if not np.isfinite(out[key]):
+                out[key] = None
+                out[f"{key}_unbounded"] = True
+        # the twin says every sector is certified: the LMI's finite κ is a certified lower
+        # bound of an unbounded κ*, and the record says so
+        if out.get("sector_margin_frequency_unbounded") and self.agreement.get("sector_margin"):
+            out["sector_margin_unbounded"] = True
+        return out
+
+
+def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
+            Rc: ArrayLike | None = None, *, relaxed: bool = False,
+            options: SolverOptions | None = None, known_h2: Margin | None = None,
+            known_gamma: Margin | None = None) -> Analysis:
+    """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound,
+    and their frequency-domain twins.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (``None``: no anti-windup).
+    Qc, Rc : weights of the H2 bound (eq. 13).
+    relaxed : also the allowable uncertainty under the relaxed multiplier.
+    options : solver settings.
+    known_h2 : an H2 bound already certified for this L and these weights (a design's own
+        bound and certificate, ``aw.core.synthesis.Design``): used instead of solving the H2 LMIs
+        again when it agrees with ``h2norm`` to ``AGREEMENT_RTOL``.
+    known_gamma : a γ already certified for this L (a robust design's ``gamma_certified``):
+        used instead of solving (21) again when it agrees with its frequency twin.
+
+    Returns
+    -------
+    Analysis
+    """
+    Lv = loop.gain(L)
+    # the norm and the frequency twins in the balanced coordinates, as the LMIs: every figure
+    # is then computed in one realisation, whatever coordinates the loop was given in
+    work = loop.balanced.loop
+    lp = work.lure(Lv)
+    h2n = float(control.norm(mismatch_system(work, Lv, Qc, Rc), p=2))
+    kf = sector_margin_frequency(lp).value
+    gf = allowable_uncertainty_frequency(lp).value
+    sm = sector_margin(loop, Lv, options=options)
+    # a γ the design already certified is reused when it agrees with its twin
+    if known_gamma is not None and known_gamma.verified and abs(
+            known_gamma.value - gf) <= agreement_rtol(options) * max(gf, 1e-12):
+        gm = known_gamma
+    else:
+        gm = allowable_uncertainty(loop, Lv, options=options)
+    gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", options=options)
+          if relaxed else None)
+    if known_h2 is not None and known_h2.verified and (
+            h2n * (1 - agreement_rtol(options)) <= known_h2.value
+            <= h2n * (1 + agreement_rtol(options))):
+        hb = known_h2
+    else:
+        hb = h2_bound(loop, Lv, Qc, Rc, options=options)
+    # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
+    circle_ok = bool(sm.verified and sm.value > 1.0) or (
+        sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, options=options) is not None)
+    return Analysis(
+        L=Lv, sector_margin=sm, circle_certified=circle_ok,
+        gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
+        sector_margin_frequency=kf, gamma_margin_frequency=gf,
+        agreement=agreement(sm.value, kf, gm.value, gf, hb.value, h2n,
+                            rtol=agreement_rtol(options)),
+    )
+
+
+#: relative tolerance of the agreement of an LMI figure with its frequency-domain twin
+AGREEMENT_RTOL = 1e-3
+#: the same for SCS, a first-order solver imposing a 100 times larger strictness δ
+AGREEMENT_RTOL_SCS = 1e-2
+
+
+def agreement_rtol(options: SolverOptions | None) -> float:
+    """The agreement tolerance of the solver in ``options``."""
+    return AGREEMENT_RTOL_SCS if options is not None and options.solver == "scs" \
+        else AGREEMENT_RTOL
+#: a certified κ above this counts as "unbounded" when the twin says sup λmax(KG + G*K) ≤ 0
+KAPPA_UNBOUNDED = 1e5
+
+
+def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bound: float,
+              h2_norm: float, rtol: float = AGREEMENT_RTOL) -> dict[str, bool]:
+    """Per figure: does the LMI value agree with its exact frequency-domain (or closed-form)
+    twin to ``rtol``? κ* and γ against their KYP twins (an LMI value above the twin by more
+    than the tolerance is as suspect as one below it); the H2 bound against ``h2norm`` (a
+    bound, so ``h2_norm ≤ bound ≤ (1 + rtol) h2_norm``)."""
+    if np.isinf(kappa_f):
+        sector = bool(kappa >= KAPPA_UNBOUNDED)
+    else:
+        sector = bool(abs(kappa - kappa_f) <= rtol * max(abs(kappa_f), 1e-12))
+    gam = bool(abs(gamma - gamma_f) <= rtol * max(abs(gamma_f), 1e-12))
+    h2 = bool(h2_norm * (1 - rtol) <= h2_bound <= h2_norm * (1 + rtol) + 1e-12)
+    return {"sector_margin": sector, "gamma_margin": gam, "h2_bound": h2}
+
+
+#: how far below its exact twin a figure is certified first, relative to the agreement
+#: tolerance (then the optimisation): 5e-5 for Clarabel. A closer rung fails more often, and
+#: each failed rung costs a solve as large as the figure's optimisation; a farther one would
+#: let two realisations of one loop report figures more than 1e-4 apart.
+NEAR_TWIN = (5e-2,)
+
+
+def _near_twin(certify, twin: float, rtol: float = AGREEMENT_RTOL) -> Margin | None:
+    """Certify ``twin (1 − ρ)`` for ρ in ``rtol × NEAR_TWIN`` by one feasibility LMI each: the
+    certified figure is the LMI's, re-checked; the twin (exact by the KYP lemma, an upper
+    bound on what the LMI can certify) only says where to look. ``None`` when neither
+    certifies."""
+    if not (twin > 0):
+        return None
+    for rho in (f * rtol for f in NEAR_TWIN):
+        value = twin * (1.0 - rho)
+        cert = certify(value)
+        if cert is not None:
+            return Margin(value, cert, note=f"certified at its frequency twin × (1 − {rho:g})")
+    return None
+
+
+def _raise_toward(m: Margin, certify, target: float, rtol: float = AGREEMENT_RTOL) -> Margin:
+    """A certified value more than ``AGREEMENT_RTOL`` below its exact twin ``target`` (the
+    optimisation stopped early, or failed and returned 0) is raised by bisection over
+    feasibility problems toward the twin, each re-checked; never lowered."""
+    if not (target > 0 and m.value < target * (1 - rtol)):
+        return m
+    best, cert = bisect_certified(certify, m.value, target, rtol / 4)
+    if cert is None:
+        return m
+    return Margin(best, cert, note="raised by bisection toward the frequency twin")

@@ -1,0 +1,208 @@
+"""The anti-windup loop with a direct feedthrough gain L̃ (the paper's conjecture, Section
+VII.D): its Lur'e form and the well-posedness of the algebraic loop through the dead-zone.
+
+Controller with both AW gains (eq. 2 extended)::
+
+    ẋc = Ac xc + Bc e + L (up − uc),     uc = Cc xc + Dc e + L̃ (up − uc),   up = sat(uc).
+
+With ``w = dz(uc) = uc − up`` and the L̃-free output ``ū = Cc xc + Dc e`` the output equation
+is the algebraic loop ``uc + L̃ dz(uc) = ū`` (book appendix, :ref:`app-ft-wellposed`). In
+the coordinates of eq. (9) (``x = [xp; xc]``, r = 0) and with the actuator uncertainty of
+eq. (16) (``w1 = Δ̃ uc``, dead-zone input ``z2 = uc + w1``, ``w2 = dz(z2)``)::
+
+    ẋ  = A x + B1 w1 + B2 w2,   B2 = Bw (I + L̃) + BL L = −[Bp (I + L̃); L],  B1 = −B2
+    z1 = uc = C x + L̃ w1 − L̃ w2                 (D11 = L̃, D12 = −L̃)
+    v  = z2 = C x + (I + L̃) w1 − L̃ w2           (D21 = I + L̃, D22 = −L̃)
+
+Every matrix is affine in (L, L̃) jointly, so with L̃ = 0 this is ``AWLoop.lure(L)``
+exactly (book appendix, :ref:`app-ft-loop`).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.linalg import as_matrix
+from aw.core.loop import AWLoop, LureLoop
+from aw.errors import AWInputError
+
+__all__ = ["WELL_POSED_GAIN", "FeedthroughLure", "WellPosedness", "check_well_posed",
+           "feedthrough_gain", "feedthrough_lure", "well_posedness"]
+
+#: a principal submatrix M of I + L̃ with ‖M⁻¹‖₂ above this counts as singular: the solution
+#: uc of the algebraic loop would move by more than this per unit of ū.
+WELL_POSED_GAIN = 1e8
+
+
+def _is_cvx(M) -> bool:
+    return hasattr(M, "curvature")
+
+
+def feedthrough_gain(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
+    """Validate a feedthrough gain L̃ (m × m); ``None`` means L̃ = 0.
+
+    Raises
+    ------
+    DimensionError, NonFiniteError, AWInputError : not a finite m × m matrix.
+    """
+    if L_tilde is None:
+        return np.zeros((m, m))
+    return as_matrix(L_tilde, "feedthrough gain L_tilde", (m, m))
+
+
+@dataclass(frozen=True, eq=False)
+class FeedthroughLure:
+    """The Lur'e loop (16) with the feedthrough L̃ and the feedthrough of its uncertainty
+    channel, ``z1 = C1 x + D11 w1 + D12 w2`` (``LureLoop`` has ``z1 = C1 x`` only).
+
+    Attributes
+    ----------
+    lure : the ``LureLoop`` (A, B1, B2, C1, C2, D21 = I + L̃, D22 = −L̃, sector, Cz).
+    D11, D12 : ``L̃`` and ``−L̃`` (numbers or cvxpy expressions).
+    """
+
+    lure: LureLoop
+    D11: object
+    D12: object
+
+
+def feedthrough_lure(loop: AWLoop, L, L_tilde) -> FeedthroughLure:
+    """The loop of the module docstring for the gains (L, L̃), numeric or cvxpy.
+
+    ``loop`` may be in any state coordinates (``loop.balanced.loop``): only ``A``, ``C``,
+    ``Bw``, ``BL`` and ``Cp_c`` enter. Numeric gains are validated (``None`` = 0).
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (n_c × m), numeric or a cvxpy expression.
+    L_tilde : the feedthrough (m × m), numeric or a cvxpy expression.
+
+    Returns
+    -------
+    FeedthroughLure
+        The Lur'e loop (B2 = −[Bp (I + L̃); L], D21 = I + L̃, D22 = −L̃) and D11 = L̃,
+        D12 = −L̃ of the uncertainty channel.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from aw.core.loop import assemble_loop
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
+    >>> ft = feedthrough_lure(loop, [[0.5]], [[0.25]])
+    >>> ft.lure.B2.ravel().tolist(), ft.lure.D22.tolist()
+    ([-1.25, -0.5], [[-0.25]])
+    """
+    m = loop.m
+    if not _is_cvx(L):
+        L = loop.gain(L)
+    if not _is_cvx(L_tilde):
+        L_tilde = feedthrough_gain(L_tilde, m)
+    eye = np.eye(m)
+    B2 = loop.Bw + loop.Bw @ L_tilde + loop.BL @ L
+    lp = LureLoop(A=loop.A, B1=-B2, B2=B2, C1=loop.C, C2=loop.C, D21=eye + L_tilde,
+                  D22=-L_tilde, sector=loop.sector, Cz=loop.Cp_c,
+                  states=(("plant", loop.n_plant), ("controller", loop.n_controller)))
+    return FeedthroughLure(lp, L_tilde, -L_tilde)
+
+
+@dataclass(frozen=True)
+class WellPosedness:
+    """Is ``uc + L̃ dz(uc) = ū`` uniquely solvable for every ū?
+
+    The map ``u ↦ u + L̃ dz(u)`` is piecewise linear with the Jacobian ``I + L̃ D_S`` on
+    the region where the channels S saturate (D_S selects them); ``det(I + L̃ D_S)`` is the
+    principal minor of ``I + L̃`` on S. It is a homeomorphism — one solution for every ū,
+    Lipschitz in ū — iff every such minor is positive (all have the sign of the S = ∅ one,
+    1): ``I + L̃`` is a P-matrix (book appendix, :ref:`app-ft-wellposed`).
+
+    Attributes
+    ----------
+    well_posed : every principal minor of I + L̃ is positive and no principal submatrix
+        M has ``‖M⁻¹‖₂`` above ``WELL_POSED_GAIN`` (the Lipschitz constant of ū ↦ uc on
+        that region).
+    min_minor : the smallest principal minor and ``worst`` its channels (0-based).
+    max_gain : the largest ``‖M⁻¹‖₂`` over the principal submatrices.
+    symmetric_margin : ``λmin(I + (L̃ + L̃ᵀ)/2)``; positive is sufficient (the (2, 2)
+        block of the circle LMI with K = I imposes it).
+    """
+
+    well_posed: bool
+    min_minor: float
+    worst: tuple[int, ...]
+    max_gain: float
+    symmetric_margin: float
+
+
+def well_posedness(L_tilde: ArrayLike | None, m: int | None = None) -> WellPosedness:
+    """The principal minors of ``I + L̃`` (all 2^m − 1 of them, m ≤ 12).
+
+    Parameters
+    ----------
+    L_tilde : the feedthrough (m × m); ``None`` with ``m`` given means 0.
+    m : number of inputs (default: from ``L_tilde``).
+
+    Returns
+    -------
+    WellPosedness
+
+    Examples
+    --------
+    >>> wp = well_posedness([[0.0, 2.0], [2.0, 0.0]])
+    >>> wp.well_posed, round(wp.min_minor, 9), wp.worst
+    (False, -3.0, (0, 1))
+    """
+    F = feedthrough_gain(L_tilde, m if m is not None else np.asarray(L_tilde).shape[0])
+    m = F.shape[0]
+    if m > 12:
+        raise AWInputError(f"well-posedness check enumerates 2^m minors; m = {m} is too large")
+    M = np.eye(m) + F
+    min_minor, worst, max_gain = np.inf, (), 1.0
+    for k in range(1, m + 1):
+        for S in itertools.combinations(range(m), k):
+            sub = M[np.ix_(S, S)]
+            det = float(np.linalg.det(sub))
+            sv = np.linalg.svd(sub, compute_uv=False)
+            gain = float(1.0 / sv.min()) if sv.min() > 0 else np.inf
+            if det < min_minor:
+                min_minor, worst = det, S
+            max_gain = max(max_gain, gain)
+    sym_margin = float(np.linalg.eigvalsh(np.eye(m) + (F + F.T) / 2).min())
+    ok = bool(min_minor > 0 and max_gain < WELL_POSED_GAIN)
+    return WellPosedness(ok, min_minor, worst, max_gain, sym_margin)
+
+
+def check_well_posed(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
+    """Validate L̃ and require the algebraic loop to be well posed; return L̃.
+
+    Parameters
+    ----------
+    L_tilde : the feedthrough (m × m); ``None`` means 0.
+    m : number of inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        L̃ as a float array.
+
+    Raises
+    ------
+    AWInputError : ``I + L̃`` is not a P-matrix (or a principal submatrix is numerically
+        singular): for some ū the loop through the saturation has no or several solutions
+        (or its solution jumps by more than ``WELL_POSED_GAIN`` per unit of ū).
+    """
+    F = feedthrough_gain(L_tilde, m)
+    wp = well_posedness(F, m)
+    if not wp.well_posed:
+        chans = ", ".join(str(i + 1) for i in wp.worst)
+        raise AWInputError(
+            "the algebraic loop uc + L_tilde dz(uc) = u is not well posed: I + L_tilde must "
+            f"be a P-matrix, but its principal minor on channel(s) {chans} is "
+            f"{wp.min_minor:.3g} (largest inverse norm of a principal submatrix "
+            f"{wp.max_gain:.3g})")
+    return F

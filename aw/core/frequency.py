@@ -1,0 +1,183 @@
+"""Frequency-domain twins of the LMIs (KYP lemma; book appendix, :ref:`app-kyp`): checks that
+do not trust a solver. Each takes the Lur'e loop ``aw.core.loop.LureLoop`` the LMIs take.
+
+With A Hurwitz, a constant-multiplier LMI is feasible exactly when its frequency-domain
+inequality holds on ℝ ∪ {∞}:
+
+* circle criterion (11), sector [0, κK]: ``−2I + κ (K G(jω) + G(jω)* K) ≺ 0`` with
+  ``G = C2 (sI − A)⁻¹ B2 + D22``; the largest such κ is
+  ``κ* = 2 / sup_ω λmax(K G + G* K)`` (the sector margin);
+* robust condition (21), multiplier (20): with ``Gz = C1 (sI − A)⁻¹ [B1, B2]`` and
+  ``Gv = C2 (sI − A)⁻¹ [B1, B2] + [D21, D22]`` mapping (w1, w2) to z1 and to the dead-zone
+  input, ``N(ω) + γ² Gz* Gz ≺ 0`` where ``N = diag(−I, −2I) + E2ᵀ K Gv + Gv* K E2``
+  (``E2 = [0, I]`` picks w2); the largest γ is ``min_ω 1/√λmax(Gz* Gz, −N(ω))`` (a
+  generalised eigenvalue per frequency), and 0 if ``N(ω) ⊀ 0`` anywhere.
+
+The supremum/minimum over ω is taken on a logarithmic grid spanning the loop's eigenvalues
+and refined by a bounded scalar search around the best grid points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+from numpy.typing import ArrayLike
+
+from aw.core.loop import LureLoop
+
+__all__ = [
+    "FrequencyResult",
+    "allowable_uncertainty_frequency",
+    "circle_condition",
+    "circle_margin_frequency",
+    "extremum_over_frequency",
+    "frequency_grid",
+    "frequency_response",
+    "robust_condition",
+    "sector_margin_frequency",
+]
+
+
+@dataclass(frozen=True)
+class FrequencyResult:
+    """An extreme value over frequency and where it is attained (rad/s)."""
+
+    value: float
+    omega: float
+
+
+def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
+    """Log-spaced frequencies from 1e-3·min|λ(A)| to 1e3·max|λ(A)| (rad/s), plus ω = 0."""
+    mags = np.abs(np.linalg.eigvals(A))
+    lo = max(mags.min(), 1e-8) * 1e-3
+    hi = max(mags.max(), lo * 10) * 1e3
+    return np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), points)])
+
+
+def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: ArrayLike,
+                       ) -> np.ndarray:
+    """``C (jωI − A)⁻¹ B`` for each ω: array (len(ω), p, m), via a Hessenberg reduction."""
+    omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
+    H, Q = scipy.linalg.hessenberg(A, calc_q=True)
+    Bh = Q.T @ B
+    Ch = C @ Q
+    n = A.shape[0]
+    out = np.empty((omegas.size, C.shape[0], B.shape[1]), dtype=complex)
+    eye = np.eye(n)
+    for i, w in enumerate(omegas):
+        out[i] = Ch @ np.linalg.solve(1j * w * eye - H, Bh)
+    return out
+
+
+def circle_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
+    """``λmax(K G(jω) + G(jω)* K)`` per ω with ``G = C2 (jωI − A)⁻¹ B2 + D22``; the circle
+    criterion for the sector [0, K] needs it below 2."""
+    G = frequency_response(lp.A, lp.B2, lp.C2, omegas)
+    if np.any(lp.D22):
+        G = G + lp.D22
+    K = lp.sector
+    S = K @ G + np.conj(np.transpose(G, (0, 2, 1))) @ K
+    return np.array([np.linalg.eigvalsh(s).max() for s in S])
+
+
+def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = None,
+                     W: np.ndarray | None = None) -> np.ndarray:
+    """Largest γ(ω) with ``N(ω) + γ² Gz* D Gz ≺ 0`` at each ω (0 where ``N(ω) ⊀ 0``): the twin
+    of ``aw.core.lmi.conditions.robust_lmi`` with the multiplier (20).
+
+    ``D`` (diagonal ≻ 0, m1 × m1) weights the norm bound (19) — the D-scaling of a diagonal
+    Δ̃, ``D = S⁻¹`` of ``robust_lmi`` — and ``W`` (diagonal ≻ 0, m × m) the sector term (18),
+    ``W = V⁻¹``; both default to I (the paper's unit weights):
+    ``N = diag(−D, −2W) + E2ᵀ W K Gv + Gv* K W E2``. For constant weights this is exactly the
+    frequency form of the LMI with those weights fixed.
+    """
+    K = lp.sector
+    m, m1 = K.shape[0], lp.C1.shape[0]
+    Dm = np.eye(m1) if D is None else np.asarray(D, dtype=float)
+    Wm = np.eye(m) if W is None else np.asarray(W, dtype=float)
+    G = frequency_response(lp.A, np.hstack([lp.B1, lp.B2]), np.vstack([lp.C1, lp.C2]), omegas)
+    Gz, Gv = G[:, :m1], G[:, m1:] + np.hstack([lp.D21, lp.D22])
+    base = scipy.linalg.block_diag(-Dm, -2.0 * Wm)
+    E2 = np.hstack([np.zeros((m, m1)), np.eye(m)])
+    KE2 = (K @ Wm @ E2).T if W is not None else (K @ E2).T  # (m1 + m) × m
+    return gamma_per_frequency(Gz, Gv, base, KE2, None if D is None else Dm)
+
+
+def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: np.ndarray,
+                        D: np.ndarray | None = None) -> np.ndarray:
+    """The largest γ of (21) at each frequency, from the responses ``Gz`` (to z1) and ``Gv``
+    (to the dead-zone input) of the inputs [w1; w2]: with ``N = base + KE2 Gv + (KE2 Gv)*``,
+    0 where N is not negative definite, else ``1/√λmax(Gz* D Gz, −N)``. Shared by
+    ``robust_condition`` and the loop with a feedthrough (``aw.core.feedthrough.conditions``)."""
+    out = np.empty(Gz.shape[0])
+    for i in range(Gz.shape[0]):
+        S = KE2 @ Gv[i]
+        N = base + S + np.conj(S.T)
+        N = (N + np.conj(N.T)) / 2
+        if np.linalg.eigvalsh(N).max() >= 0:
+            out[i] = 0.0
+            continue
+        GG = np.conj(Gz[i].T) @ Gz[i] if D is None else np.conj(Gz[i].T) @ D @ Gz[i]
+        lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
+        out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
+    return out
+
+
+def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                            maximise: bool) -> FrequencyResult:
+    """The supremum (``maximise``) or infimum of ``f(ω)`` over ``grid``, refined by a bounded
+    scalar search between the neighbours of the four best grid points."""
+    vals = f(grid)
+    sign = -1.0 if maximise else 1.0
+    order = np.argsort(sign * vals)
+    best = FrequencyResult(float(vals[order[0]]), float(grid[order[0]]))
+    for idx in order[:4]:
+        if not np.isfinite(vals[idx]):
+            continue
+        lo = grid[max(idx - 1, 0)]
+        hi = grid[min(idx + 1, grid.size - 1)]
+        if hi <= lo:
+            continue
+        res = scipy.optimize.minimize_scalar(
+            lambda w: sign * float(f(np.array([w]))[0]), bounds=(lo, hi), method="bounded",
+            options={"xatol": 1e-10 * max(hi, 1.0), "maxiter": 200})
+        v = sign * float(res.fun)
+        if sign * v < sign * best.value:
+            best = FrequencyResult(v, float(res.x))
+    return best
+
+
+def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
+    """``sup_ω λmax(K G + G* K) − 2``: the frequency-domain margin of the circle criterion
+    (11) for the sector [0, K], negative iff it holds (e.g. for a known actuator in the
+    loop, ``AWLoop.with_actuator``); ``omega`` the critical ω."""
+    grid = frequency_grid(lp.A) if grid is None else grid
+    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
+    return FrequencyResult(peak.value - 2.0, peak.omega)
+
+
+def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
+    """κ* = 2 / sup_ω λmax(K G + G* K): the largest sector [0, κ*K] certified by (11).
+
+    ``value`` is κ* (``inf`` when the supremum is not positive); ``omega`` the critical ω.
+    The circle test (11) for the sector [0, K] holds iff κ* > 1.
+    """
+    grid = frequency_grid(lp.A) if grid is None else grid
+    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
+    kappa = np.inf if peak.value <= 0 else 2.0 / peak.value
+    return FrequencyResult(kappa, peak.omega)
+
+
+def allowable_uncertainty_frequency(lp: LureLoop, grid: np.ndarray | None = None,
+                                    D: np.ndarray | None = None, W: np.ndarray | None = None,
+                                    ) -> FrequencyResult:
+    """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20) (with the fixed weights
+    ``D``, ``W`` of ``robust_condition``), from the KYP twin of (21); 0 when the condition
+    fails even for γ → 0 (book appendix, :ref:`app-multiplier`)."""
+    grid = frequency_grid(lp.A) if grid is None else grid
+    return extremum_over_frequency(lambda w: robust_condition(lp, w, D, W), grid,
+                                   maximise=False)

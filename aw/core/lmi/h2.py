@@ -1,0 +1,90 @@
+"""The H2 criterion of eqs. (12)–(13) on an ``LMIProblem``, stated once for every design and
+analysis: the paper's form of the H2 LMIs of (14) and the equivalent controllability-Gramian
+form, and the bound a Gramian certifies (book appendix, :ref:`app-h2`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from types import SimpleNamespace
+
+import cvxpy as cp
+import numpy as np
+
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.problem import LMIProblem
+from aw.core.loop import LureLoop
+from aw.errors import AWInputError
+
+__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "h2_gramian_bound"]
+
+H2_FORMS = ("gramian", "paper")
+
+
+def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop],
+                 Qc: np.ndarray, Rc: np.ndarray, form: str = "gramian",
+                 ) -> tuple[Callable[[SimpleNamespace], object],
+                            Callable[[SimpleNamespace], float]]:
+    """Register the H2 bound of (14)/(22) on ``prob``; return ``(objective, gamma)``.
+
+    ``form="paper"`` is the H2 part of (14) as printed (variables Y — the paper's "K" —, Z,
+    γ_p; cones of size n + n_c, n + m and n). ``form="gramian"`` (default) is the equivalent
+    controllability-Gramian form (variables W, γ_p²; one cone of size n + m; book appendix,
+    :ref:`app-h2`): both bound ‖T_{zp,w1}‖₂ and, for fixed L, tend to it. The Gramian form is
+    10–20 times faster with Clarabel on the 26-state bench and better conditioned.
+
+    Parameters
+    ----------
+    prob : the problem to extend.
+    lure_of : ``v -> LureLoop``, the loop for the problem's variables (L free or fixed).
+    Qc, Rc : validated weights of eq. (13).
+    form : ``"gramian"`` or ``"paper"``.
+
+    Returns
+    -------
+    objective : ``v -> expression``: γ_p in the paper's form, γ_p² in the Gramian form
+        (linear in the variables either way).
+    gamma : ``values -> float``, the certified γ_p at the solution: the paper's γ_p, or
+        √trace(Qc Cz W Czᵀ Qcᵀ) evaluated in numpy at W (the bound itself, free of the
+        solver's tolerance on the scalar constraint).
+    """
+    if form not in H2_FORMS:
+        raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {form!r}")
+    lp0 = lure_of(prob.variables)  # sizes only
+    if form == "paper":
+        prob.symmetric("Y", lp0.n)
+        prob.symmetric("Z", lp0.m)
+        prob.scalar("gamma_p")
+        prob.add("H2 Gramian LMI of (14)",
+                 lambda v, o: lmis.h2_gramian_lmi(lure_of(v), v.Y, v.gamma_p, Qc, o.bmat))
+        prob.add("H2 input LMI of (14)",
+                 lambda v, o: lmis.h2_input_lmi(lure_of(v), v.Y, v.Z, Rc, o.bmat), ">0")
+        # Y ≻ 0 follows from the first LMI (A Hurwitz): re-checked, not imposed
+        prob.add("Y > 0", lambda v, o: v.Y, ">0", imposed=False)
+        prob.add("gamma - trace(Z) > 0", lambda v, o: v.gamma_p - o.trace(v.Z), ">0",
+                 scalar=True)
+        return (lambda v: v.gamma_p), (lambda vals: float(vals.gamma_p))
+    add_h2_gramian(prob, lure_of, Rc)
+    prob.scalar("gamma_p_squared")
+    prob.bound(lambda v, d: [lmis.h2_controllability_trace(lure_of(v), v.W, Qc, cp.trace)
+                             <= v.gamma_p_squared])
+    return (lambda v: v.gamma_p_squared), (lambda vals: h2_gramian_bound(lure_of(vals),
+                                                                          vals.W, Qc))
+
+
+def h2_gramian_bound(lp: LureLoop, W: np.ndarray, Qc: np.ndarray) -> float:
+    """The H2 bound certified by a Gramian W of ``add_h2_gramian``:
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, in numpy (free of the solver's tolerance on the trace)."""
+    tr = lmis.h2_controllability_trace(lp, W, Qc, np.trace)
+    return float(np.sqrt(max(float(tr), 0.0)))
+
+
+def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop],
+                   Rc: np.ndarray) -> None:
+    """Register the Gramian W and its LMI (``h2_controllability_lmi``) on ``prob``: the part
+    of the Gramian form of ``add_h2_bound`` that the certificate consists of (the bound is
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, evaluated at W)."""
+    prob.symmetric("W", lure_of(prob.variables).n)
+    prob.add("H2 controllability-Gramian LMI",
+             lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
+    prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)

@@ -1,0 +1,592 @@
+"""The loops of the study: the anti-windup loop of eq. (9)/(16) and the Lur'e loop type that
+every condition, frequency twin and the simulator consume.
+
+Sign conventions (book appendix, :ref:`app-signs`). Plant ``ẋp = Ap xp + Bp up``,
+``y = Cp xp``; controller on ``e = r − y``: ``ẋc = Ac xc + Bc e + L (up − uc)``,
+``uc = Cc xc + Dc e``; ``up = sat(uc) = uc − dz(uc)``. With ``x = [xp; xc]`` and ``r = 0``::
+
+    ẋ = A x + (Bw + BL L) w1,   z1 = uc = C x,   w1 = dz(z1)              (9)
+    A  = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]],   C = [−Dc Cp, Cc]
+    Bw = −[Bp; 0],   BL = −[0; I]   so   Bw + BL L = −[Bp; L].
+
+The performance channel of eqs. (12)–(13) is
+``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` with ``Cp_c = [0 I]`` (the paper writes
+it ``C_p``; here ``Cp_c`` to keep it apart from the plant's output matrix).
+
+Two types:
+
+* ``AWLoop`` — the validated plant/controller pair with its saturation, in which the AW gain
+  L is still free (it enters the input matrix affinely). Design, analysis and simulation
+  all take it.
+* ``LureLoop`` — one Lur'e system with L fixed (numeric, or a cvxpy expression while an SDP
+  is built): ``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C1 x`` (uncertainty channel,
+  ``w1 = Δ̃ z1``), ``v = C2 x + D21 w1 + D22 w2`` (dead-zone input, ``w2 = dz(v)``),
+  ``zp = Cz x`` (performance), with the sector matrix K. ``AWLoop.lure(L)`` gives the loop
+  (16); ``aw.core.uio.extended_loop`` the loop closed through the UIO. D22 is the room left for
+  a direct-feedthrough gain, the ``states`` partition for appended actuator or weight
+  states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.linalg import matrix_balance, solve_continuous_lyapunov
+
+from aw.core.linalg import (
+    as_matrix,
+    as_vector,
+    balancing_transformation,
+    check_hurwitz,
+    require_continuous,
+    weight_matrix,
+)
+from aw.errors import (
+    AWInputError,
+    DimensionError,
+    InfeasibleStatusError,
+    NumericalTroubleError,
+    UnstablePlantError,
+    reworded,
+)
+
+__all__ = [
+    "AWLoop",
+    "BalancedLoop",
+    "LureLoop",
+    "Saturation",
+    "assemble_loop",
+    "closed_loop_matrices",
+    "mismatch_system",
+    "solve_on",
+]
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """Elementwise magnitude saturation ``sat(u)_i = min(max(u_i, lower_i), upper_i)``.
+
+    The limits must contain 0 strictly (``lower < 0 < upper``): the dead-zone then lies in
+    the sector [0, 1] whatever the asymmetry (book appendix, :ref:`app-signs`).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @classmethod
+    def from_limits(cls, lower: ArrayLike, upper: ArrayLike, m: int) -> Saturation:
+        """Validate and build from the two limit vectors for ``m`` inputs."""
+        lo = as_vector(lower, "saturation lower limit", m)
+        hi = as_vector(upper, "saturation upper limit", m)
+        for i in range(m):
+            if not lo[i] < 0 < hi[i]:
+                raise AWInputError(
+                    f"saturation limits of input {i + 1} are [{lo[i]:g}, {hi[i]:g}]; they must "
+                    "contain 0 strictly (lower < 0 < upper)"
+                )
+        return cls(lo, hi)
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(u, self.lower, self.upper)
+
+
+def closed_loop_matrices(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.ndarray,
+                         Bc: np.ndarray, Cc: np.ndarray, Dc: np.ndarray,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, C)`` of eq. (9): the unsaturated loop of a strictly proper plant and a controller
+    acting on ``e = r − y``, state ``[xp; xc]``, output ``uc``.
+
+    ``A = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]]``, ``C = [−Dc Cp, Cc]``. The one closed-loop
+    assembly of the package (the bench's H∞ design, the UIO loop and the simulator use it).
+    """
+    A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
+    C = np.hstack([-Dc @ Cp, Cc])
+    return A, C
+
+
+@dataclass(frozen=True, eq=False)
+class LureLoop:
+    """A Lur'e loop with the uncertainty channel of eq. (16) and the dead-zone::
+
+        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x
+        v = C2 x + D21 w1 + D22 w2,   w2 = dz(v) in the sector [0, K]
+        zp = Cz x                      (performance output, eq. 12)
+
+    Matrices may be cvxpy expressions affine in a decision variable (the AW gain while an
+    SDP is built); ``transform`` and the conditions of ``aw.core.lmi.conditions`` work on both.
+
+    Attributes
+    ----------
+    A, B1, B2, C1, C2, D21, D22, Cz : as above; m1 = rows of C1, m = rows of C2.
+    sector : the sector matrix K_κ of eq. (10), diagonal (m × m).
+    states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
+    """
+
+    A: np.ndarray
+    B1: object
+    B2: object
+    C1: np.ndarray
+    C2: np.ndarray
+    D21: np.ndarray
+    D22: object
+    sector: np.ndarray
+    Cz: np.ndarray
+    states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Number of dead-zone channels."""
+        return self.sector.shape[0]
+
+    @property
+    def m1(self) -> int:
+        """Number of uncertainty channels."""
+        return self.C1.shape[0]
+
+    def transform(self, T: np.ndarray) -> LureLoop:
+        """The same loop in coordinates ``x = T x̃``."""
+        Ti = np.linalg.inv(T)
+        return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
+                       C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
+
+    def with_weight(self, weight: control.StateSpace) -> LureLoop:
+        """The loop with a stable weight W(s) (m1 × m1) appended to the uncertainty channel:
+        ``z1 → W z1``, so that ``w1 = δ (W z1)`` with ‖δ‖∞ < k describes the actuator
+        ``Δ_act = I + δ W`` (frequency-weighted multiplicative uncertainty)::
+
+            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; 0], [B2; 0],
+            C1 → [Dw C1, Cw],  C2 → [C2, 0],  Cz → [Cz, 0].
+
+        The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
+        are only padded with zeros: a design LMI stays linear in L (book appendix,
+        :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
+        """
+        require_continuous(weight, "the weight W(s)")
+        Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
+                          (weight.A, weight.B, weight.C, weight.D))
+        if Dw.shape != (self.m1, self.m1):
+            raise DimensionError(f"the weight must be {self.m1}×{self.m1} (one channel per "
+                                 f"uncertainty input), got {Dw.shape[0]}×{Dw.shape[1]}")
+        check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
+        nw, n = Aw.shape[0], self.n
+        A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
+        return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
+                       C1=np.hstack([Dw @ self.C1, Cw]),
+                       C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
+                       Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
+                       states=self.states + (("weight", nw),))
+
+    def balanced(self, Bb: np.ndarray | None = None, Cb: np.ndarray | None = None,
+                 ) -> tuple[LureLoop, np.ndarray, str]:
+        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``.
+
+        Default: ``Bb = [B2, E]``, ``Cb = [C2; Eᵀ]`` with E selecting every state but the
+        plant's (controller, observer, actuator, weight), the recipe of
+        ``AWLoop.balanced`` for a loop whose gains are fixed (book appendix,
+        :ref:`app-balancing`).
+        """
+        if Bb is None or Cb is None:
+            n_p = dict(self.states).get("plant", 0)
+            E = np.vstack([np.zeros((n_p, self.n - n_p)), np.eye(self.n - n_p)])
+            Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
+        T, method = balancing_transformation(self.A, Bb, Cb)
+        return self.transform(T), T, method
+
+
+def _pad_rows(B, rows: int):
+    """``[B; 0]`` with ``rows`` zero rows, for numpy arrays and cvxpy expressions."""
+    if rows == 0:
+        return B
+    zeros = np.zeros((rows, B.shape[1]))
+    if hasattr(B, "curvature"):
+        import cvxpy as cp
+
+        return cp.vstack([B, zeros])
+    return np.vstack([B, zeros])
+
+
+@dataclass(frozen=True, eq=False)
+class AWLoop:
+    """The validated anti-windup loop of eq. (9) (without the AW gain, which enters B
+    linearly). Built by ``assemble_loop``; taken by design, analysis and simulation.
+
+    Attributes
+    ----------
+    Ap, Bp, Cp : plant matrices (eq. 1).
+    Ac, Bc, Cc, Dc : controller matrices (eq. 2).
+    A : closed-loop state matrix of eq. (9), states ``[xp; xc]``.
+    C : ``z1 = uc = C x`` of eq. (9).
+    Bw, BL : input matrices of eq. (9); ``B(L) = Bw + BL L = −[Bp; L]``.
+    Cp_c : ``[0 I]``, the controller-state selector of eq. (12).
+    sector : the sector matrix K_κ of eq. (10) (default I).
+    saturation : limits, when given.
+    """
+
+    Ap: np.ndarray
+    Bp: np.ndarray
+    Cp: np.ndarray
+    Ac: np.ndarray
+    Bc: np.ndarray
+    Cc: np.ndarray
+    Dc: np.ndarray
+    A: np.ndarray
+    C: np.ndarray
+    Bw: np.ndarray
+    BL: np.ndarray
+    Cp_c: np.ndarray
+    sector: np.ndarray
+    saturation: Saturation | None
+
+    @property
+    def n_plant(self) -> int:
+        return self.Ap.shape[0]
+
+    @property
+    def n_controller(self) -> int:
+        return self.Ac.shape[0]
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.Bp.shape[1]
+
+    @property
+    def p(self) -> int:
+        return self.Cp.shape[0]
+
+    def gain(self, L: ArrayLike | None) -> np.ndarray:
+        """Validate an AW gain: ``None`` means ``L = 0`` (no anti-windup)."""
+        if L is None:
+            return np.zeros((self.n_controller, self.m))
+        return as_matrix(L, "AW gain L", (self.n_controller, self.m))
+
+    def B(self, L):
+        """``Bw + BL L = −[Bp; L]`` of eq. (9); ``L`` numeric (validated; ``None`` = 0) or a
+        cvxpy expression."""
+        if not hasattr(L, "curvature"):  # anything but a cvxpy expression is validated
+            L = self.gain(L)
+        return self.Bw + self.BL @ L
+
+    def lure(self, L) -> LureLoop:
+        """The Lur'e loop (16) for the gain L (numeric or cvxpy)::
+
+            B1 = −B(L) = [Bp; L],  B2 = B(L),  C1 = C2 = C,  D21 = I,  D22 = 0,  Cz = Cp_c.
+
+        With ``w1 = Δ̃ uc`` the actuator output is ``uc + w1``, the dead-zone input
+        ``v = z1 + w1`` and the plant input ``uc + w1 − w2`` (eqs. 16–17); without actuator
+        uncertainty (w1 = 0) it is the loop (9).
+        """
+        B = self.B(L)
+        m = self.m
+        return LureLoop(A=self.A, B1=-B, B2=B, C1=self.C, C2=self.C, D21=np.eye(m),
+                        D22=np.zeros((m, m)), sector=self.sector, Cz=self.Cp_c,
+                        states=(("plant", self.n_plant), ("controller", self.n_controller)))
+
+    def with_actuator(self, L: ArrayLike | None, actuator: control.StateSpace) -> LureLoop:
+        """The loop of Fig. 4 with a known LTI actuator between controller and saturation,
+        the dead-zone acting on the actuator output and the measured plant input fed to L.
+
+        Actuator ``ẋa = Aa xa + Ba uc``, ``z2 = Ca xa + Da uc`` (m × m); ``w = dz(z2)``, plant
+        input ``up = z2 − w``, AW term ``L (up − uc)``. With ``E = [Bp; L] = −B(L)`` and
+        ``uc = C x``::
+
+            ẋ  = (A + E (Da − I) C) x + E Ca xa − E w
+            ẋa = Ba C x + Aa xa,        v = z2 = Da C x + Ca xa,
+
+        a Lur'e loop without uncertainty channel (m1 = 0) whose A holds L: analysis only (the
+        circle criterion would be bilinear in L). ``UnstablePlantError`` when the unsaturated
+        loop with the actuator is not Hurwitz.
+        """
+        Lv = self.gain(L)
+        require_continuous(actuator, "the actuator")
+        Aa, Ba, Ca, Da = (np.asarray(M, dtype=float) for M in
+                          (actuator.A, actuator.B, actuator.C, actuator.D))
+        m = self.m
+        if Da.shape != (m, m):
+            raise DimensionError(f"the actuator must have {m} inputs and {m} outputs, got "
+                                 f"{Da.shape[1]} inputs and {Da.shape[0]} outputs")
+        E = -self.B(Lv)
+        na = Aa.shape[0]
+        A = np.block([[self.A + E @ (Da - np.eye(m)) @ self.C, E @ Ca], [Ba @ self.C, Aa]])
+        check_hurwitz(A, "the unsaturated loop with the actuator (plant, controller, AW gain, "
+                      "actuator)", UnstablePlantError)
+        return LureLoop(A=A, B1=np.zeros((self.n + na, 0)), B2=np.vstack([-E, np.zeros((na, m))]),
+                        C1=np.zeros((0, self.n + na)), C2=np.hstack([Da @ self.C, Ca]),
+                        D21=np.zeros((m, 0)), D22=np.zeros((m, m)), sector=self.sector,
+                        Cz=np.hstack([self.Cp_c, np.zeros((self.n_controller, na))]),
+                        states=(("plant", self.n_plant), ("controller", self.n_controller),
+                                ("actuator", na)))
+
+    @cached_property
+    def balanced(self) -> BalancedLoop:
+        """The same loop in balanced state coordinates, for the LMI solvers.
+
+        The LMIs and every figure they certify (κ*, γ, the H2 bound) are invariant under a
+        state transformation ``x = T x̃`` (A → T⁻¹AT, B → T⁻¹B, C → CT, and the
+        congruence X → T⁻¹XT⁻ᵀ), while interior-point accuracy is not. ``T`` balances the
+        Gramians of the map from ``[w1, L-channel]`` (inputs ``[Bw, BL]``) to ``[z1; xc]``
+        (outputs ``[C; Cp_c]``) (``aw.core.linalg.balancing_transformation``). Memoised on the
+        loop.
+        """
+        return self.balanced_in(time_scale(self.A))
+
+    def balanced_in(self, omega: float) -> BalancedLoop:
+        """``balanced`` in the time τ = ω t of the caller's choice (a design retries other
+        units when the solver fails, ``aw.core.synthesis.in_time_scales``)."""
+        Cb = np.vstack([self.C, self.Cp_c])
+        ls = gain_scale(self.A, self.Bw, self.BL, Cb)
+        # balanced in that time, with the L-channel at the size of the w-channel: the
+        # Gramians are then free of the user's units of time and of L
+        T, method = balancing_transformation(self.A / omega,
+                                             np.hstack([self.Bw, ls * self.BL]) / omega, Cb)
+        return BalancedLoop(self.transform(T), T, method, float(omega), ls)
+
+    def transform(self, T: np.ndarray) -> AWLoop:
+        """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged)."""
+        Ti = np.linalg.inv(T)
+        return replace(self, A=Ti @ self.A @ T, C=self.C @ T, Bw=Ti @ self.Bw,
+                       BL=Ti @ self.BL, Cp_c=self.Cp_c @ T)
+
+    def time_scaled(self, omega: float) -> AWLoop:
+        """The loop in the time ``τ = ω t``: ``A → A/ω``, ``Bw → Bw/ω``, ``BL → BL/ω``, so
+        that ``B(L) → B(L)/ω`` with the same L. Every transfer function becomes
+        ``G(ω s)``: frequency-domain figures (κ*, γ) are unchanged, an H2 norm is divided by
+        √ω (book appendix, :ref:`app-balancing`)."""
+        return replace(self, A=self.A / omega, Bw=self.Bw / omega, BL=self.BL / omega)
+
+    @cached_property
+    def plant(self) -> control.StateSpace:
+        """The plant (Ap, Bp, Cp, 0) as a ``control.StateSpace``."""
+        return control.ss(self.Ap, self.Bp, self.Cp, np.zeros((self.p, self.m)))
+
+    @cached_property
+    def controller(self) -> control.StateSpace:
+        """The controller (Ac, Bc, Cc, Dc) as a ``control.StateSpace``."""
+        return control.ss(self.Ac, self.Bc, self.Cc, self.Dc)
+
+
+@dataclass(frozen=True, eq=False)
+class BalancedLoop:
+    """A loop in balanced state coordinates ``x = T x̃`` with the conditioning of the
+    change, the time scale ω of ``time_scale`` (``scaled``: the balanced loop in the time
+    τ = ω t, what the SDPs are given) and the ``gain_scale`` of the AW gain: a design solves
+    for ``L / gain_scale``."""
+
+    loop: AWLoop
+    T: np.ndarray
+    method: str
+    omega: float = 1.0
+    gain_scale: float = 1.0
+
+    @property
+    def condition_T(self) -> float:
+        return float(np.linalg.cond(self.T))
+
+    @cached_property
+    def scaled(self) -> AWLoop:
+        """``loop.time_scaled(omega)``: the loop's poles of unit geometric-mean size, free of
+        the user's unit of time; H2 figures of it are multiplied by √ω."""
+        return self.loop.time_scaled(self.omega)
+
+
+
+def gain_scale(A: np.ndarray, Bw: np.ndarray, BL: np.ndarray, Cb: np.ndarray) -> float:
+    """The power of two nearest ``‖Cb (sI − A)⁻¹ Bw‖₂ / ‖Cb (sI − A)⁻¹ BL‖₂`` (A Hurwitz):
+    how much L must be worth for its channel to weigh as much as the w-channel. Free of the
+    state coordinates; scaled by c with L's unit (a rate gain, so with the unit of time)."""
+    # the H2 norms in a diagonally balanced realisation (the same norms, well-scaled data)
+    _, (d, _) = matrix_balance(A, permute=False, separate=True)
+    Ab = A * (1.0 / d)[:, None] * d[None, :]
+    Cd = Cb * d[None, :]
+
+    def h2(B: np.ndarray) -> float:
+        Bd = B / d[:, None]
+        W = solve_continuous_lyapunov(Ab, -Bd @ Bd.T)
+        return float(np.sqrt(max(float(np.trace(Cd @ W @ Cd.T)), 0.0)))
+
+    try:
+        ratio = h2(Bw) / h2(BL)
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+        return 1.0
+    if not (np.isfinite(ratio) and ratio > 0):
+        return 1.0
+    return float(2.0 ** np.round(np.log2(ratio)))
+
+
+#: a loop whose poles span more than this ratio is called stiff in numerical-trouble messages
+STIFF_RATIO = 1e8
+
+
+def stiffness_note(A: np.ndarray) -> str:
+    """A clause for a numerical-trouble message when the poles of A span more than
+    ``STIFF_RATIO`` (empty otherwise): an SDP in double precision does not resolve time
+    scales that far apart in one Lyapunov matrix, whatever the realisation."""
+    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
+    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
+        return ""
+    ratio = float(mags.max() / mags.min())
+    if ratio <= STIFF_RATIO:
+        return ""
+    return (f"the loop is stiff: its poles span |λ| from {mags.min():.1e} to "
+            f"{mags.max():.1e} (ratio {ratio:.0e}), more than one Lyapunov matrix resolves in "
+            "double precision; residualise the fastest modes (keep their DC gain, e.g. "
+            "control.modred(..., method='matchdc'))")
+
+
+def time_scaled_system(sys: control.StateSpace, omega: float) -> control.StateSpace:
+    """``G(ω s)``: the system in the time τ = ω t (A → A/ω, B → B/ω), for a weight or
+    actuator appended to a loop that the LMIs see in that time (``BalancedLoop.scaled``)."""
+    return control.ss(np.asarray(sys.A, float) / omega, np.asarray(sys.B, float) / omega,
+                      sys.C, sys.D)
+
+
+def time_scale(A: np.ndarray) -> float:
+    """The power of two nearest ``√(|λ|max |λ|min)`` over the eigenvalues of A (1 when A has
+    a zero eigenvalue): the loop's own unit of time for the LMIs, centred on its poles and
+    scaled with them (a loop given in seconds or in hours is one problem), and exact in
+    floating point. (Two other choices were tried on the study's loops: the fastest pole
+    moved κ* by 2.5e-4 between two controller realisations of one loop; ``‖B‖₂²`` of the
+    balanced input made a robust design of the distillation column escalate δ to 1e-4.)"""
+    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
+    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
+        return 1.0
+    return float(2.0 ** np.round(0.5 * np.log2(mags.max() * mags.min())))
+
+
+def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: str,
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    if isinstance(sys, control.StateSpace):
+        require_continuous(sys, name)
+        mats = (sys.A, sys.B, sys.C, sys.D)
+    elif isinstance(sys, control.TransferFunction):
+        raise AWInputError(f"{name} must be given in state space (control.ss), not as a transfer "
+                           "function")
+    else:
+        try:
+            mats = tuple(sys)
+        except TypeError:
+            raise AWInputError(f"{name} must be a control.StateSpace or (A, B, C, D)") from None
+        if len(mats) != 4:
+            raise AWInputError(f"{name} must have four matrices A, B, C, D; got {len(mats)}")
+    A = as_matrix(mats[0], f"{name} A")
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise DimensionError(f"{name} A must be square; it is {A.shape[0]}×{A.shape[1]}")
+    if n == 0:  # a static gain: B and C are empty, D gives the sizes
+        D = as_matrix(mats[3], f"{name} D")
+        return A.reshape(0, 0), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D
+    B = as_matrix(mats[1], f"{name} B", (n, None))
+    C = as_matrix(mats[2], f"{name} C", (None, n))
+    D = as_matrix(mats[3], f"{name} D", (C.shape[0], B.shape[1]))
+    return A, B, C, D
+
+
+def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
+                  controller: control.StateSpace | Sequence[ArrayLike], *,
+                  sector: ArrayLike | None = None,
+                  saturation: tuple[ArrayLike, ArrayLike] | None = None) -> AWLoop:
+    """Validate plant and controller and build the closed loop of eq. (9).
+
+    Parameters
+    ----------
+    plant : the stable plant P of eq. (1), ``(Ap, Bp, Cp, Dp)`` with ``Dp = 0``.
+    controller : the linear controller of eq. (2) acting on ``e = r − y``.
+    sector : K_κ of eq. (10), m × m diagonal with entries in (0, 1]; default I.
+    saturation : ``(lower, upper)`` limit vectors, optional.
+
+    Returns
+    -------
+    AWLoop
+
+    Raises
+    ------
+    UnstablePlantError : the plant is not Hurwitz (naming the eigenvalues), or the
+        controller does not stabilise the unsaturated loop.
+    DimensionError, NonFiniteError, AWInputError : malformed data.
+
+    Examples
+    --------
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]), saturation=([-1], [1]))
+    >>> loop.n, loop.m, loop.B([[0.5]]).ravel().tolist()
+    (2, 1, [-1.0, -0.5])
+    """
+    Ap, Bp, Cp, Dp = _statespace_matrices(plant, "plant")
+    Ac, Bc, Cc, Dc = _statespace_matrices(controller, "controller")
+    n_p, m, p = Ap.shape[0], Bp.shape[1], Cp.shape[0]
+    if n_p == 0:
+        raise DimensionError("plant has no states")
+    if np.any(Dp != 0):
+        raise AWInputError("plant D must be zero (the paper's setting, eq. 1): a direct "
+                           "feedthrough would make the loop through the saturation algebraic")
+    if Bc.shape[1] != p:
+        raise DimensionError(f"controller has {Bc.shape[1]} inputs but the plant has {p} outputs "
+                             "(the controller acts on e = r − y)")
+    if Cc.shape[0] != m:
+        raise DimensionError(f"controller has {Cc.shape[0]} outputs but the plant has {m} inputs")
+    check_hurwitz(Ap, "plant A (the paper assumes a stable plant, Section II)",
+                  UnstablePlantError)
+    n_c = Ac.shape[0]
+    if n_c == 0:
+        raise AWInputError("the controller has no states: the AW gain L of eq. (2) enters the "
+                           "controller's state equation, so a static controller has no "
+                           "anti-windup to design or analyse")
+    A, C = closed_loop_matrices(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
+    check_hurwitz(A, "the unsaturated closed loop (the controller must stabilise the plant)",
+                  UnstablePlantError)
+    Bw = -np.vstack([Bp, np.zeros((n_c, m))])
+    BL = -np.vstack([np.zeros((n_p, n_c)), np.eye(n_c)])
+    Cp_c = np.hstack([np.zeros((n_c, n_p)), np.eye(n_c)])
+    if sector is None:
+        K = np.eye(m)
+    else:
+        K = as_matrix(sector, "sector matrix K", (m, m))
+        if np.any(K != np.diag(np.diag(K))) or np.any(np.diag(K) <= 0) or np.any(np.diag(K) > 1):
+            raise AWInputError("sector matrix K must be diagonal with entries in (0, 1]: the "
+                               "dead-zone of a saturation lies in the sector [0, 1]")
+    sat = None if saturation is None else Saturation.from_limits(saturation[0], saturation[1], m)
+    return AWLoop(Ap=Ap, Bp=Bp, Cp=Cp, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, A=A, C=C, Bw=Bw, BL=BL,
+                  Cp_c=Cp_c, sector=K, saturation=sat)
+
+
+def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = None,
+                    Rc: ArrayLike | None = None) -> control.StateSpace:
+    """``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` of eq. (13) as a state-space system.
+
+    It maps the dead-zone output w1 to the weighted controller-state mismatch z_p of eq. (12).
+    """
+    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
+    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    B = loop.B(L) @ Rc_m
+    return control.ss(loop.A, B, Qc_m @ loop.Cp_c, np.zeros((loop.n_controller, loop.m)))
+
+
+def solve_on(loop: AWLoop, prob: Any, options: Any = None) -> Any:
+    """``prob.solve(options)`` for an ``aw.core.lmi.LMIProblem`` on this loop (its ``Solution``);
+    numerical trouble, or a status "infeasible"
+    (not a proof, ``InfeasibleStatusError``), on a stiff loop says so
+    (``aw.core.loop.stiffness_note``). The error keeps its attributes (``aw.errors.reworded``:
+    an ``InfeasibleStatusError`` its lazy certificate, with the note as its ``note``)."""
+    try:
+        return prob.solve(options)
+    except (NumericalTroubleError, InfeasibleStatusError) as exc:
+        note = stiffness_note(loop.A)
+        if not note:
+            raise
+        new = reworded(exc, f"{exc}; {note}")
+        if isinstance(new, InfeasibleStatusError):
+            new.note = note
+        raise new from None

@@ -1,0 +1,439 @@
+"""Structured actuator uncertainty: a diagonal Δ̃, one block per actuator channel, with
+constant diagonal D-scales, in analysis and design (issue 9, item 3).
+
+For a diagonal ``Δ̃ = diag(δ_1, …, δ_m1)`` with ‖δ_i‖∞ < γ every diagonal ``D ≻ 0`` commutes
+with Δ̃, so the norm bound (19) may be weighted channel by channel,
+``∫ (γ² z1ᵀ D z1 − w1ᵀ D w1) dt ≥ 0``. Added to the sector term (18) this is the multiplier
+(20) with a D-scaled uncertainty block; the congruence ``diag(X, S, V)`` of the X-form puts
+``S = D⁻¹`` into the first LMI of (22) (``aw.core.lmi.conditions.robust_lmi`` with ``S``)::
+
+    [[X Aᵀ + A X,  B1 S,  B2 V + X C2ᵀ K,  X C1ᵀ ],
+     [    *     ,  −S,      S D21ᵀ K    ,   0    ],
+     [    *     ,   *,        −2V       ,   0    ],
+     [    *     ,   *,         *        , −γ_Δ S ]] ≺ 0,   X ≻ 0,   γ_Δ = 1/γ²
+
+(book appendix, :ref:`app-multiplier`; V = I is the paper's sector weight). It is linear in
+(X, S, V) for fixed γ_Δ and in (X, γ_Δ) for fixed S, but γ_Δ·S is bilinear: the largest γ
+over all diagonal S ≻ 0 is a generalised-eigenvalue problem, solved here by bisection on γ
+over feasibility LMIs (``structured_margin``). S = I is the paper's (21)–(22), so the
+structured γ is never below the paper's. For fixed S the LMI is exact (KYP lemma), which
+gives its frequency-domain twin ``allowable_uncertainty_frequency(lp, D=S⁻¹)``.
+
+The design (``structured_design``) is the D–L iteration: for fixed S the robust design (22)
+is convex in (X, L, γ_Δ) (``aw.core.synthesis.robust_design(..., dscale=)``); for fixed L the
+scaling comes from ``structured_margin``; neither step can raise the design objective.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.analysis import GAMMA_SQ_CAP, MULTIPLIERS
+from aw.core.frequency import (
+    allowable_uncertainty_frequency,
+    frequency_grid,
+    frequency_response,
+)
+from aw.core.lmi import Certificate, LMIProblem, SolverOptions
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.h2 import H2_FORMS
+from aw.core.loop import AWLoop, LureLoop, time_scaled_system
+from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.errors import AWInputError, LMIInfeasibleError
+
+__all__ = ["StructuredMargin", "structured_cap", "structured_design", "structured_margin"]
+
+#: the largest γ any problem here reports: γ² is capped at ``GAMMA_SQ_CAP`` as in aw.core.analysis
+GAMMA_CAP = float(np.sqrt(GAMMA_SQ_CAP))
+
+
+@dataclass(frozen=True, eq=False)
+class StructuredMargin:
+    """The largest γ certified by the D-scaled robust LMI (22) for a diagonal Δ̃.
+
+    Attributes
+    ----------
+    value : the largest certified γ: every ``Δ̃ = diag(δ_i)`` with ‖δ_i‖∞ < γ (with a weight:
+        every ``Δ_act = I + δ W``, ``δ = diag(δ_i)``) is certified with the saturation;
+        0 when nothing is certified.
+    dscale : the scaling ``S = D⁻¹`` (m1 × m1 diagonal) at which ``value`` is certified.
+        With the paper's multiplier the sector weight is fixed to I, so the size of S
+        matters (it trades the norm bound against the sector term) and S is returned *as
+        found*, not normalised: the twin is ``allowable_uncertainty_frequency(lp,
+        D=inv(dscale))``. With the relaxed multiplier the LMI is homogeneous in (X, S, V),
+        and S and V are both divided by ``S[0, 0]`` (so ``S[0, 0] = 1``); the twin then also
+        takes ``W=inv(sector_weight)``.
+    certificate : the numpy re-check of the LMI at ``value`` (``None`` when nothing is
+        certified).
+    note : how the value was found (final bracket, number of SDPs) or why nothing was.
+    paper : the γ of the same LMI with S = I (the paper's, or the relaxed multiplier's,
+        figure), or ``None`` when the search started from another scaling.
+    upper : the upper end of the final bracket: no diagonal S was certified there (the
+        solver's infeasibility verdict or a failed re-check — not a proof — or the cap
+        ``structured_cap``, which is one).
+    sector_weight : the relaxed multiplier ``V = W⁻¹`` (m × m diagonal); ``None`` for the
+        paper's multiplier (V = I).
+    solves : the number of SDPs solved.
+    """
+
+    value: float
+    dscale: np.ndarray
+    certificate: Certificate | None
+    note: str = ""
+    paper: float | None = None
+    upper: float = float("inf")
+    sector_weight: np.ndarray | None = None
+    solves: int = 0
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate is not None and self.certificate.verified
+
+
+@dataclass(frozen=True, eq=False)
+class _Point:
+    """A certified γ at a scaling S (and sector weight V, relaxed multiplier only)."""
+
+    gamma: float
+    S: np.ndarray
+    V: np.ndarray | None
+    certificate: Certificate | None
+
+
+def _diag(d: ArrayLike, m: int, name: str) -> np.ndarray:
+    a = np.asarray(d, dtype=float)
+    if a.ndim == 2:
+        if a.shape != (m, m) or np.any(a != np.diag(np.diag(a))):
+            raise AWInputError(f"{name} must be a diagonal {m}×{m} matrix or {m} numbers")
+        a = np.diag(a)
+    a = a.reshape(-1)
+    if a.size != m or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise AWInputError(f"{name} must be {m} finite positive numbers, got {d!r}")
+    return np.diag(a)
+
+
+def structured_cap(lp: LureLoop, grid: np.ndarray | None = None) -> float:
+    """An upper bound on every γ that a diagonal-Δ̃ certificate of the loop ``lp`` can give.
+
+    A certificate for the sector [0, K] covers the zero nonlinearity, so the unsaturated loop
+    must be stable for every ``Δ̃ = diag(δ_i)`` with ‖δ_i‖∞ < γ, hence
+    ``γ ≤ 1 / sup_ω μ(G(jω))`` with ``G = C1 (sI − A)⁻¹ B1``. The structured singular value
+    of the diagonal structure is at least the spectral radius ρ(G) (take Δ̃ = δ I) and every
+    |G_ii| (one channel alone), so ``γ ≤ 1 / sup_ω max(ρ(G), max_i |G_ii|)``. The supremum is
+    taken on a grid, which can only underestimate it, so the returned value stays an upper
+    bound. At most ``√GAMMA_SQ_CAP``.
+    """
+    grid = frequency_grid(lp.A) if grid is None else grid
+    G = frequency_response(lp.A, lp.B1, lp.C1, grid)
+    rho = np.abs(np.linalg.eigvals(G)).max(axis=1)
+    diag = np.abs(np.diagonal(G, axis1=1, axis2=2)).max(axis=1)
+    peak = float(np.maximum(rho, diag).max())
+    return GAMMA_CAP if peak * GAMMA_CAP <= 1.0 else 1.0 / peak
+
+
+def _add_robust(prob: LMIProblem, lp: LureLoop, gd, relaxed: bool, S: np.ndarray | None,
+                label: str) -> None:
+    """The D-scaled robust LMI of (22) with X ≻ 0 on ``prob`` (S a variable ``s`` when
+    ``None``; γ_Δ the variable ``gamma_Delta`` when ``gd`` is ``None``)."""
+
+    def F(v, o):
+        g = v.gamma_Delta if gd is None else gd
+        Sv = o.diag(v.s) if S is None else S
+        # at a fixed γ_Δ the norm-bound block is scaled to −S (an exact congruence)
+        t = 1.0 if gd is None else 1.0 / float(np.sqrt(gd))
+        return lmis.robust_lmi(lp, v.X, g, o.bmat, o.diag(v.v) if relaxed else None, S=Sv,
+                               t=t)
+
+    prob.add(label, F)
+    prob.add("X > 0", lambda v, o: v.X, ">0")
+    if S is None:  # S ≻ 0 follows from the (2, 2) block −S ≺ 0: re-checked, not imposed
+        prob.add("S = D^-1 > 0", lambda v, o: o.diag(v.s), ">0", imposed=False, strict=False)
+    if relaxed:
+        prob.bound(lambda v, d: [v.v >= d])
+        prob.add("V = W^-1 > 0", lambda v, o: o.diag(v.v), ">0", imposed=False)
+
+
+def _fixed(lp: LureLoop, S: np.ndarray, relaxed: bool, options: SolverOptions | None,
+           ) -> _Point:
+    """The exact LMI γ with S fixed (V free for the relaxed multiplier): minimise γ_Δ
+    subject to the D-scaled robust LMI, as ``aw.core.analysis.lure_allowable_uncertainty`` with
+    ``dscale=S`` (γ² capped at ``GAMMA_SQ_CAP``); γ = 0 when infeasible."""
+    prob = LMIProblem("robust stability (21), D-scaled, S fixed")
+    prob.symmetric("X", lp.n)
+    prob.scalar("gamma_Delta")
+    if relaxed:
+        prob.vector("v", lp.m)
+    _add_robust(prob, lp, None, relaxed, S, "D-scaled robust LMI of (22), L and S fixed")
+    prob.bound(lambda v, d: [v.gamma_Delta >= 1.0 / GAMMA_SQ_CAP])
+    prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", imposed=False, strict=False,
+             scalar=True)
+    prob.minimise(lambda v: v.gamma_Delta)
+    try:
+        # one strictness: at a scaling where (22) holds for no γ the solver fails rather
+        # than reporting infeasibility, and a larger δ would not change that
+        sol = prob.solve(options, escalate=False)
+    except LMIInfeasibleError:
+        return _Point(0.0, S, None, None)
+    gd = float(sol.values.gamma_Delta)
+    V = np.diag(sol.values.v) if relaxed else None
+    return _Point(float(1.0 / np.sqrt(gd)) if gd > 0 else 0.0, S, V, sol.certificate)
+
+
+def _feasible(lp: LureLoop, gamma: float, relaxed: bool, options: SolverOptions | None,
+              ) -> _Point | None:
+    """Some diagonal S ≻ 0 (and V ≻ 0) with the D-scaled LMI feasible at γ, or ``None``
+    (infeasible, or the re-check failed; one SDP, no escalation)."""
+    prob = LMIProblem(f"D-scaled robust stability (21), γ = {gamma:.9g}")
+    prob.symmetric("X", lp.n)
+    prob.vector("s", lp.m1)
+    if relaxed:
+        prob.vector("v", lp.m)
+    _add_robust(prob, lp, 1.0 / gamma**2, relaxed, None, "D-scaled robust LMI of (22), "
+                "L and γ fixed")
+    try:
+        sol = prob.solve(options, escalate=False)
+    except LMIInfeasibleError:
+        return None
+    V = np.diag(sol.values.v) if relaxed else None
+    return _Point(gamma, np.diag(sol.values.s), V, sol.certificate)
+
+
+def _twin(lp: LureLoop, grid: np.ndarray, p: _Point) -> float:
+    """The frequency-domain γ at the scaling of ``p``: exact for fixed (S, V) up to the grid."""
+    W = None if p.V is None else np.linalg.inv(p.V)
+    return allowable_uncertainty_frequency(lp, grid, D=np.linalg.inv(p.S), W=W).value
+
+
+def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
+                      weight: control.StateSpace | None = None, multiplier: str = "paper",
+                      options: SolverOptions | None = None, rtol: float = 1e-4,
+                      start: ArrayLike | None = None, max_solves: int = 15,
+                      ) -> StructuredMargin:
+    """The largest γ that the D-scaled robust LMI (22) certifies for a diagonal Δ̃, L fixed.
+
+    The robust condition (21) with the multiplier (20), whose norm bound (19) is weighted by
+    a constant diagonal ``D = S⁻¹`` (one entry per actuator channel; it commutes with the
+    diagonal Δ̃), is required feasible for ``γ_Δ = 1/γ²`` with some diagonal S ≻ 0
+    (``aw.core.lmi.conditions.robust_lmi``; book appendix, :ref:`app-multiplier`). γ_Δ·S is
+    bilinear, so γ is found by bisection over feasibility LMIs in (X, S) (and V for the
+    relaxed multiplier) on the balanced loop in its own time, ``loop.balanced.scaled.lure(L)``
+    (``.with_weight(weight)`` with a weight):
+
+    1. the lower end is the exact γ of the LMI with S fixed at ``start`` — by default
+       S = I, the paper's γ of Table I, so the structured γ is never below it;
+    2. the upper end is ``structured_cap`` (no diagonal-Δ̃ certificate exceeds it);
+    3. geometric bisection: an infeasible γ lowers the upper end; at a feasible γ the
+       frequency-domain twin at the S found (exact for fixed S, and at least that γ) raises
+       the lower end beyond it;
+    4. the value is the LMI γ with S fixed at the best scaling found — one more SDP, exact
+       for that S and re-checked in numpy — so it equals the twin
+       ``allowable_uncertainty_frequency(loop.lure(L), D=inv(dscale))`` up to the solver's
+       accuracy, and lies within the final bracket ``[value, upper]``.
+
+    The bisection stops when the bracket is narrower than ``rtol`` (relative) or after
+    ``max_solves`` SDPs; the note says which.
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    L : the AW gain (``None``: no AW).
+    weight : a stable m × m weight W(s): the description ``Δ_act = I + δ W`` with
+        ``δ = diag(δ_i)``, ‖δ_i‖∞ < γ (``LureLoop.with_weight``).
+    multiplier : ``"paper"`` (sector weight I, as in (20)) or ``"relaxed"`` (a free diagonal
+        sector weight too).
+    options : solver settings.
+    rtol : relative tolerance on γ.
+    start : the initial diagonal scaling S (m1 numbers or an m1 × m1 diagonal matrix);
+        ``None``: S = I, and ``paper`` of the result is the γ with S = I.
+    max_solves : budget of SDPs (at least 3).
+
+    Returns
+    -------
+    StructuredMargin
+
+    Examples
+    --------
+    >>> from aw.examples import distillation_loop
+    >>> from aw.core.synthesis import robust_design
+    >>> loop = distillation_loop()
+    >>> sm = structured_margin(loop, robust_design(loop).L)
+    >>> sm.verified, sm.value >= sm.paper
+    (True, True)
+    """
+    if multiplier not in MULTIPLIERS:
+        raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
+    if not (isinstance(rtol, float | int) and rtol > 0):
+        raise AWInputError(f"rtol must be a positive number, got {rtol!r}")
+    if not (isinstance(max_solves, int) and max_solves >= 3):
+        raise AWInputError(f"max_solves must be an integer ≥ 3, got {max_solves!r}")
+    relaxed = multiplier == "relaxed"
+    Lv = loop.gain(L)
+    lp = loop.balanced.scaled.lure(Lv)  # γ does not depend on the unit of time
+    if weight is not None:
+        lp = lp.with_weight(time_scaled_system(weight, loop.balanced.omega))
+    S0 = np.eye(lp.m1) if start is None else _diag(start, lp.m1, "start")
+    grid = frequency_grid(lp.A, 600)
+
+    best = _fixed(lp, S0, relaxed, options)  # certified; S fixed
+    solves = 1
+    paper = best.gamma if start is None else None
+    hi = max(structured_cap(lp, grid), best.gamma)
+    lo, at = best.gamma, best  # lower end of the bracket and the scaling that gave it
+
+    if lo <= 0:  # nothing at S0: a first feasible γ below the cap, by decades
+        g = hi
+        for _ in range(4):
+            g /= 10.0
+            found = _feasible(lp, g, relaxed, options)
+            solves += 1
+            if found is not None:
+                lo, at = g, found
+                break
+            hi = g
+        else:
+            return StructuredMargin(0.0, S0, None, paper=paper, upper=hi, solves=solves,
+                                    note=f"no γ ≥ {g:.3g} certified with any diagonal scaling")
+
+    while hi > lo * (1.0 + rtol) and solves < max_solves - 1:
+        mid = float(np.sqrt(lo * hi))
+        found = _feasible(lp, mid, relaxed, options)
+        solves += 1
+        if found is None:
+            hi = mid
+            continue
+        lo, at = mid, found
+        # exact for this S up to the grid: moves the bracket, certified at the end
+        lo = min(max(lo, _twin(lp, grid, found) * (1.0 - 1e-6)), hi)
+    reached = hi <= lo * (1.0 + rtol)
+
+    if at is not best:  # the exact LMI value at the best scaling found
+        final = _fixed(lp, at.S, relaxed, options)
+        solves += 1
+        candidates = [p for p in (best, final, at) if p.certificate is not None]
+        best = max(candidates, key=lambda p: p.gamma) if candidates else best
+    S, V = best.S, best.V
+    if relaxed and V is not None:  # homogeneous in (X, S, V): normalise S[0, 0] = 1
+        c = float(S[0, 0])
+        S, V = S / c, V / c
+    upper = max(hi, best.gamma)  # a failed re-check counts as "not certified" above
+    note = (f"bisection on γ over D-scaled feasibility LMIs: final bracket "
+            f"[{best.gamma:.6g}, {upper:.6g}]"
+            f"{'' if reached else f' (stopped at the budget of {max_solves} SDPs)'}, "
+            f"{solves} SDPs")
+    return StructuredMargin(best.gamma, S, best.certificate, note=note, paper=paper,
+                            upper=upper, sector_weight=V, solves=solves)
+
+
+def _first_design(loop: AWLoop, Qc, Rc, kw: dict, options: SolverOptions | None,
+                  ) -> tuple[Design, np.ndarray | None]:
+    """Step 0 of the D–L iteration: the paper's robust design (22) (S = I). When (22) is
+    infeasible with S = I — as whenever no static gain reaches a small-gain margin above 1
+    (book appendix, :ref:`app-multiplier`) — a D-scaled design may still be feasible; its
+    scaling is then taken from the nominal gain of (14): the S of ``structured_margin``
+    with the paper's multiplier, else the relaxed multiplier's pair (S, V) rescaled by
+    1/max(V) (a heuristic start; the design is certified by its own LMI either way).
+    Returns the design and the scaling it used (``None``: S = I)."""
+    try:
+        return robust_design(loop, Qc, Rc, **kw), None
+    except LMIInfeasibleError as exc:
+        first = exc
+    try:
+        nominal = nominal_design(loop, Qc, Rc, options=options, h2_form=kw["h2_form"])
+    except LMIInfeasibleError:
+        raise first from None
+    for multiplier in MULTIPLIERS:
+        sm = structured_margin(loop, nominal.L, weight=kw["weight"], multiplier=multiplier,
+                               options=options)
+        if sm.value <= 0:
+            continue
+        S = sm.dscale if sm.sector_weight is None else sm.dscale / sm.sector_weight.max()
+        try:
+            return robust_design(loop, Qc, Rc, dscale=np.diag(S), **kw), S
+        except LMIInfeasibleError:
+            continue
+    raise LMIInfeasibleError(f"{first}; nor with the D-scalings found for the nominal gain "
+                             "(14)") from None
+
+
+def structured_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None,
+                      *, alpha: tuple[float, float] = (1.0, 1.0),
+                      weight: control.StateSpace | None = None, iterations: int = 4,
+                      options: SolverOptions | None = None, h2_form: str = "gramian",
+                      tol: float = 1e-4) -> tuple[Design, StructuredMargin]:
+    """The robust AW gain of (22) for a diagonal Δ̃ by D–L iteration over constant D-scales.
+
+    Step 0 is the paper's robust design (22) (S = I; when that is infeasible, the D-scaled
+    design at the scaling found for the nominal gain of (14)). Then, alternately,
+
+    (a) analysis: ``structured_margin`` of the current gain L_k, starting from the scaling
+        its design used, gives the structured γ_k and the scaling S_k;
+    (b) design: ``aw.core.synthesis.robust_design(..., dscale=diag(S_k))``, the D-scaled (22),
+        convex in (X, L, γ_Δ and the H2 variables) for fixed S.
+
+    Each gain is scored by the objective that (22) minimises,
+    ``J = α1 γ_Δ + α2 γ_p²`` with ``γ_Δ = 1/γ_k²`` from its structured (analysis) γ and γ_p
+    its certified H2 bound (γ_p instead of γ_p² with ``h2_form="paper"``). J cannot rise
+    (up to the solver's accuracy): (a) only raises γ_k for the same L, and in (b) the
+    previous (L_k, S_k, γ_k) is a feasible point. The iteration keeps the gain with the
+    smallest J and stops after ``iterations`` D-scaled designs or when J improves by less
+    than ``tol`` (relative). The stopping rule is on J rather than on γ alone because J is
+    what the iteration is guaranteed to improve — with α2 > 0 a step may trade some γ for a
+    smaller γ_p; for α2 = 0 the two rules coincide.
+
+    Parameters
+    ----------
+    loop, Qc, Rc, alpha, options, h2_form : as for ``aw.core.synthesis.robust_design``.
+    weight : a stable m × m weight W(s) (``Δ_act = I + δ W``, δ diagonal).
+    iterations : the number of D-scaled designs after step 0.
+    tol : relative improvement of J below which the iteration stops.
+
+    Returns
+    -------
+    (design, margin) : the best design (verified by its own certificate; its
+        ``gamma_certified`` is the γ of its design LMI at the scaling it used) and the
+        ``structured_margin`` analysis of its gain (``margin.value ≥ gamma_certified``).
+
+    Raises
+    ------
+    LMIInfeasibleError : neither (22) with S = I nor the D-scaled start is feasible.
+    """
+    if not (isinstance(iterations, int) and iterations >= 0):
+        raise AWInputError(f"iterations must be a non-negative integer, got {iterations!r}")
+    if h2_form not in H2_FORMS:
+        raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {h2_form!r}")
+    kw = dict(alpha=alpha, options=options, h2_form=h2_form, weight=weight)
+    d, S_used = _first_design(loop, Qc, Rc, kw, options)
+    a1, a2 = d.alpha
+
+    def score(design: Design, margin: StructuredMargin) -> float:
+        gd = np.inf if margin.value <= 0 else 1.0 / margin.value**2
+        hp = design.h2_bound**2 if h2_form == "gramian" else design.h2_bound
+        return a1 * gd + a2 * hp
+
+    sm = structured_margin(loop, d.L, weight=weight, options=options, start=S_used)
+    best = (score(d, sm), d, sm, 0)
+    history = [f"0: γ = {sm.value:.6g}, γ_p = {d.h2_bound:.6g}"]
+    for k in range(1, iterations + 1):
+        S = sm.dscale
+        try:
+            dk = robust_design(loop, Qc, Rc, dscale=np.diag(S), **kw)
+        except LMIInfeasibleError:  # e.g. a failed re-check: keep what is certified
+            history.append(f"{k}: design not certified")
+            break
+        smk = structured_margin(loop, dk.L, weight=weight, options=options, start=S)
+        Jk = score(dk, smk)
+        history.append(f"{k}: γ = {smk.value:.6g}, γ_p = {dk.h2_bound:.6g}")
+        improved = Jk < best[0] * (1.0 - tol)
+        if Jk < best[0]:
+            best = (Jk, dk, smk, k)
+        sm = smk
+        if not improved:
+            break
+    _, d, sm, k = best
+    d = replace(d, method=f"robust (22), D-scaled by D–L iteration (step {k})")
+    sm = replace(sm, note=f"{sm.note}; D–L iteration {'; '.join(history)}")
+    return d, sm

@@ -1,0 +1,361 @@
+"""Synthesis of the static anti-windup gain L: the nominal design (14), the robust design (22)
+and the best small-gain margin any static gain reaches.
+
+Each problem is jointly linear in its decision variables (X, L, and the H2 variables) — the
+paper's "K" of (14) is called ``Y`` here to keep it apart from the sector matrix K_κ. Each is
+stated once as an ``aw.core.lmi.LMIProblem`` on the Lur'e loop ``AWLoop.lure(L)`` with L a cvxpy
+variable, in the loop's balanced coordinates, and solved and re-checked there; a design whose
+certificate does not verify raises ``LMIInfeasibleError``: a solver's "optimal" is not a proof.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import TypeVar
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.analysis import h2_bound
+from aw.core.linalg import unit_scale, weight_matrix
+from aw.core.lmi import Certificate, LMIProblem, SolverOptions
+from aw.core.lmi import conditions as lmis
+from aw.core.lmi.h2 import add_h2_bound
+from aw.core.loop import (
+    AWLoop,
+    BalancedLoop,
+    LureLoop,
+    mismatch_system,
+    solve_on,
+    time_scaled_system,
+)
+from aw.errors import (
+    AWInputError,
+    LMIInfeasibleError,
+    NumericalTroubleError,
+)
+
+__all__ = ["Design", "best_small_gain", "h2_scaling", "in_time_scales", "nominal_design",
+           "robust_design"]
+
+@dataclass(frozen=True)
+class Design:
+    """An anti-windup gain with what its LMIs certified.
+
+    Attributes
+    ----------
+    L : (n_c, m) AW gain of eq. (2).
+    h2_bound : γ of (14) (or γ_p of (22)): certified upper bound of ‖T_{zp,w1}‖₂ (eq. 13).
+    gamma_certified : for the robust design, γ = 1/√γ_Δ of eq. (22): ‖Δ̃_act‖∞ < γ is
+        certified by this design's own X; ``None`` for the nominal design.
+    method : ``"nominal (14)"`` or ``"robust (22)"``.
+    Qc, Rc : the weights used.
+    alpha : (α1, α2) of (22), or ``None``.
+    certificate : numpy re-check of every LMI at the returned variables.
+    h2_certificate : for a design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the
+        Gramian form, 1e-3 otherwise: the optimum is flat and the solver stops with a slack
+        W), the certificate of the tighter bound ``h2_bound`` of the H2 LMIs with L fixed
+        (``aw.core.analysis.h2_bound``: constructed, or re-solved); ``None`` when the design's own
+        bound is reported.
+    """
+
+    L: np.ndarray
+    h2_bound: float
+    gamma_certified: float | None
+    method: str
+    Qc: np.ndarray
+    Rc: np.ndarray
+    alpha: tuple[float, float] | None
+    certificate: Certificate
+    h2_certificate: Certificate | None = None
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate.verified and (self.h2_certificate is None
+                                              or self.h2_certificate.verified)
+
+
+def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,
+             ) -> tuple[np.ndarray, np.ndarray]:
+    return weight_matrix(Qc, loop.n_controller, "Qc"), weight_matrix(Rc, loop.m, "Rc")
+
+
+def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
+                  ) -> tuple[LMIProblem, AWLoop, float]:
+    """A problem with the variables X (over the loop's states and ``extra_states`` appended
+    ones) and L on the balanced loop in its own unit of time (``BalancedLoop.scaled``: same
+    LMIs, better conditioned data; the gain L is unchanged by both changes, an H2 bound of
+    this loop is √ω times too small). The variable ``L`` is the gain over
+    ``BalancedLoop.gain_scale`` (the third value): ``L = gain_scale · v.L``."""
+    work = bal.scaled
+    prob = LMIProblem(name)
+    prob.symmetric("X", work.n + extra_states)
+    prob.matrix("L", (work.n_controller, work.m))
+    return prob, work, bal.gain_scale
+
+
+T_ = TypeVar("T_")
+
+#: the units of time a design tries when the solver fails in the loop's own unit
+#: (``BalancedLoop.omega``), after the unit the loop was given in, as factors of the own
+#: unit: the conditioning of an SDP depends on the unit, the problem does not
+TIME_SCALE_RETRIES = (0.5, 2.0, 0.25, 4.0)
+
+
+def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
+    """``attempt(loop.balanced)``, in the loop's own unit of time; when the solver fails
+    (``NumericalTroubleError``, a re-check failing at every strictness included), the same
+    problem in the unit the loop was given in, then in the neighbouring units of
+    ``TIME_SCALE_RETRIES`` (every result is re-checked as usual, whatever the unit). The
+    first failure is raised when every unit fails.
+
+    A status "infeasible" (``InfeasibleStatusError``) is not retried, though it is no proof:
+    the problem is the same in every unit, a retry would multiply by six the cost of every
+    genuinely infeasible design (the studies and the D–L iteration meet them and only ask
+    "certified?"), and on the 14-decade loop that prompted the Farkas certificates every unit
+    reports "infeasible" alike. Whether it is proved is decided where it matters, by the
+    error's own ``certify()`` (the command line's exit 1 or 3)."""
+    omega = loop.balanced.omega
+    units = [omega, 1.0] + [omega * f for f in TIME_SCALE_RETRIES]
+    first: NumericalTroubleError | None = None
+    for k, w in enumerate(units):
+        if w in units[:k]:
+            continue
+        try:
+            return attempt(loop.balanced if k == 0 else loop.balanced_in(w))
+        except NumericalTroubleError as exc:
+            first = exc if first is None else first
+    assert first is not None
+    raise first
+
+
+def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
+                   options: SolverOptions | None = None, h2_form: str = "gramian") -> Design:
+    """The AW gain of eq. (14): minimise γ subject to::
+
+        [[X Aᵀ + A X, B(L) + X Cᵀ K], [*, −2I]] ≺ 0,   X ≻ 0          (circle criterion, 11)
+        [[A Y + Y Aᵀ, Y Cp_cᵀ Qcᵀ], [*, −γ I]] ≺ 0,
+        [[Y, −B(L) Rc], [*, Z]] ≻ 0,   trace Z < γ,  Y ≻ 0            (H2 bound, 12–13)
+
+    with ``B(L) = Bw + BL L``. Then the unsaturated-minus-saturated controller-state
+    mismatch satisfies ‖T_{zp,w1}‖₂ < γ (book appendix, :ref:`app-h2`) and the loop with the
+    saturation is globally asymptotically stable (sector [0, K]).
+
+    Parameters
+    ----------
+    loop : the loop of eq. (9).
+    Qc, Rc : weights of eq. (13) (``None``: identity; a vector: its diagonal).
+    options : solver settings (default ``SolverOptions()``).
+    h2_form : ``"gramian"`` (default, equivalent and much faster) or ``"paper"`` (the H2
+        LMIs exactly as printed), see ``add_h2_bound``.
+
+    Returns
+    -------
+    Design with a verified certificate.
+
+    Raises
+    ------
+    LMIInfeasibleError : (14) is infeasible or its certificate fails.
+
+    Examples
+    --------
+    >>> from aw.examples import servo_loop
+    >>> d = nominal_design(servo_loop())
+    >>> d.verified, d.L.shape
+    (True, (6, 2))
+    """
+    Qc_m, Rc_m = _weights(loop, Qc, Rc)
+
+    def attempt(bal: BalancedLoop) -> Design:
+        Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(bal.omega))
+        prob, work, ls = _gain_problem("nominal AW design (14)", bal)
+
+        def lure_of(v: SimpleNamespace) -> LureLoop:
+            return work.lure(ls * v.L)
+
+        prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
+        # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
+        prob.minimise(objective)
+        sol = solve_on(loop, prob, options)
+        L = ls * sol.values.L
+        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
+                                h2_form)
+        return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)",
+                      Qc=Qc_m, Rc=Rc_m, alpha=None, certificate=sol.certificate,
+                      h2_certificate=h2_cert)
+
+    return in_time_scales(loop, attempt)
+
+
+def _dscale(dscale: ArrayLike, m: int) -> np.ndarray:
+    d = np.asarray(dscale, dtype=float).reshape(-1)
+    if d.size != m or not np.all(np.isfinite(d)) or np.any(d <= 0):
+        raise AWInputError(f"dscale must be {m} finite positive numbers, got {dscale!r}")
+    return np.diag(d)
+
+
+def _alpha(alpha: tuple[float, float]) -> tuple[float, float]:
+    try:
+        a1, a2 = (float(a) for a in alpha)
+    except (TypeError, ValueError):
+        raise AWInputError(f"alpha must be two numbers (α1, α2), got {alpha!r}") from None
+    if not (a1 >= 0 and a2 >= 0 and a1 + a2 > 0 and np.isfinite(a1 + a2)):
+        raise AWInputError(f"alpha must be finite, non-negative and not both zero, got {alpha!r}")
+    return a1, a2
+
+
+def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None,
+               h2_form: str = "gramian", time: float = 1.0,
+               ) -> tuple[np.ndarray, np.ndarray, float, tuple[float, float]]:
+    """What the solver is given for the H2 part of (14) and (22), free of units.
+
+    Returns ``(Qn, Rn, scale, (c1, c2))``: unit-norm weights (``unit_scale``), the factor that
+    turns the bound of ``(Qn, Rn)`` into the bound of ``(Qc, Rc)`` (times ``time``, the √ω
+    of a loop the solver sees in the time τ = ω t, ``BalancedLoop.scaled``), and, for (22) with
+    ``alpha = (α1, α2)``, the objective ``c1 γ_Δ + c2 γ̂_p^k`` (k = 2 in the Gramian form):
+    the coefficients of ``α1 γ_Δ + α2 γ_p^k`` divided by the larger (the same argmin; α
+    enters only through α1/α2), after Rn's scale ρ (within 1e±4) took up their ratio, so that
+    both terms and the H2 variables are of one size (an objective 1 γ_Δ + 1e-7 γ_p² with
+    W ~ 1e7 stops Clarabel early). ``alpha=None`` (design 14): ``(0, 1)``.
+    """
+    (Qn, sq), (Rn, sr) = unit_scale(Qc), unit_scale(Rc)
+    time = float(time)
+    if alpha is None:
+        return Qn, Rn, sq * sr * time, (0.0, 1.0)
+    k = 2 if h2_form == "gramian" else 1
+    c1, c2 = _objective_coefficients(alpha[0], alpha[1], sq * sr * time, k)
+    rho = float(np.clip((c1 / c2) ** (1 / k), 1e-4, 1e4)) if c1 > 0 and c2 > 0 else 1.0
+    c2 = c2 * rho**k
+    top = max(c1, c2)
+    return Qn, Rn / rho, sq * sr * time * rho, (c1 / top, c2 / top)
+
+
+def _objective_coefficients(a1: float, a2: float, s: float, k: int) -> tuple[float, float]:
+    """``(α1, α2 s^k)`` divided by the larger of the two (in logarithms: no overflow)."""
+    if a1 == 0 or a2 == 0:
+        return float(a1 > 0), float(a2 > 0)
+    lr = np.log(a2) + k * np.log(s) - np.log(a1)
+    return (float(np.exp(-lr)), 1.0) if lr > 0 else (1.0, float(np.exp(lr)))
+
+
+def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
+                  alpha: tuple[float, float] = (1.0, 1.0), options: SolverOptions | None = None,
+                  h2_form: str = "gramian", weight: control.StateSpace | None = None,
+                  dscale: ArrayLike | None = None) -> Design:
+    """The robust AW gain of eq. (22): minimise ``α1 γ_Δ + α2 γ_p`` subject to::
+
+        [[X Aᵀ + A X, −B, B + X Cᵀ K, X Cᵀ], [*, −I, K, 0], [*, *, −2I, 0],
+         [*, *, *, −γ_Δ I]] ≺ 0,   X ≻ 0                      (multiplier 20 in 21)
+        the H2 LMIs of (14) with γ_p in place of γ.
+
+    The returned design certifies stability for every ``Δ_act = I + Δ̃`` (eq. 15) with
+    ‖Δ̃‖∞ < γ = 1/√γ_Δ (eq. 19) together with the saturation; α1/α2 trades robustness
+    against the H2 bound γ_p. With ``h2_form="gramian"`` (default) the performance term is
+    γ_p² (the form is linear in γ_p², not γ_p): the same Pareto front of (γ_Δ, γ_p), traced
+    by different α; ``h2_form="paper"`` uses γ_p as printed.
+
+    Parameters
+    ----------
+    loop, Qc, Rc, options, h2_form : as for ``nominal_design``.
+    alpha : (α1, α2) ≥ 0, not both zero.
+    weight : a stable m × m weight W(s): design against ``Δ_act = I + δ W``, ‖δ‖∞ < γ
+        (``LureLoop.with_weight``); ``gamma_certified`` is then that bound on δ.
+    dscale : fixed diagonal D-scales ``S = D⁻¹`` (m entries > 0) of a diagonal Δ̃
+        (``aw.core.lmi.conditions.robust_lmi``); ``None``: the paper's unit scaling.
+
+    Returns
+    -------
+    Design with ``gamma_certified`` and a verified certificate.
+    """
+    Qc_m, Rc_m = _weights(loop, Qc, Rc)
+    a1, a2 = _alpha(alpha)
+    S = None if dscale is None else _dscale(dscale, loop.m)
+
+    def attempt(bal: BalancedLoop) -> Design:
+        Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
+                                             np.sqrt(bal.omega))
+        prob, work, ls = _gain_problem("robust AW design (22)"
+                                   + (", weighted" if weight is not None else "")
+                                   + (", D-scaled" if S is not None else ""), bal,
+                                   0 if weight is None else weight.nstates)
+        prob.scalar("gamma_Delta")
+
+        # a weight is appended in the loop's time too
+        w_time = None if weight is None else time_scaled_system(weight, bal.omega)
+
+        def lure_of(v: SimpleNamespace) -> LureLoop:
+            lp = work.lure(ls * v.L)
+            return lp if w_time is None else lp.with_weight(w_time)
+
+        prob.add("robust LMI of (22)",
+                 lambda v, o: lmis.robust_lmi(lure_of(v), v.X, v.gamma_Delta, o.bmat, S=S))
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
+        # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
+        objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qn, Rn, h2_form)
+        prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
+        sol = solve_on(loop, prob, options)
+        gdv = float(sol.values.gamma_Delta)
+        L = ls * sol.values.L
+        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
+                                h2_form)
+        return Design(L=L, h2_bound=h2,
+                      gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
+                      Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
+
+    return in_time_scales(loop, attempt)
+
+
+def _tight_h2(loop: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
+              Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
+              ) -> tuple[float, Certificate | None]:
+    """The design's H2 bound, or the bound re-certified with L fixed when that is tighter:
+    in the Gramian form by the constructed Gramian (``LMIProblem.construct``, no solver)
+    once the bound exceeds the exact ‖T_{zp,w1}‖₂ by 1e-5, and by the SDP once it exceeds
+    it by 1e-3."""
+    norm = float(control.norm(mismatch_system(loop.balanced.loop, L, Qc, Rc), p=2))
+    loose = bound > norm * (1 + 1e-3)
+    if not (loose or (h2_form == "gramian" and bound > norm * (1 + 1e-5))):
+        return bound, None
+
+    try:
+        m = h2_bound(loop, L, Qc, Rc, options=options, h2_form=h2_form, solve=loose)
+    except LMIInfeasibleError:
+        return bound, None
+    return (m.value, m.certificate) if m.verified and m.value < bound else (bound, None)
+
+
+def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,
+                    ) -> tuple[float, np.ndarray, Certificate]:
+    """The largest small-gain margin any static AW gain achieves: minimise γ_Δ over (X, L)
+    subject to ``aw.core.lmi.conditions.small_gain_lmi`` (the bounded-real part of (22)).
+
+    Since that LMI is a principal submatrix of (22), no robust design (22), whatever α,
+    certifies a γ above the supremum this SDP computes. When the supremum is attained the
+    returned γ equals ``aw.core.analysis.small_gain_margin`` of the returned L; when it is
+    approached only as ‖L‖ → ∞ the returned γ is a lower bound (the strictness margin caps
+    it), which the caller can see from that comparison.
+
+    Returns
+    -------
+    (γ, L, certificate)
+    """
+    def attempt(bal: BalancedLoop) -> tuple[float, np.ndarray, Certificate]:
+        prob, work, ls = _gain_problem("small-gain part of (22)", bal)
+        prob.scalar("gamma_Delta")
+        prob.add("small-gain LMI (rows 1, 2, 4 of 22)",
+                 lambda v, o: lmis.small_gain_lmi(work.lure(ls * v.L), v.X, v.gamma_Delta,
+                                                  o.bmat))
+        prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
+        prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
+        prob.minimise(lambda v: v.gamma_Delta)
+        sol = solve_on(loop, prob, options)
+        return (float(1.0 / np.sqrt(float(sol.values.gamma_Delta))), ls * sol.values.L,
+                sol.certificate)
+
+    return in_time_scales(loop, attempt)

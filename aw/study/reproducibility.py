@@ -1,0 +1,109 @@
+"""What a recomputation on another machine may change, stated once.
+
+The stored results (``data/sweep.parquet``, ``data/*.json``, the regression file of the
+tests) were computed on one machine. Recomputed on another, numpy's and scipy's OpenBLAS run
+other kernels (they choose them from the CPU at run time; ``OPENBLAS_CORETYPE`` forces one),
+which round differently. Every figure that is certified — a bound re-checked in numpy, a
+frequency-domain twin — stays certified; what moves is *which* of many equally good answers
+the solver returns:
+
+- a design's gain sits on a flat optimum of (14) or (22): another kernel returns a slightly
+  different gain with the same certified objective, and every figure *of that gain* (its
+  circle margin with the actuator in the loop, its IAE on the bench) moves with it;
+- an SDP's optimum is reached to the solver's accuracy only, at a point that depends on the
+  rounding.
+
+(A third cause is gone: a balanced realisation fixes each state only up to its sign, and
+which sign came out depended on the kernel — the controller's coordinates, and a gain on
+them, then differed by the sign of one row. The bench controller's states now carry
+canonical signs, ``aw.core.linalg.canonical_signs``.)
+
+``tools/kernel_spread.py`` measures this: it recomputes the sweep points that chapter 7
+re-checks, chapter 8's live entry and Table I of the default bench under several kernels and
+writes the spread to ``data/kernel_spread.json``. The tolerances below are that measured
+spread with a safety factor for kernels and CPUs not measured; every re-check of stored
+data uses them. A claim whose
+verdict turns on a comparison within them is *undecided* (``aw.study.claims``).
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "exceeds", "negative", "within"]
+
+#: relative tolerance of a figure of a study record (a sweep row: Table I's γ and κ* from
+#: their exact twins, H2 bounds, IAE, oscillation tails, the UIO's ratio) recomputed against
+#: its stored value. Measured (``data/kernel_spread.json``, the three sweep points that
+#: chapter 7 re-checks): between the Haswell, Sandybridge and Prescott kernels at most 7e-7;
+#: between today's code run with one BLAS thread and the stored rows (older code, run with
+#: other BLAS settings) at most 1.2e-4 — a figure of a gain on a flat optimum, whose solver
+#: path changed (with today's code and the stored rows' settings they agree to 2e-15). About
+#: eight times that.
+FIGURE_RTOL = 1e-3
+
+#: relative tolerance of an SDP's optimal bound with no exact twin (the relaxed multiplier's
+#: γ, the D-scaled γ, the L2 bounds of chapter 8) recomputed against its stored value: the
+#: solver stops near the optimum at a point that depends on the rounding, and near a
+#: degenerate optimum it fails at the default strictness under one kernel and succeeds at a
+#: larger one (``aw.core.lmi.problem``). Measured: at most 4.2e-3 (the sector-multiplier L2 bound
+#: of chapter 8's H2 design on the servo loop), 1.5e-4 elsewhere. About five times that.
+BOUND_RTOL = 2e-2
+
+#: absolute tolerance of a frequency-domain margin (the largest eigenvalue over frequency of
+#: the circle condition with the actuator in the loop, ``known_margin_<design>``: negative
+#: certifies, in the units of the condition's −2I). Measured: at most 8e-8 between kernels,
+#: 8e-5 between today's code with one BLAS thread and the stored rows (a margin of a gain on
+#: a flat optimum, whose solver path changed).
+#: About six times that: the sign of a margin within it is undecided.
+MARGIN_ATOL = 5e-4
+
+
+def within(new: float, old: float, rtol: float = FIGURE_RTOL, atol: float = 0.0) -> bool:
+    """Whether a recomputed figure agrees with its stored value: ``|new − old| ≤ atol +
+    rtol·max(|new|, |old|)`` (both non-finite and equal also agrees).
+
+    Examples
+    --------
+    >>> within(1.00005, 1.0), within(1.1, 1.0)
+    (True, False)
+    """
+    if not (math.isfinite(new) and math.isfinite(old)):
+        return new == old
+    return abs(new - old) <= atol + rtol * max(abs(new), abs(old))
+
+
+def exceeds(a: float, b: float, rtol: float = FIGURE_RTOL) -> bool | None:
+    """Three-valued ``a > b`` for recomputed figures: ``True`` when ``a`` exceeds ``b`` by
+    more than ``rtol`` of the larger magnitude, ``False`` when it falls short by more than
+    that or the two are equal zeros, ``None`` (undecided) in between.
+
+    Examples
+    --------
+    >>> exceeds(2.0, 1.0), exceeds(1.0, 2.0), exceeds(1.0, 1.0 + 1e-9), exceeds(0.0, 0.0)
+    (True, False, None, False)
+    """
+    scale = max(abs(a), abs(b))
+    if scale == 0.0:
+        return False
+    d = a - b
+    if d > rtol * scale:
+        return True
+    if d < -rtol * scale:
+        return False
+    return None
+
+
+def negative(margin: float, atol: float = MARGIN_ATOL) -> bool | None:
+    """Three-valued ``margin < 0``: ``None`` (undecided) when ``|margin| ≤ atol``.
+
+    Examples
+    --------
+    >>> negative(-0.3), negative(0.01), negative(1e-7)
+    (True, False, None)
+    """
+    if margin < -atol:
+        return True
+    if margin > atol:
+        return False
+    return None
