@@ -220,7 +220,8 @@ def test_messages_show_numbers_not_numpy_reprs(siso, tmp_path, monkeypatch, caps
     import aw.cli.commands
 
     def bad(*a, **k):
-        raise aw.cli.commands.AWInputError(f"alpha must be positive, got {(np.float64(-1.0), 2.0)!r}")
+        value = (np.float64(-1.0), 2.0)
+        raise aw.cli.commands.AWInputError(f"alpha must be positive, got {value!r}")
 
     monkeypatch.setattr(aw.cli.commands, "nominal_design", bad)
     assert main(["design", str(siso), "--out", str(tmp_path / "o.json")]) == 2
