@@ -317,7 +317,7 @@ def test_controller_stabilises_linear_loop(bench: Bench) -> None:
     eig = np.linalg.eigvals(Acl)
     assert np.max(eig.real) < -0.1
     assert np.max(np.abs(eig)) < 1e4
-    assert bc.report["closed_loop_hurwitz"] is True
+    assert bc.report["closed_loop_max_real_eig"] < 0  # check_hurwitz passed
     assert 10 <= bc.report["controller_order"] <= 25
     # the unsaturated loop also tolerates the actuator dynamics of eq. (31)
     G = control.ss(lb.A, lb.B, lb.C, 0) * bench.actuator_uncertainty
@@ -519,7 +519,7 @@ def test_two_benches_with_different_shafts_in_one_process(bench: Bench) -> None:
     assert r_soft["op_dphi"] != r_stiff["op_dphi"]
     assert r_soft["gamma"] != r_stiff["gamma"]
     assert r_soft["bandwidth_torque_rad_s"] != r_stiff["bandwidth_torque_rad_s"]
-    assert r_soft["closed_loop_hurwitz"] is True  # the soft bench's own design
+    assert r_soft["closed_loop_max_real_eig"] < 0  # the soft bench's own design
     # same parameters, same numbers; and the default bench did not change
     for key, value in r_stiff.items():
         if key != "design_seconds":

@@ -243,7 +243,7 @@ def design_controller(linear: LinearBench, settings: HinfSettings) -> BenchContr
         ``controller_stable_part_A_cond``, ``controller_max_abs_entry``,
         ``controller_residualised_modes``, ``closed_loop_order``, ``closed_loop_A_cond``,
         ``closed_loop_max_abs_eig_rad_s``, ``closed_loop_max_real_eig``,
-        ``closed_loop_hurwitz``, ``bandwidth_torque_rad_s``, ``bandwidth_speed_rad_s``
+        ``bandwidth_torque_rad_s``, ``bandwidth_speed_rad_s``
         (−3 dB of the diagonal tracking channels T_ii, ``control.bandwidth``),
         ``steady_state_error_max`` (max |S(0)|), ``gamma``, ``gamma_opt``.
 
@@ -289,7 +289,6 @@ def design_controller(linear: LinearBench, settings: HinfSettings) -> BenchContr
         "closed_loop_A_cond": float(np.linalg.cond(Acl)),
         "closed_loop_max_abs_eig_rad_s": max_cl,
         "closed_loop_max_real_eig": float(np.max(eig_cl.real)),
-        "closed_loop_hurwitz": bool(np.max(eig_cl.real) < 0),
         "bandwidth_torque_rad_s": float(control.bandwidth(T[0, 0], dbdrop=HALF_POWER_DB)),
         "bandwidth_speed_rad_s": float(control.bandwidth(T[1, 1], dbdrop=HALF_POWER_DB)),
         "steady_state_error_max": float(np.max(np.abs(S0))),

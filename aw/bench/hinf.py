@@ -38,7 +38,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from aw.core.linalg import canonical_signs
+from aw.core.linalg import canonical_signs, check_hurwitz
 from aw.core.loop import closed_loop_matrices
 from aw.errors import AWInputError, UnstablePlantError
 
@@ -161,8 +161,13 @@ def _admissible(P: control.StateSpace, nmeas: int, ncon: int, gamma: float) -> b
     # P's measurement is v = +C2 x (the generalised plant already contains e = r − y), so the
     # loop is eq. (9)'s assembly with Cp = −C2: [[A + B2 Dk C2, B2 Ck], [Bk C2, Ak]]
     Acl, _ = closed_loop_matrices(A, B2, -C2, Ak, Bk, Ck, Dk)
-    eig = np.linalg.eigvals(Acl)
-    return bool(np.all(np.isfinite(eig)) and np.max(eig.real) < 0)
+    if not np.all(np.isfinite(Acl)):
+        return False
+    try:
+        check_hurwitz(Acl, "the closed loop of the candidate H∞ controller")
+    except UnstablePlantError:
+        return False
+    return True
 
 
 def optimal_gamma(P: control.StateSpace, nmeas: int, ncon: int, rtol: float = 1e-5,
@@ -347,11 +352,7 @@ def exact_integrators(K: control.StateSpace, n_integrators: int, slow: float,
         (Af, Bf, Cf), (A2, B2, C2) = split_modes(A2, B2, C2, lambda lam: abs(lam) > fast)
         D = D - Cf @ np.linalg.solve(Af, Bf)
         n_res = Af.shape[0]
-    eig2 = np.linalg.eigvals(A2)
-    if np.any(eig2.real >= 0):
-        raise UnstablePlantError(
-            "exact_integrators: the controller's non-integrator part is not Hurwitz: "
-            + ", ".join(f"{complex(e):.4g}" for e in eig2[eig2.real >= 0]))
+    check_hurwitz(A2, "exact_integrators: the controller's non-integrator part")
     Ks = control.balred(control.ss(A2, B2, C2, np.zeros_like(D)), orders=A2.shape[0])
     nb = Ks.nstates
     Ab = np.zeros((n_integrators + nb, n_integrators + nb))

@@ -3,8 +3,8 @@
 ``sustained_oscillation(result)`` reads the tail of a :class:`aw.sim.traces.SimulationResult` —
 after the reference's last change — and returns an :class:`OscillationVerdict` with the
 numbers it rests on. Every place that asks "is there a limit cycle?" (the falsification of
-actuator certificates, ``aw.study.falsify``, issue 9; the claim tests and the sweep of issue 13)
-uses this function, so the criterion below is the package's single definition.
+actuator certificates, ``aw.study.falsify``; the claim tests and the sweep) uses this
+function, so the criterion below is the package's single definition.
 
 The criterion
 -------------

@@ -1,4 +1,4 @@
-"""Falsification of actuator certificates (issue 9, item 6): random actuators inside and outside
+"""Falsification of actuator certificates: random actuators inside and outside
 a certified set, simulated in closed loop with the saturation.
 
 A certificate says "every actuator Δ_act of this set keeps the saturated loop stable". It is

@@ -161,6 +161,6 @@ class Actuator:
 
     def as_dict(self) -> dict:
         """``{"kind", "params", "channels": [{"num": [...], "den": [...]}, ...]}`` (the
-        ACT.json shape of ``Channels.as_json``, issue 9, item 5, plus the record)."""
+        ACT.json shape of ``Channels.as_json``, plus the record)."""
         return {"kind": self.kind, "params": [dict(p) for p in self.params],
                 **self.system.as_json()}

@@ -1,1 +1,1 @@
-"""The sweep of issue 13: a family of plausible benches and scenarios, sampled and studied."""
+"""The sweep: a family of plausible benches and scenarios, sampled and studied."""
