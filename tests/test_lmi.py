@@ -503,3 +503,21 @@ def test_solve_cache_default_is_the_environment(monkeypatch, tmp_path):
     assert SolverOptions().cache is None
     with pytest.raises(AWInputError, match="cache must be a directory"):
         SolverOptions(cache=3)
+
+
+def test_solve_cache_truncated_entry_is_solved_again(tmp_path):
+    opts = SolverOptions(cache=str(tmp_path))
+    first = lyapunov_problem().solve(opts)
+    (entry,) = tmp_path.rglob("*.npz")
+    entry.write_bytes(entry.read_bytes()[: entry.stat().st_size // 2])  # a damaged zip
+    again = lyapunov_problem().solve(opts)
+    np.testing.assert_array_equal(again.values.P, first.values.P)
+    assert not list(tmp_path.rglob("*.tmp.npz"))  # no temporary file left behind
+
+
+def test_worst_check_is_a_failed_non_finite_one():
+    ok = LMICheck("a", "<0", -1.0, 1e-6)
+    nan = LMICheck("b", "<0", float("nan"), 1e-6)
+    tight = LMICheck("c", "<0", -0.5, 1e-6)
+    cert = Certificate("p", "clarabel", "optimal", 0.0, 1e-6, (ok, nan, tight))
+    assert cert.worst.name == "b"

@@ -35,7 +35,33 @@ __all__ = ["register", "run_iqc"]
 
 
 def run_iqc(args: argparse.Namespace) -> int:
-    """The ``iqc`` command (module docstring)."""
+    """The ``iqc`` command (module docstring).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of ``register``'s subparser: ``lure`` (path of LURE.json),
+        ``multiplier``, ``pole`` (list of float or ``None``), ``structure``,
+        ``performance`` (``"l2"`` or ``None``) and ``solver``.
+
+    Returns
+    -------
+    int
+        0: the system is certified (and verified); the JSON verdict is printed on stdout.
+
+    Raises
+    ------
+    AWInputError
+        A bad LURE.json, ``--pole`` or ``--structure full`` without ``zames-falb``,
+        ``--performance l2`` without inputs f or outputs z, or a class not valid for the
+        system (``Multiplier.check``).
+    NotCertifiedError
+        Nothing is certified (exit code 1); the verdict ``"stable": false`` is printed
+        first.
+    NumericalTroubleError
+        The solver could not decide, linear algebra failed, or the certificate and the
+        frequency twin (or the multiplier's constraints) disagree (exit code 3).
+    """
     system = read_lure(args.lure)
     poles = tuple(args.pole or ())
     if poles and args.multiplier != "zames-falb":
@@ -84,7 +110,14 @@ def _positive(text: str) -> float:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``iqc`` subcommand to the main parser."""
+    """Add the ``iqc`` subcommand to the main parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The main parser's subparsers (``add_subparsers()``); the new subparser's
+        ``func`` is ``run_iqc``.
+    """
     p = sub.add_parser("iqc", help="stability and L2 gain of a Lur'e system (LURE.json) "
                        "under a sector, Popov or Zames–Falb multiplier; prints JSON")
     p.add_argument("lure", help="LURE.json")

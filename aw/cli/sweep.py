@@ -1,4 +1,4 @@
-"""Command line of the sweep (issue 13): ``python -m aw sweep``.
+"""Command line of the sweep: ``python -m aw sweep``.
 
 ``python -m aw sweep --points N --seed S --out sweep.parquet [--scheduler ADDRESS]
 [--workers W] [--retry-failed] [--no-progress]`` runs the study point function

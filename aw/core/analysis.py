@@ -73,6 +73,13 @@ class Margin:
 
     @property
     def verified(self) -> bool:
+        """Whether a certificate was found and passed its numpy re-check.
+
+        Returns
+        -------
+        bool
+            ``True`` when ``certificate`` is not ``None`` and verified.
+        """
         return self.certificate is not None and self.certificate.verified
 
 
@@ -111,7 +118,34 @@ def lure_circle_certificate(lp: LureLoop, *, name: str = "circle criterion (11)"
     """Feasibility of the circle LMI (11) for the sector [0, K/t] of a Lur'e loop (or, with
     ``relaxed``, for [0, K] with a free diagonal multiplier): the re-checked certificate, or
     ``None`` when none was found (infeasible, or the re-check failed at every strictness
-    tried)."""
+    tried). A certificate constructed from the Riccati equation is tried before the SDP.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop (``AWLoop.lure(L)``, the loop with the UIO or with an actuator), best
+        in balanced coordinates (``LureLoop.balanced``).
+    name : str, optional
+        The problem's name, shown in the certificate and in error messages.
+    t : float, optional
+        The sector is [0, K/t], i.e. κ = 1/t (default 1: the paper's sector [0, K]); not
+        used with ``relaxed``.
+    impose_x : bool, optional
+        Impose X ≻ 0 in the SDP and re-check it at the strictness δ; by default X ≻ 0 is
+        only re-checked at the rounding level (it follows from the LMI for a Hurwitz A).
+    escalate : bool, optional
+        Retry at larger strictness levels δ, 10δ, … when the re-check fails
+        (``SolverOptions.attempts``); by default δ only.
+    relaxed : bool, optional
+        The sector [0, K] with a free diagonal multiplier ``V = W⁻¹ ≻ 0`` instead of t.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    Certificate or None
+        The numpy re-check of the LMIs at the solution, or ``None`` when none was found.
+    """
     return _feasible(_circle_problem(lp, name, t, impose_x, relaxed), options, escalate)
 
 
@@ -138,6 +172,35 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
     ``multiplier="relaxed"`` adds a free diagonal ``V = W⁻¹ ≻ 0`` on the sector term;
     ``dscale`` fixes diagonal D-scales ``S = D⁻¹`` of a diagonal Δ̃. Returns value 0 with no
     certificate when no γ > 0 is certified (the note says why).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop with its uncertainty channel (m1 ≥ 1), best in balanced coordinates.
+    name : str
+        The problem's name, shown in the certificate and in error messages.
+    check_name : str
+        The name of the robust LMI of (22) in the certificate.
+    multiplier : str, optional
+        ``"paper"`` (default: the multiplier (20) with unit weights) or ``"relaxed"`` (a
+        free diagonal weight on the sector term; needs ``lp.D22 = 0``).
+    dscale : numpy.ndarray or None, optional
+        Fixed diagonal D-scales ``S = D⁻¹ ≻ 0`` (m1 × m1) of a diagonal Δ̃; ``None``: S = I.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    Margin
+        γ, the largest certified bound on ‖Δ̃‖∞, with its certificate (value 0 and
+        certificate ``None`` when nothing is certified; the note says why, or how γ was
+        found).
+
+    Raises
+    ------
+    AWInputError
+        ``multiplier`` is neither ``"paper"`` nor ``"relaxed"``, or ``"relaxed"`` is asked
+        for a loop with a feedthrough D22 ≠ 0.
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
@@ -189,7 +252,27 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
                             ) -> Certificate | None:
     """Feasibility of (21) (``robust_lmi`` with the multiplier (20), or with the relaxed
     multiplier's V fixed) at the fixed γ, i.e. γ_Δ = 1/γ²: the re-checked certificate, or
-    ``None`` when none was found."""
+    ``None`` when none was found.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop with its uncertainty channel, best in balanced coordinates.
+    gamma : float
+        The bound γ > 0 on ‖Δ̃‖∞ to certify.
+    name : str
+        The problem's name, shown in the certificate and in error messages.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    V : numpy.ndarray or None, optional
+        A fixed diagonal multiplier ``V = W⁻¹ ≻ 0`` (m × m) on the sector term; ``None``:
+        V = I, the paper's multiplier (20).
+
+    Returns
+    -------
+    Certificate or None
+        The numpy re-check of (21) at the solution, or ``None`` when none was found.
+    """
     prob = LMIProblem(name)
     prob.symmetric("X", lp.n)
     what = "" if V is None else ", relaxed multiplier V fixed"
@@ -204,8 +287,35 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
 def bisect_certified(feasible, good: float, bad: float, rtol: float, max_steps: int = 40,
                      ) -> tuple[float, Certificate | None]:
     """Bisection between a certified value ``good`` and a value ``bad`` not certified (or
-    not yet tried): ``feasible(x)`` returns a certificate or ``None``. Returns the largest
-    certified x found (``good`` itself with ``None`` when nothing better was certified)."""
+    not yet tried): ``feasible(x)`` returns a certificate or ``None``. Returns the certified
+    x nearest ``bad`` found (``good`` itself with ``None`` when nothing better was certified).
+
+    Parameters
+    ----------
+    feasible : callable
+        ``x -> Certificate | None``: a certificate when x is certified, else ``None``.
+    good : float
+        A value known to be certified (its certificate is not asked for again).
+    bad : float
+        A value not certified, or not yet tried; above ``good`` (a largest certified value
+        is sought) or below it (a smallest one, e.g. t = 1/κ).
+    rtol : float
+        Stop when ``|bad − best| ≤ rtol · max(|bad|, |best|)``.
+    max_steps : int, optional
+        At most this many calls of ``feasible`` (default 40).
+
+    Returns
+    -------
+    tuple of (float, Certificate or None)
+        The best certified value and its certificate; ``(good, None)`` when no value tried
+        was certified.
+
+    Examples
+    --------
+    >>> x, cert = bisect_certified(lambda x: "cert" if x <= 2.0 else None, 1.0, 4.0, 1e-6)
+    >>> round(x, 5), cert
+    (2.0, 'cert')
+    """
     best, cert = good, None
     for _ in range(max_steps):
         if abs(bad - best) <= rtol * max(abs(bad), abs(best)):
@@ -225,7 +335,30 @@ def bisect_certified(feasible, good: float, bad: float, rtol: float, max_steps: 
 def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
                        options: SolverOptions | None = None) -> Certificate | None:
     """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
-    fixed: the re-checked certificate, or ``None`` when none was found."""
+    fixed: the re-checked certificate, or ``None`` when none was found.
+
+    Solved on the balanced loop in its own time (``AWLoop.balanced``), which leaves the
+    condition unchanged.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    Certificate or None
+        The numpy re-check of the circle LMI, or ``None`` when none was found.
+
+    Raises
+    ------
+    AWInputError
+        ``L`` is not a finite n_c × m matrix (``DimensionError``, ``NonFiniteError``).
+    """
     Lv = loop.gain(L)
     return lure_circle_certificate(loop.balanced.scaled.lure(Lv), options=options)
 
@@ -246,9 +379,27 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
     optimisation leaves more than ``AGREEMENT_RTOL`` below it is raised by bisection toward
     it. The figure returned is always the LMI's, re-checked.
 
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    rtol : float, optional
+        Relative tolerance of the bisection on t when the SDP fails (default 1e-5).
+
     Returns
     -------
-    Margin with value κ (0 with no certificate when no sector is certified).
+    Margin
+        κ and its certificate (value 0 and certificate ``None`` when no sector is
+        certified; the note says how κ was found).
+
+    Raises
+    ------
+    AWInputError
+        ``L`` is not a finite n_c × m matrix.
     """
     Lv = loop.gain(L)
     lp = loop.balanced.scaled.lure(Lv)  # same LMI, better-conditioned coordinates and time
@@ -305,6 +456,31 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     For the paper's multiplier without weight the exact twin says where γ is: one
     feasibility LMI just below it first, then the optimisation, raised by bisection toward
     the twin when it stops more than ``AGREEMENT_RTOL`` below (the figure is the LMI's).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    multiplier : str, optional
+        ``"paper"`` (default, Table I) or ``"relaxed"``.
+    weight : control.StateSpace or None, optional
+        A stable m × m weight W(s), in the loop's unit of time; ``None``: no weight.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    Margin
+        γ (or k with a weight) and its certificate; value 0 and certificate ``None`` when
+        nothing is certified (the note says why).
+
+    Raises
+    ------
+    AWInputError
+        An unknown ``multiplier``, an ``L`` that is not a finite n_c × m matrix, or a weight
+        that is not stable, continuous-time and m × m (``DimensionError``).
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
@@ -363,6 +539,14 @@ class ActuatorVerdict:
     note: str = ""
 
     def as_dict(self) -> dict:
+        """The verdict as a JSON-ready record.
+
+        Returns
+        -------
+        dict
+            ``certified``, ``margin`` (``None`` when infinite), and whether each of the
+            circle and relaxed certificates was found.
+        """
         return {"certified": self.certified,
                 "margin": self.margin if np.isfinite(self.margin) else None,
                 "circle_certified": self.circle is not None,
@@ -376,14 +560,26 @@ def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpa
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L : the AW gain (``None``: no AW).
-    actuator : the actuator (m × m, stable, proper), e.g. eq. (31).
-    options : solver settings.
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: no AW.
+    actuator : control.StateSpace
+        The actuator (m × m, stable, proper, continuous-time), e.g. eq. (31).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
     ActuatorVerdict
+        The verdict and both certificates; not certified, with margin +inf and a note,
+        when the unsaturated loop with the actuator is unstable.
+
+    Raises
+    ------
+    AWInputError
+        ``L`` is not a finite n_c × m matrix, or the actuator is not a continuous-time
+        m × m system (``DimensionError``).
     """
     try:
         lp = loop.with_actuator(L, actuator)
@@ -408,6 +604,38 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     ``h2_form`` as in ``aw.core.lmi.h2.add_h2_bound`` (the paper's form or the Gramian form).
     In the Gramian form the least Gramian is first constructed (``LMIProblem.construct``);
     the SDP is solved when that fails, unless ``solve`` is false (value ∞, no certificate).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: I), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    h2_form : str, optional
+        ``"gramian"`` (default) or ``"paper"``.
+    solve : bool, optional
+        Solve the SDP when no Gramian is constructed (default ``True``).
+
+    Returns
+    -------
+    Margin
+        The certified bound, in the loop's own unit of time, with its certificate (value ∞
+        and certificate ``None`` when nothing was constructed and ``solve`` is false).
+
+    Raises
+    ------
+    AWInputError
+        ``L``, ``Qc`` or ``Rc`` malformed (not finite, of the wrong size, or a weight not
+        symmetric positive definite), or an unknown ``h2_form``.
+    LMIInfeasibleError
+        The SDP is infeasible, the solver fails, or its certificate fails the re-check.
     """
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
@@ -440,7 +668,25 @@ def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
     """``1/‖C (sI − A)⁻¹ B(L)‖∞`` (``control.linfnorm``): the largest γ for which the
     *unsaturated* loop with the AW gain L is stable for every ‖Δ̃‖∞ < γ at the controller
     output (small gain). No multiplier (20) certifies more (``small_gain_lmi`` is a principal
-    submatrix of (22); book appendix, :ref:`app-multiplier`)."""
+    submatrix of (22); book appendix, :ref:`app-multiplier`).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+
+    Returns
+    -------
+    float
+        The small-gain margin; ``inf`` when the transfer function is zero.
+
+    Raises
+    ------
+    AWInputError
+        ``L`` is not a finite n_c × m matrix.
+    """
     lp = loop.lure(loop.gain(L))
     G = control.ss(lp.A, lp.B1, lp.C1, np.zeros((lp.m1, lp.B1.shape[1])))
     peak = float(control.linfnorm(G)[0])
@@ -470,16 +716,39 @@ class Analysis:
 
     @property
     def agrees(self) -> bool:
-        """Every LMI figure agrees with its frequency-domain twin (``AGREEMENT_RTOL``)."""
+        """Every LMI figure agrees with its frequency-domain twin (``AGREEMENT_RTOL``).
+
+        Returns
+        -------
+        bool
+            ``True`` when every entry of ``agreement`` is true (also when it is empty).
+        """
         return all(self.agreement.values())
 
     @property
     def verified(self) -> bool:
+        """Every figure certified and in agreement with its twin.
+
+        Returns
+        -------
+        bool
+            ``True`` when the κ* and H2 certificates are verified, the γ certificate too
+            (unless γ = 0, which claims nothing), and ``agrees``.
+        """
         return bool(self.sector_margin.verified and self.h2_bound.verified
                     and (self.gamma_margin.verified or self.gamma_margin.value == 0.0)
                     and self.agrees)
 
     def as_dict(self) -> dict:
+        """The analysis as a JSON-ready record.
+
+        Returns
+        -------
+        dict
+            The figures, their twins, the agreement (overall and per figure), ``verified``
+            and the certificates (``Certificate.as_dict`` or ``None``); an infinite sector
+            margin is ``None`` with a ``*_unbounded`` flag (JSON has no infinity).
+        """
         out = {
             "L": self.L.tolist(),
             "circle_certified": self.circle_certified,
@@ -524,20 +793,35 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L : the AW gain (``None``: no anti-windup).
-    Qc, Rc : weights of the H2 bound (eq. 13).
-    relaxed : also the allowable uncertainty under the relaxed multiplier.
-    options : solver settings.
-    known_h2 : an H2 bound already certified for this L and these weights (a design's own
-        bound and certificate, ``aw.core.synthesis.Design``): used instead of solving the H2 LMIs
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None, optional
+        The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    Qc, Rc : array_like or None, optional
+        Weights of the H2 bound (eq. 13), as for ``h2_bound`` (``None``: identity).
+    relaxed : bool, optional
+        Also the allowable uncertainty under the relaxed multiplier.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    known_h2 : Margin or None, optional
+        An H2 bound already certified for this L and these weights (a design's own bound
+        and certificate, ``aw.core.synthesis.Design``): used instead of solving the H2 LMIs
         again when it agrees with ``h2norm`` to ``AGREEMENT_RTOL``.
-    known_gamma : a γ already certified for this L (a robust design's ``gamma_certified``):
-        used instead of solving (21) again when it agrees with its frequency twin.
+    known_gamma : Margin or None, optional
+        A γ already certified for this L (a robust design's ``gamma_certified``): used
+        instead of solving (21) again when it agrees with its frequency twin.
 
     Returns
     -------
     Analysis
+        Every figure with its certificate, its twin and their agreement.
+
+    Raises
+    ------
+    AWInputError
+        ``L``, ``Qc`` or ``Rc`` malformed.
+    LMIInfeasibleError
+        The H2 bound is not certified (the margins are reported as 0 instead).
     """
     Lv = loop.gain(L)
     # the norm and the frequency twins in the balanced coordinates, as the LMIs: every figure
@@ -581,7 +865,23 @@ AGREEMENT_RTOL_SCS = 1e-2
 
 
 def agreement_rtol(options: SolverOptions | None) -> float:
-    """The agreement tolerance of the solver in ``options``."""
+    """The agreement tolerance of the solver in ``options``.
+
+    Parameters
+    ----------
+    options : SolverOptions or None
+        Solver settings (``None``: the defaults, Clarabel).
+
+    Returns
+    -------
+    float
+        ``AGREEMENT_RTOL_SCS`` for SCS, else ``AGREEMENT_RTOL``.
+
+    Examples
+    --------
+    >>> agreement_rtol(None), agreement_rtol(SolverOptions("scs"))
+    (0.001, 0.01)
+    """
     return AGREEMENT_RTOL_SCS if options is not None and options.solver == "scs" \
         else AGREEMENT_RTOL
 #: a certified κ above this counts as "unbounded" when the twin says sup λmax(KG + G*K) ≤ 0
@@ -593,7 +893,33 @@ def agreement(kappa: float, kappa_f: float, gamma: float, gamma_f: float, h2_bou
     """Per figure: does the LMI value agree with its exact frequency-domain (or closed-form)
     twin to ``rtol``? κ* and γ against their KYP twins (an LMI value above the twin by more
     than the tolerance is as suspect as one below it); the H2 bound against ``h2norm`` (a
-    bound, so ``h2_norm ≤ bound ≤ (1 + rtol) h2_norm``)."""
+    bound, so ``h2_norm ≤ bound ≤ (1 + rtol) h2_norm``, with ``(1 − rtol) h2_norm`` accepted
+    as the lower end). An unbounded twin κ* (``kappa_f = inf``) agrees with any certified
+    κ ≥ ``KAPPA_UNBOUNDED``.
+
+    Parameters
+    ----------
+    kappa, kappa_f : float
+        The LMI's sector margin κ* and its twin.
+    gamma, gamma_f : float
+        The LMI's allowable uncertainty γ and its twin.
+    h2_bound, h2_norm : float
+        The certified H2 bound and the H2 norm it bounds.
+    rtol : float, optional
+        Relative tolerance (default ``AGREEMENT_RTOL``; ``agreement_rtol`` gives the
+        solver's).
+
+    Returns
+    -------
+    dict of str to bool
+        Agreement per figure, keys ``"sector_margin"``, ``"gamma_margin"`` and
+        ``"h2_bound"``.
+
+    Examples
+    --------
+    >>> agreement(2.0, 2.0005, 0.5, 0.6, 1.0005, 1.0)
+    {'sector_margin': True, 'gamma_margin': False, 'h2_bound': True}
+    """
     if np.isinf(kappa_f):
         sector = bool(kappa >= KAPPA_UNBOUNDED)
     else:

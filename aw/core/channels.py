@@ -172,14 +172,29 @@ class Channels:
 
         Parameters
         ----------
-        obj : the parsed JSON value.
-        what : how the errors name it, e.g. ``"actuator file 'ACT.json'"``.
-        m : the required channel count (the loop's inputs), or ``None``.
+        obj : Any
+            The parsed JSON value (``json.load``).
+        what : str
+            How the errors name it, e.g. ``"actuator file 'ACT.json'"``.
+        m : int, optional
+            The required channel count (the loop's inputs); ``None``: any.
+
+        Returns
+        -------
+        Channels
+            The validated channels, in the file's order.
 
         Raises
         ------
         AWInputError
-            One line naming ``what``, the channel index (from 1) and the problem.
+            One line naming ``what``, the channel index (from 1) and the problem: not an
+            object, a missing or unknown key, a wrong channel count, or a channel that is
+            not finite, proper and stable.
+
+        Examples
+        --------
+        >>> Channels.from_json({"channels": [{"num": [1.0], "den": [1.0, 1.0]}]}, "W").m
+        1
         """
         if not isinstance(obj, dict):
             raise AWInputError(f"{what} must hold a JSON object {{\"channels\": [...]}}, got "
@@ -205,7 +220,25 @@ class Channels:
         return cls(tuple(pairs))
 
     def check_count(self, m: int, what: str = "channels") -> Channels:
-        """``self`` when it has ``m`` channels, else ``AWInputError`` naming ``what``."""
+        """``self`` when it has ``m`` channels, else ``AWInputError`` naming ``what``.
+
+        Parameters
+        ----------
+        m : int
+            The required number of channels (the loop's inputs).
+        what : str, optional
+            How the error names the channels, e.g. ``"actuator file 'ACT.json'"``.
+
+        Returns
+        -------
+        Channels
+            ``self``, unchanged.
+
+        Raises
+        ------
+        AWInputError
+            The number of channels is not ``m``.
+        """
         if self.m != m:
             raise AWInputError(f"{what} has {self.m} channel(s) but the loop has {m} "
                                "input(s): one channel per input is needed")
@@ -215,23 +248,68 @@ class Channels:
 
     @property
     def m(self) -> int:
-        """Number of channels (inputs = outputs)."""
+        """Number of channels (inputs = outputs).
+
+        Returns
+        -------
+        int
+        """
         return len(self.channels)
 
     def poles(self, i: int) -> np.ndarray:
-        """Roots of channel ``i``'s denominator (0-based index)."""
+        """Roots of channel ``i``'s denominator (0-based index).
+
+        Parameters
+        ----------
+        i : int
+            Channel index, from 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            The poles [rad/s] (``numpy.roots``, complex or real), all with Re < 0; empty for
+            a static channel.
+
+        Examples
+        --------
+        >>> np.sort(Channels(([[1.0], [1.0, 3.0, 2.0]],)).poles(0).real).round(9).tolist()
+        [-2.0, -1.0]
+        """
         den = self.channels[i][1]
         return np.roots(den) if len(den) > 1 else np.zeros(0, dtype=complex)
 
     def zeros(self, i: int) -> np.ndarray:
-        """Roots of channel ``i``'s numerator (0-based index; none for a zero channel)."""
+        """Roots of channel ``i``'s numerator (0-based index; none for a zero channel).
+
+        Parameters
+        ----------
+        i : int
+            Channel index, from 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            The zeros [rad/s] (``numpy.roots``), of any sign; empty when the numerator is a
+            constant.
+        """
         num = self.channels[i][0]
         return np.roots(num) if len(num) > 1 else np.zeros(0, dtype=complex)
 
     def channel_statespace(self, i: int,
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, C, D) of channel ``i`` (0-based): the frequency-scaled, balanced
-        realisation of ``_channel_statespace`` (B is n × 1, C is 1 × n, D is 1 × 1)."""
+        realisation of ``_channel_statespace`` (B is n × 1, C is 1 × n, D is 1 × 1).
+
+        Parameters
+        ----------
+        i : int
+            Channel index, from 0.
+
+        Returns
+        -------
+        (A, B, C, D) : tuple of numpy.ndarray
+            With n = deg den states (n = 0 for a static channel: A is 0 × 0).
+        """
         return _channel_statespace(*self.channels[i])
 
     def statespace(self) -> control.StateSpace:
@@ -250,30 +328,84 @@ class Channels:
         """``num_i(jω)/den_i(jω)`` per channel: shape ``(len(omegas), m)``, complex.
 
         Evaluated from the coefficients (Horner's rule, ``numpy.polyval``).
+
+        Parameters
+        ----------
+        omegas : array_like
+            Frequencies ω [rad/s]; a scalar is one frequency.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, ``(len(omegas), m)``: row k holds every channel at ``omegas[k]``.
         """
         s = 1j * np.atleast_1d(np.asarray(omegas, dtype=float))
         return np.column_stack([np.polyval(n, s) / np.polyval(d, s) for n, d in self.channels])
 
     def magnitude(self, omegas: ArrayLike) -> np.ndarray:
-        """``|num_i(jω)/den_i(jω)|``, shape ``(len(omegas), m)`` (for a weight, |W_i(jω)|)."""
+        """``|num_i(jω)/den_i(jω)|``, shape ``(len(omegas), m)`` (for a weight, |W_i(jω)|).
+
+        Parameters
+        ----------
+        omegas : array_like
+            Frequencies ω [rad/s]; a scalar is one frequency.
+
+        Returns
+        -------
+        numpy.ndarray
+            Real, non-negative, ``(len(omegas), m)``.
+        """
         return np.abs(self.frequency_response(omegas))
 
     def deviation(self, omegas: ArrayLike) -> np.ndarray:
         """``|Δ_i(jω) − 1|`` per channel, shape ``(len(omegas), m)``: for an actuator Δ_act,
         the magnitude of Δ̃ = Δ_act − I of eq. (15), channel by channel (book appendix,
-        :ref:`app-bench-assumptions`, eq. app-eq-deviation for a low-pass)."""
+        :ref:`app-bench-assumptions`, eq. app-eq-deviation for a low-pass).
+
+        Parameters
+        ----------
+        omegas : array_like
+            Frequencies ω [rad/s]; a scalar is one frequency.
+
+        Returns
+        -------
+        numpy.ndarray
+            Real, non-negative, ``(len(omegas), m)``.
+
+        Examples
+        --------
+        >>> Channels(([[1.0], [1.0, 1.0]],)).deviation([0.0, 1.0]).round(4).tolist()
+        [[0.0], [0.7071]]
+        """
         s = 1j * np.atleast_1d(np.asarray(omegas, dtype=float))
         return np.column_stack([np.abs((np.polyval(n, s) - np.polyval(d, s)) / np.polyval(d, s))
                                 for n, d in self.channels])
 
     def channel(self, i: int) -> Channels:
-        """Channel ``i`` (0-based) alone, as a one-channel ``Channels``."""
+        """Channel ``i`` (0-based) alone, as a one-channel ``Channels``.
+
+        Parameters
+        ----------
+        i : int
+            Channel index, from 0.
+
+        Returns
+        -------
+        Channels
+            With ``m == 1``.
+        """
         return Channels((self.channels[i],))
 
     # ------------------------------------------------------------------ JSON
 
     def as_json(self) -> dict:
-        """``{"channels": [{"num": [...], "den": [...]}, ...]}`` (ACT.json / WEIGHT.json)."""
+        """``{"channels": [{"num": [...], "den": [...]}, ...]}`` (ACT.json / WEIGHT.json).
+
+        Returns
+        -------
+        dict
+            JSON-serialisable; ``Channels.from_json`` of it gives the same channels.
+        """
         return {"channels": [{"num": list(n), "den": list(d)} for n, d in self.channels]}
 
 

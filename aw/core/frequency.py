@@ -51,7 +51,26 @@ class FrequencyResult:
 
 
 def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
-    """Log-spaced frequencies from 1e-3·min|λ(A)| to 1e3·max|λ(A)| (rad/s), plus ω = 0."""
+    """Log-spaced frequencies from 1e-3·min|λ(A)| to 1e3·max|λ(A)| (rad/s), plus ω = 0.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Non-empty square state matrix; the smallest eigenvalue magnitude is floored at 1e-8.
+    points : int, optional
+        Number of log-spaced frequencies (default 1500).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(points + 1,)`` increasing frequencies [rad/s], the first 0.
+
+    Examples
+    --------
+    >>> w = frequency_grid(np.diag([-1.0, -100.0]), points=6)
+    >>> w.size, float(w[0]), float(w[1]), float(w[-1])
+    (7, 0.0, 0.001, 100000.0)
+    """
     mags = np.abs(np.linalg.eigvals(A))
     lo = max(mags.min(), 1e-8) * 1e-3
     hi = max(mags.max(), lo * 10) * 1e3
@@ -60,7 +79,31 @@ def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
 
 def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: ArrayLike,
                        ) -> np.ndarray:
-    """``C (jωI − A)⁻¹ B`` for each ω: array (len(ω), p, m), via a Hessenberg reduction."""
+    """``C (jωI − A)⁻¹ B`` for each ω: array (len(ω), p, m), via a Hessenberg reduction.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        (n, n) state matrix, with no eigenvalue on the imaginary axis at the given ω.
+    B : numpy.ndarray
+        (n, m) input matrix.
+    C : numpy.ndarray
+        (p, n) output matrix.
+    omegas : array_like
+        Frequencies ω [rad/s]; a scalar is one frequency.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, ``(len(omegas), p, m)``; no feedthrough is added.
+
+    Examples
+    --------
+    >>> G = frequency_response(np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]]),
+    ...                        [0.0, 1.0])
+    >>> G.shape, complex(G[1, 0, 0])
+    ((2, 1, 1), (0.5-0.5j))
+    """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     H, Q = scipy.linalg.hessenberg(A, calc_q=True)
     Bh = Q.T @ B
@@ -75,7 +118,20 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: Arra
 
 def circle_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
     """``λmax(K G(jω) + G(jω)* K)`` per ω with ``G = C2 (jωI − A)⁻¹ B2 + D22``; the circle
-    criterion for the sector [0, K] needs it below 2."""
+    criterion for the sector [0, K] needs it below 2.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop, with numeric matrices; only A, B2, C2, D22 and the sector are used.
+    omegas : array_like
+        Frequencies ω [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(omegas),)`` the largest eigenvalue of the Hermitian ``K G + G* K`` at each ω.
+    """
     G = frequency_response(lp.A, lp.B2, lp.C2, omegas)
     if np.any(lp.D22):
         G = G + lp.D22
@@ -94,6 +150,22 @@ def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = Non
     ``W = V⁻¹``; both default to I (the paper's unit weights):
     ``N = diag(−D, −2W) + E2ᵀ W K Gv + Gv* K W E2``. For constant weights this is exactly the
     frequency form of the LMI with those weights fixed.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop with its uncertainty channel, numeric matrices.
+    omegas : array_like
+        Frequencies ω [rad/s].
+    D : numpy.ndarray, optional
+        (m1, m1) diagonal positive weight of the norm bound; ``None``: I.
+    W : numpy.ndarray, optional
+        (m, m) diagonal positive weight of the sector term; ``None``: I.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(omegas),)`` γ(ω) ≥ 0; ``inf`` where ``Gz(jω)`` vanishes (any γ holds there).
     """
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
@@ -130,7 +202,32 @@ def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: n
 def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
                             maximise: bool) -> FrequencyResult:
     """The supremum (``maximise``) or infimum of ``f(ω)`` over ``grid``, refined by a bounded
-    scalar search between the neighbours of the four best grid points."""
+    scalar search between the neighbours of the four best grid points.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(omegas) -> values``, vectorised: a 1-D array of frequencies to an array of the
+        same length (e.g. ``circle_condition`` or ``robust_condition`` with ``lp`` bound).
+    grid : numpy.ndarray
+        1-D increasing frequencies [rad/s], e.g. ``frequency_grid``.
+    maximise : bool
+        ``True`` for the supremum, ``False`` for the infimum.
+
+    Returns
+    -------
+    FrequencyResult
+        The extreme value found and the frequency where it is attained. The refinement
+        only improves on the best grid value; between grid points far from the four best
+        the extremum may still be missed.
+
+    Examples
+    --------
+    >>> r = extremum_over_frequency(lambda w: 1.0 - (w - 2.0) ** 2, np.linspace(0.0, 5.0, 8),
+    ...                             maximise=True)
+    >>> round(r.value, 6), round(r.omega, 6)
+    (1.0, 2.0)
+    """
     vals = f(grid)
     sign = -1.0 if maximise else 1.0
     order = np.argsort(sign * vals)
@@ -154,7 +251,21 @@ def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndar
 def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
     """``sup_ω λmax(K G + G* K) − 2``: the frequency-domain margin of the circle criterion
     (11) for the sector [0, K], negative iff it holds (e.g. for a known actuator in the
-    loop, ``AWLoop.with_actuator``); ``omega`` the critical ω."""
+    loop, ``AWLoop.with_actuator``); ``omega`` the critical ω.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop (A Hurwitz), numeric matrices.
+    grid : numpy.ndarray, optional
+        Frequencies [rad/s] to search; default ``frequency_grid(lp.A)``.
+
+    Returns
+    -------
+    FrequencyResult
+        ``value`` the margin (negative: the circle criterion holds), ``omega`` the critical
+        frequency [rad/s].
+    """
     grid = frequency_grid(lp.A) if grid is None else grid
     peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
     return FrequencyResult(peak.value - 2.0, peak.omega)
@@ -165,6 +276,27 @@ def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> Fre
 
     ``value`` is κ* (``inf`` when the supremum is not positive); ``omega`` the critical ω.
     The circle test (11) for the sector [0, K] holds iff κ* > 1.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop (A Hurwitz), numeric matrices, e.g. ``AWLoop.lure(L)``.
+    grid : numpy.ndarray, optional
+        Frequencies [rad/s] to search; default ``frequency_grid(lp.A)``.
+
+    Returns
+    -------
+    FrequencyResult
+        ``value`` κ* (``inf`` when the supremum is not positive), ``omega`` the critical
+        frequency [rad/s].
+
+    Examples
+    --------
+    >>> from aw.core.loop import assemble_loop
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[-2.0]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> sector_margin_frequency(loop.lure(None)).value > 1
+    True
     """
     grid = frequency_grid(lp.A) if grid is None else grid
     peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
@@ -177,7 +309,26 @@ def allowable_uncertainty_frequency(lp: LureLoop, grid: np.ndarray | None = None
                                     ) -> FrequencyResult:
     """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20) (with the fixed weights
     ``D``, ``W`` of ``robust_condition``), from the KYP twin of (21); 0 when the condition
-    fails even for γ → 0 (book appendix, :ref:`app-multiplier`)."""
+    fails even for γ → 0 (book appendix, :ref:`app-multiplier`).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop with its uncertainty channel (A Hurwitz), numeric matrices, e.g.
+        ``AWLoop.lure(L)``.
+    grid : numpy.ndarray, optional
+        Frequencies [rad/s] to search; default ``frequency_grid(lp.A)``.
+    D : numpy.ndarray, optional
+        (m1, m1) diagonal weight of the norm bound, ``D = S⁻¹``; ``None``: I.
+    W : numpy.ndarray, optional
+        (m, m) diagonal weight of the sector term, ``W = V⁻¹``; ``None``: I.
+
+    Returns
+    -------
+    FrequencyResult
+        ``value`` the γ (the infimum of γ(ω) over the grid, 0 when the condition fails),
+        ``omega`` the frequency [rad/s] where it is attained.
+    """
     grid = frequency_grid(lp.A) if grid is None else grid
     return extremum_over_frequency(lambda w: robust_condition(lp, w, D, W), grid,
                                    maximise=False)

@@ -95,7 +95,24 @@ class HarmonicSolution:
     saturating: np.ndarray
 
     def initial_state(self, lp: LureLoop, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-        """The loop's state on the predicted orbit at t = 0 (its first harmonic and bias)."""
+        """The loop's state on the predicted orbit at t = 0 (its first harmonic and bias).
+
+        ``x(0) = −A⁻¹ B2 N0 + Im((jωI − A)⁻¹ B2 diag(N1) V)`` with ``V_i = a_i e^{jφ_i}``:
+        the bias and the first harmonic of the state driven by the describing-function
+        approximation of the dead-zone output.
+
+        Parameters
+        ----------
+        lp : LureLoop
+            The loop the solution was found for (``harmonic_balance``).
+        lower, upper : numpy.ndarray
+            (m,) the saturation's limits, as given to ``harmonic_balance``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) real initial state, e.g. for ``confirm``.
+        """
         n0, n1 = _harmonics(self.amplitude, self.bias, lower, upper)
         V = self.amplitude * np.exp(1j * self.phase)
         X = np.linalg.solve(1j * self.omega * np.eye(lp.n) - lp.A, lp.B2 @ (n1 * V))

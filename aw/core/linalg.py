@@ -29,6 +29,40 @@ def as_matrix(value: ArrayLike, name: str, shape: tuple[int | None, int | None] 
     """Return ``value`` as a finite 2-D float array, or raise naming ``name``.
 
     ``shape`` entries that are not ``None`` are enforced.
+
+    Parameters
+    ----------
+    value : array_like
+        The matrix. A scalar becomes 1 × 1, a non-empty 1-D sequence one row (1 × k), an
+        empty one 0 × 0.
+    name : str
+        How error messages name the quantity, e.g. ``"plant A"``.
+    shape : tuple of (int or None), optional
+        Required ``(rows, cols)``; ``None`` in either place (or for the whole tuple) leaves
+        that size free.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new 2-D float array with finite entries.
+
+    Raises
+    ------
+    AWInputError
+        ``value`` is not numeric.
+    DimensionError
+        ``value`` has more than two dimensions, or a size differs from ``shape``.
+    NonFiniteError
+        An entry is NaN or infinite (the message gives its index).
+
+    Examples
+    --------
+    >>> as_matrix([1.0, 2.0], "B", (1, None)).shape
+    (1, 2)
+    >>> as_matrix([[1.0]], "A", (2, 2))
+    Traceback (most recent call last):
+    ...
+    aw.errors.DimensionError: A has shape (1, 1); expected 2×2 (axis 0: 1 ≠ 2)
     """
     try:
         arr = np.array(value, dtype=float)
@@ -54,7 +88,31 @@ def as_matrix(value: ArrayLike, name: str, shape: tuple[int | None, int | None] 
 
 
 def as_vector(value: ArrayLike, name: str, length: int) -> np.ndarray:
-    """``value`` as a 1-D float vector of ``length`` entries without NaN (±inf allowed)."""
+    """``value`` as a 1-D float vector of ``length`` entries without NaN (±inf allowed).
+
+    Parameters
+    ----------
+    value : array_like
+        The entries; any shape, flattened in C order.
+    name : str
+        How error messages name the quantity, e.g. ``"saturation lower limit"``.
+    length : int
+        The required number of entries.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new ``(length,)`` float array; ±inf entries are kept.
+
+    Raises
+    ------
+    AWInputError
+        ``value`` is not numeric.
+    DimensionError
+        ``value`` does not have ``length`` entries.
+    NonFiniteError
+        An entry is NaN.
+    """
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -71,6 +129,38 @@ def weight_matrix(value: ArrayLike | None, size: int, name: str) -> np.ndarray:
 
     ``None`` gives the identity; a vector gives ``diag(value)``; a matrix is checked to be
     symmetric positive definite.
+
+    Parameters
+    ----------
+    value : array_like or None
+        The weight: ``None`` (identity), a scalar c (``c I``), ``size`` diagonal entries, or
+        a ``size`` × ``size`` symmetric positive-definite matrix.
+    size : int
+        The weight's dimension (n_c for Qc, m for Rc).
+    name : str
+        How error messages name the weight, e.g. ``"Qc"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``(size, size)`` symmetric positive-definite weight, as floats.
+
+    Raises
+    ------
+    AWInputError
+        The weight is not numeric, not symmetric (to 1e-12 relative) or not positive
+        definite.
+    DimensionError
+        The vector or matrix does not have the size ``size``.
+    NonFiniteError
+        An entry is NaN or infinite.
+
+    Examples
+    --------
+    >>> weight_matrix([1.0, 4.0], 2, "Rc").tolist()
+    [[1.0, 0.0], [0.0, 4.0]]
+    >>> weight_matrix(None, 2, "Qc").tolist()
+    [[1.0, 0.0], [0.0, 1.0]]
     """
     if value is None:
         return np.eye(size)
@@ -92,7 +182,25 @@ def weight_matrix(value: ArrayLike | None, size: int, name: str) -> np.ndarray:
 
 
 def format_eigenvalues(eigs: np.ndarray, limit: int = 6) -> str:
-    """``a+bj, c-dj, …`` for an error message (at most ``limit`` values)."""
+    """``a+bj, c-dj, …`` for an error message (at most ``limit`` values).
+
+    Parameters
+    ----------
+    eigs : numpy.ndarray
+        1-D array of (complex) eigenvalues, in the order they are to be listed.
+    limit : int, optional
+        The most values listed (default 6); the others are counted, ``(and k more)``.
+
+    Returns
+    -------
+    str
+        The values to four significant digits, comma-separated.
+
+    Examples
+    --------
+    >>> format_eigenvalues(np.array([-1.0 + 2j, 0.5 + 0j]))
+    '-1+2j, 0.5+0j'
+    """
     listed = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in eigs[:limit])
     more = f" (and {eigs.size - limit} more)" if eigs.size > limit else ""
     return listed + more
@@ -101,7 +209,33 @@ def format_eigenvalues(eigs: np.ndarray, limit: int = 6) -> str:
 def check_hurwitz(A: np.ndarray, what: str, err: type[AWInputError] = UnstablePlantError,
                   ) -> np.ndarray:
     """The eigenvalues of A, or raise ``err`` naming ``what`` and every eigenvalue with
-    Re ≥ 0. The one Hurwitz check of the package."""
+    Re ≥ 0. The one Hurwitz check of the package.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Square state matrix; an empty (0 × 0) one is Hurwitz.
+    what : str
+        How the message names A, e.g. ``"plant A"``.
+    err : type of AWInputError, optional
+        The exception raised when A is not Hurwitz (default ``UnstablePlantError``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The eigenvalues of A (complex, in ``numpy.linalg.eigvals`` order; empty for an empty
+        A), all with Re < 0.
+
+    Raises
+    ------
+    UnstablePlantError
+        (or ``err``) some eigenvalue has Re ≥ 0; the message lists them.
+
+    Examples
+    --------
+    >>> check_hurwitz(np.array([[-1.0, 0.0], [0.0, -2.0]]), "A").real.tolist()
+    [-1.0, -2.0]
+    """
     A = np.asarray(A, dtype=float)
     if A.size == 0:
         return np.zeros(0, dtype=complex)
@@ -113,7 +247,18 @@ def check_hurwitz(A: np.ndarray, what: str, err: type[AWInputError] = UnstablePl
 
 
 def sym(F):
-    """Symmetric part ``(F + Fᵀ)/2`` for numpy arrays and cvxpy expressions."""
+    """Symmetric part ``(F + Fᵀ)/2`` for numpy arrays and cvxpy expressions.
+
+    Parameters
+    ----------
+    F : numpy.ndarray or cvxpy.Expression
+        A square matrix (anything with ``.T``, ``+`` and ``/``).
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy.Expression
+        ``(F + Fᵀ)/2``, of the type of ``F``.
+    """
     return (F + F.T) / 2
 
 
@@ -138,6 +283,15 @@ def balancing_transformation(A: np.ndarray, Bb: np.ndarray, Cb: np.ndarray,
     sees (nearly) the same whatever realisation the user gave. When step 3 is ill-posed
     (nearly singular Hankel singular values, or its own factor ill-conditioned) the diagonal
     scalings of steps 1–2 alone are returned.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        (n, n) Hurwitz state matrix.
+    Bb : numpy.ndarray
+        (n, k) input matrix whose controllability Gramian is balanced.
+    Cb : numpy.ndarray
+        (q, n) output matrix whose observability Gramian is balanced.
 
     Returns
     -------
@@ -186,6 +340,21 @@ def canonical_signs(A: np.ndarray, B: np.ndarray, C: np.ndarray,
     computed from it, does not. With the sign fixed, a gain on these states (the AW gain L)
     is the same on every machine.
 
+    Parameters
+    ----------
+    A : numpy.ndarray
+        (n, n) state matrix.
+    B : numpy.ndarray
+        (n, m) input matrix; its rows fix the signs.
+    C : numpy.ndarray
+        (p, n) output matrix; its columns fix the signs of states that B does not reach.
+
+    Returns
+    -------
+    (A, B, C) : tuple of numpy.ndarray
+        New float arrays ``(S A S, S B, C S)`` with ``S = diag(±1)``; the inputs are not
+        modified. A state that neither B nor C reaches keeps its sign.
+
     Examples
     --------
     >>> A, B, C = np.array([[-1.0]]), np.array([[-2.0]]), np.array([[3.0]])
@@ -214,6 +383,23 @@ def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
     given unit-norm weights and the bound is multiplied back by ``s_Q s_R``: scaling a
     weight by c then scales the bound by c exactly and leaves the gain L unchanged, whatever
     the units of the weights (the strictness δ of the LMIs is absolute).
+
+    Parameters
+    ----------
+    M : numpy.ndarray
+        A matrix, e.g. the weight Qc or Rc.
+
+    Returns
+    -------
+    (M / s, s) : tuple of (numpy.ndarray, float)
+        The matrix of unit spectral norm and the norm ``s``; ``(M, 1.0)`` when M is empty,
+        zero or its norm is not finite.
+
+    Examples
+    --------
+    >>> Mn, s = unit_scale(np.diag([2.0, 1.0]))
+    >>> Mn.tolist(), s
+    ([[1.0, 0.0], [0.0, 0.5]], 2.0)
     """
     s = float(np.linalg.norm(M, 2)) if M.size else 0.0
     return (M / s, s) if s > 0 and np.isfinite(s) else (M, 1.0)
@@ -222,7 +408,22 @@ def unit_scale(M: np.ndarray) -> tuple[np.ndarray, float]:
 def require_continuous(sys: object, name: str) -> None:
     """Refuse a discrete-time system: the paper's conditions (the circle criterion (11), the
     KYP lemma behind (14) and (22)) are stated in continuous time, and a discrete-time
-    (A, B, C, D) read as continuous would be designed silently wrong."""
+    (A, B, C, D) read as continuous would be designed silently wrong.
+
+    Parameters
+    ----------
+    sys : object
+        A system, e.g. a ``control.StateSpace``; its ``dt`` attribute (0 or ``None`` when
+        absent or continuous) is what is checked.
+    name : str
+        How the message names the system, e.g. ``"the actuator"``.
+
+    Raises
+    ------
+    AWInputError
+        ``sys.dt`` is neither 0 nor ``None`` (a sampling time, or ``True`` for an unspecified
+        one).
+    """
     dt = getattr(sys, "dt", 0)
     if dt not in (0, None) and dt is not False:
         raise AWInputError(f"{name} is a discrete-time system (dt = {dt}); the paper's "

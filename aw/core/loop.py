@@ -81,7 +81,36 @@ class Saturation:
 
     @classmethod
     def from_limits(cls, lower: ArrayLike, upper: ArrayLike, m: int) -> Saturation:
-        """Validate and build from the two limit vectors for ``m`` inputs."""
+        """Validate and build from the two limit vectors for ``m`` inputs.
+
+        Parameters
+        ----------
+        lower, upper : array_like
+            (m,) the lower and upper limits of each input, ``lower < 0 < upper``
+            (±inf allowed: a channel that never saturates on that side).
+        m : int
+            The number of plant inputs.
+
+        Returns
+        -------
+        Saturation
+            The validated limits as float vectors.
+
+        Raises
+        ------
+        AWInputError
+            A limit vector is not numeric, or a channel's limits do not contain 0 strictly.
+        DimensionError
+            A limit vector does not have ``m`` entries.
+        NonFiniteError
+            A limit is NaN.
+
+        Examples
+        --------
+        >>> sat = Saturation.from_limits([-1.0, -2.0], [1.0, 0.5], 2)
+        >>> sat(np.array([3.0, 3.0])).tolist()
+        [1.0, 0.5]
+        """
         lo = as_vector(lower, "saturation lower limit", m)
         hi = as_vector(upper, "saturation upper limit", m)
         for i in range(m):
@@ -104,6 +133,26 @@ def closed_loop_matrices(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.
 
     ``A = [[Ap − Bp Dc Cp, Bp Cc], [−Bc Cp, Ac]]``, ``C = [−Dc Cp, Cc]``. The one closed-loop
     assembly of the package (the bench's H∞ design, the UIO loop and the simulator use it).
+
+    Parameters
+    ----------
+    Ap, Bp, Cp : numpy.ndarray
+        Plant matrices of eq. (1): (n_p, n_p), (n_p, m), (p, n_p).
+    Ac, Bc, Cc, Dc : numpy.ndarray
+        Controller matrices of eq. (2): (n_c, n_c), (n_c, p), (m, n_c), (m, p).
+
+    Returns
+    -------
+    (A, C) : tuple of numpy.ndarray
+        The (n_p + n_c) square state matrix and the (m, n_p + n_c) output matrix of
+        ``uc``. Not validated: ``assemble_loop`` checks the shapes and that A is Hurwitz.
+
+    Examples
+    --------
+    >>> A, C = closed_loop_matrices(*(np.array([[v]]) for v in (-1.0, 1.0, 1.0, 0.0, 1.0,
+    ...                                                         2.0, 1.0)))
+    >>> A.tolist(), C.tolist()
+    ([[-2.0, 2.0], [-1.0, 0.0]], [[-1.0, 2.0]])
     """
     A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
     C = np.hstack([-Dc @ Cp, Cc])
@@ -141,20 +190,53 @@ class LureLoop:
 
     @property
     def n(self) -> int:
+        """Number of states (rows of A).
+
+        Returns
+        -------
+        int
+        """
         return self.A.shape[0]
 
     @property
     def m(self) -> int:
-        """Number of dead-zone channels."""
+        """Number of dead-zone channels.
+
+        Returns
+        -------
+        int
+            The size of the sector matrix (rows of C2).
+        """
         return self.sector.shape[0]
 
     @property
     def m1(self) -> int:
-        """Number of uncertainty channels."""
+        """Number of uncertainty channels.
+
+        Returns
+        -------
+        int
+            The rows of C1 (0 for a loop without uncertainty channel).
+        """
         return self.C1.shape[0]
 
     def transform(self, T: np.ndarray) -> LureLoop:
-        """The same loop in coordinates ``x = T x̃``."""
+        """The same loop in coordinates ``x = T x̃``.
+
+        ``A → T⁻¹ A T``, ``B1, B2 → T⁻¹ B1, T⁻¹ B2``, ``C1, C2, Cz → C1 T, C2 T, Cz T``; the
+        feedthroughs D21, D22, the sector and the ``states`` partition are unchanged (so T
+        should respect the partition for ``states`` to stay meaningful).
+
+        Parameters
+        ----------
+        T : numpy.ndarray
+            (n, n) invertible transformation.
+
+        Returns
+        -------
+        LureLoop
+            A new loop; B1 and B2 may be cvxpy expressions.
+        """
         Ti = np.linalg.inv(T)
         return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
                        C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
@@ -170,6 +252,24 @@ class LureLoop:
         The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
         are only padded with zeros: a design LMI stays linear in L (book appendix,
         :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
+
+        Parameters
+        ----------
+        weight : control.StateSpace
+            The continuous-time weight W(s), m1 × m1, A_w Hurwitz (e.g.
+            ``aw.core.channels.Channels.statespace``).
+
+        Returns
+        -------
+        LureLoop
+            The loop with n + n_w states, the weight's appended last as ``("weight", n_w)``.
+
+        Raises
+        ------
+        AWInputError
+            ``weight`` is discrete-time or not stable.
+        DimensionError
+            ``weight`` is not m1 × m1.
         """
         require_continuous(weight, "the weight W(s)")
         Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
@@ -194,6 +294,20 @@ class LureLoop:
         plant's (controller, observer, actuator, weight), the recipe of
         ``AWLoop.balanced`` for a loop whose gains are fixed (book appendix,
         :ref:`app-balancing`).
+
+        Parameters
+        ----------
+        Bb : numpy.ndarray, optional
+            (n, k) input matrix of the balanced Gramians.
+        Cb : numpy.ndarray, optional
+            (q, n) output matrix of the balanced Gramians. The default recipe is used unless
+            both are given.
+
+        Returns
+        -------
+        (loop, T, method) : tuple of (LureLoop, numpy.ndarray, str)
+            The transformed loop, the (n, n) transformation ``x = T x̃`` and the method of
+            ``aw.core.linalg.balancing_transformation``.
         """
         if Bb is None or Cb is None:
             n_p = dict(self.states).get("plant", 0)
@@ -249,33 +363,99 @@ class AWLoop:
 
     @property
     def n_plant(self) -> int:
+        """Number of plant states n_p.
+
+        Returns
+        -------
+        int
+        """
         return self.Ap.shape[0]
 
     @property
     def n_controller(self) -> int:
+        """Number of controller states n_c (the rows of the AW gain L).
+
+        Returns
+        -------
+        int
+        """
         return self.Ac.shape[0]
 
     @property
     def n(self) -> int:
+        """Number of closed-loop states, n_p + n_c.
+
+        Returns
+        -------
+        int
+        """
         return self.A.shape[0]
 
     @property
     def m(self) -> int:
+        """Number of plant inputs (saturated channels).
+
+        Returns
+        -------
+        int
+        """
         return self.Bp.shape[1]
 
     @property
     def p(self) -> int:
+        """Number of plant outputs (controller inputs).
+
+        Returns
+        -------
+        int
+        """
         return self.Cp.shape[0]
 
     def gain(self, L: ArrayLike | None) -> np.ndarray:
-        """Validate an AW gain: ``None`` means ``L = 0`` (no anti-windup)."""
+        """Validate an AW gain: ``None`` means ``L = 0`` (no anti-windup).
+
+        Parameters
+        ----------
+        L : array_like or None
+            The AW gain of eq. (2), n_c × m.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_c, m) finite float matrix (zeros for ``None``).
+
+        Raises
+        ------
+        AWInputError
+            L is not numeric.
+        DimensionError
+            L is not n_c × m.
+        NonFiniteError
+            L has a NaN or infinite entry.
+        """
         if L is None:
             return np.zeros((self.n_controller, self.m))
         return as_matrix(L, "AW gain L", (self.n_controller, self.m))
 
     def B(self, L):
         """``Bw + BL L = −[Bp; L]`` of eq. (9); ``L`` numeric (validated; ``None`` = 0) or a
-        cvxpy expression."""
+        cvxpy expression.
+
+        Parameters
+        ----------
+        L : array_like, None or cvxpy.Expression
+            The AW gain, n_c × m; a numeric one is validated by ``gain``.
+
+        Returns
+        -------
+        numpy.ndarray or cvxpy.Expression
+            (n, m) input matrix of w1, affine in L.
+
+        Raises
+        ------
+        AWInputError
+            A numeric L is malformed (see ``gain``).
+        """
         if not hasattr(L, "curvature"):  # anything but a cvxpy expression is validated
             L = self.gain(L)
         return self.Bw + self.BL @ L
@@ -288,6 +468,16 @@ class AWLoop:
         With ``w1 = Δ̃ uc`` the actuator output is ``uc + w1``, the dead-zone input
         ``v = z1 + w1`` and the plant input ``uc + w1 − w2`` (eqs. 16–17); without actuator
         uncertainty (w1 = 0) it is the loop (9).
+
+        Parameters
+        ----------
+        L : array_like, None or cvxpy.Expression
+            The AW gain, n_c × m (``None``: no AW); a numeric one is validated by ``gain``.
+
+        Returns
+        -------
+        LureLoop
+            The loop (16) with m1 = m, sector K and states ``plant``, ``controller``.
         """
         B = self.B(L)
         m = self.m
@@ -307,8 +497,29 @@ class AWLoop:
             ẋa = Ba C x + Aa xa,        v = z2 = Da C x + Ca xa,
 
         a Lur'e loop without uncertainty channel (m1 = 0) whose A holds L: analysis only (the
-        circle criterion would be bilinear in L). ``UnstablePlantError`` when the unsaturated
-        loop with the actuator is not Hurwitz.
+        circle criterion would be bilinear in L).
+
+        Parameters
+        ----------
+        L : array_like or None
+            The AW gain, n_c × m (``None``: no AW).
+        actuator : control.StateSpace
+            The continuous-time actuator, m inputs and m outputs (e.g.
+            ``aw.core.channels.Channels.statespace``).
+
+        Returns
+        -------
+        LureLoop
+            The loop with n + n_a states (``plant``, ``controller``, ``actuator``), m1 = 0.
+
+        Raises
+        ------
+        UnstablePlantError
+            The unsaturated loop with the actuator is not Hurwitz.
+        DimensionError
+            The actuator is not m × m, or L does not have the shape n_c × m.
+        AWInputError
+            The actuator is discrete-time, or L is malformed.
         """
         Lv = self.gain(L)
         require_continuous(actuator, "the actuator")
@@ -345,7 +556,20 @@ class AWLoop:
 
     def balanced_in(self, omega: float) -> BalancedLoop:
         """``balanced`` in the time τ = ω t of the caller's choice (a design retries other
-        units when the solver fails, ``aw.core.synthesis.in_time_scales``)."""
+        units when the solver fails, ``aw.core.synthesis.in_time_scales``).
+
+        Parameters
+        ----------
+        omega : float
+            The time scale ω > 0 (rad/s in the loop's unit of time); ``balanced`` uses
+            ``time_scale(A)``.
+
+        Returns
+        -------
+        BalancedLoop
+            The balanced loop (in the original time), its T and method, ``omega`` and the
+            ``gain_scale`` of L.
+        """
         Cb = np.vstack([self.C, self.Cp_c])
         ls = gain_scale(self.A, self.Bw, self.BL, Cb)
         # balanced in that time, with the L-channel at the size of the w-channel: the
@@ -355,7 +579,20 @@ class AWLoop:
         return BalancedLoop(self.transform(T), T, method, float(omega), ls)
 
     def transform(self, T: np.ndarray) -> AWLoop:
-        """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged)."""
+        """The loop in coordinates ``x = T x̃`` (the AW gain L is unchanged).
+
+        ``A → T⁻¹ A T``, ``C → C T``, ``Bw, BL → T⁻¹ Bw, T⁻¹ BL``, ``Cp_c → Cp_c T``; the plant
+        and controller matrices are kept as given.
+
+        Parameters
+        ----------
+        T : numpy.ndarray
+            (n, n) invertible transformation.
+
+        Returns
+        -------
+        AWLoop
+        """
         Ti = np.linalg.inv(T)
         return replace(self, A=Ti @ self.A @ T, C=self.C @ T, Bw=Ti @ self.Bw,
                        BL=Ti @ self.BL, Cp_c=self.Cp_c @ T)
@@ -364,7 +601,18 @@ class AWLoop:
         """The loop in the time ``τ = ω t``: ``A → A/ω``, ``Bw → Bw/ω``, ``BL → BL/ω``, so
         that ``B(L) → B(L)/ω`` with the same L. Every transfer function becomes
         ``G(ω s)``: frequency-domain figures (κ*, γ) are unchanged, an H2 norm is divided by
-        √ω (book appendix, :ref:`app-balancing`)."""
+        √ω (book appendix, :ref:`app-balancing`).
+
+        Parameters
+        ----------
+        omega : float
+            The time scale ω > 0.
+
+        Returns
+        -------
+        AWLoop
+            The scaled loop; the plant and controller matrices are kept as given.
+        """
         return replace(self, A=self.A / omega, Bw=self.Bw / omega, BL=self.BL / omega)
 
     @cached_property
@@ -393,6 +641,12 @@ class BalancedLoop:
 
     @property
     def condition_T(self) -> float:
+        """The 2-norm condition number of the change of coordinates T.
+
+        Returns
+        -------
+        float
+        """
         return float(np.linalg.cond(self.T))
 
     @cached_property
@@ -502,10 +756,16 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
 
     Parameters
     ----------
-    plant : the stable plant P of eq. (1), ``(Ap, Bp, Cp, Dp)`` with ``Dp = 0``.
-    controller : the linear controller of eq. (2) acting on ``e = r − y``.
-    sector : K_κ of eq. (10), m × m diagonal with entries in (0, 1]; default I.
-    saturation : ``(lower, upper)`` limit vectors, optional.
+    plant : control.StateSpace or sequence of array_like
+        The stable plant P of eq. (1), continuous-time, ``(Ap, Bp, Cp, Dp)`` with
+        ``Dp = 0``.
+    controller : control.StateSpace or sequence of array_like
+        The linear controller of eq. (2) acting on ``e = r − y``, ``(Ac, Bc, Cc, Dc)``, with
+        at least one state.
+    sector : array_like, optional
+        K_κ of eq. (10), m × m diagonal with entries in (0, 1]; default I.
+    saturation : tuple of (array_like, array_like), optional
+        ``(lower, upper)`` limit vectors of the m inputs (``Saturation.from_limits``).
 
     Returns
     -------
@@ -513,9 +773,13 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
 
     Raises
     ------
-    UnstablePlantError : the plant is not Hurwitz (naming the eigenvalues), or the
-        controller does not stabilise the unsaturated loop.
-    DimensionError, NonFiniteError, AWInputError : malformed data.
+    UnstablePlantError
+        The plant is not Hurwitz (naming the eigenvalues), or the controller does not
+        stabilise the unsaturated loop.
+    DimensionError, NonFiniteError, AWInputError
+        Malformed data: wrong shapes, non-finite entries, a transfer function or a
+        discrete-time system, a plant with ``Dp ≠ 0``, a static controller, a bad sector or
+        bad limits.
 
     Examples
     --------
@@ -567,6 +831,35 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
     """``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` of eq. (13) as a state-space system.
 
     It maps the dead-zone output w1 to the weighted controller-state mismatch z_p of eq. (12).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain, n_c × m (``None``: no AW).
+    Qc : array_like, optional
+        Output weight of eq. (13), n_c × n_c (``None``: identity; a vector: its diagonal).
+    Rc : array_like, optional
+        Input weight of eq. (13), m × m (as Qc).
+
+    Returns
+    -------
+    control.StateSpace
+        n states, m inputs, n_c outputs, zero feedthrough, in the coordinates of
+        ``loop``.
+
+    Raises
+    ------
+    AWInputError
+        L or a weight is malformed (see ``AWLoop.gain``, ``aw.core.linalg.weight_matrix``).
+
+    Examples
+    --------
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
+    >>> mismatch_system(loop, None).ninputs, mismatch_system(loop, None).noutputs
+    (1, 1)
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
@@ -579,7 +872,30 @@ def solve_on(loop: AWLoop, prob: Any, options: Any = None) -> Any:
     numerical trouble, or a status "infeasible"
     (not a proof, ``InfeasibleStatusError``), on a stiff loop says so
     (``aw.core.loop.stiffness_note``). The error keeps its attributes (``aw.errors.reworded``:
-    an ``InfeasibleStatusError`` its lazy certificate, with the note as its ``note``)."""
+    an ``InfeasibleStatusError`` its lazy certificate, with the note as its ``note``).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop the problem is stated on; only its A is read (for the stiffness note).
+    prob : aw.core.lmi.LMIProblem
+        The problem to solve.
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    aw.core.lmi.problem.Solution
+        The variables' values and the verified certificate.
+
+    Raises
+    ------
+    InfeasibleStatusError
+        The solver reported the problem infeasible (not a proof).
+    NumericalTroubleError
+        The solver failed or the re-check did not pass; on a stiff loop the message of
+        either error ends with the stiffness note.
+    """
     try:
         return prob.solve(options)
     except (NumericalTroubleError, InfeasibleStatusError) as exc:

@@ -1,5 +1,5 @@
 """Structured actuator uncertainty: a diagonal Δ̃, one block per actuator channel, with
-constant diagonal D-scales, in analysis and design (issue 9, item 3).
+constant diagonal D-scales, in analysis and design.
 
 For a diagonal ``Δ̃ = diag(δ_1, …, δ_m1)`` with ‖δ_i‖∞ < γ every diagonal ``D ≻ 0`` commutes
 with Δ̃, so the norm bound (19) may be weighted channel by channel,
@@ -91,6 +91,13 @@ class StructuredMargin:
 
     @property
     def verified(self) -> bool:
+        """Whether ``value`` is certified: a certificate exists and its re-check passed.
+
+        Returns
+        -------
+        bool
+            ``False`` when nothing was certified (``value`` 0).
+        """
         return self.certificate is not None and self.certificate.verified
 
 
@@ -126,6 +133,27 @@ def structured_cap(lp: LureLoop, grid: np.ndarray | None = None) -> float:
     |G_ii| (one channel alone), so ``γ ≤ 1 / sup_ω max(ρ(G), max_i |G_ii|)``. The supremum is
     taken on a grid, which can only underestimate it, so the returned value stays an upper
     bound. At most ``√GAMMA_SQ_CAP``.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The Lur'e loop with its uncertainty channel (A Hurwitz, numeric; m1 × m1 from w1 to
+        z1), e.g. ``AWLoop.lure(L)``.
+    grid : numpy.ndarray, optional
+        Frequencies [rad/s]; default ``frequency_grid(lp.A)``.
+
+    Returns
+    -------
+    float
+        The bound on γ, in (0, ``GAMMA_CAP``].
+
+    Examples
+    --------
+    >>> from aw.core.loop import assemble_loop
+    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                      ([[-2.0]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> 0 < structured_cap(loop.lure(None)) <= GAMMA_CAP
+    True
     """
     grid = frequency_grid(lp.A) if grid is None else grid
     G = frequency_response(lp.A, lp.B1, lp.C1, grid)
@@ -239,21 +267,36 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L : the AW gain (``None``: no AW).
-    weight : a stable m × m weight W(s): the description ``Δ_act = I + δ W`` with
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain, n_c × m (``None``: no AW).
+    weight : control.StateSpace, optional
+        A stable m × m weight W(s): the description ``Δ_act = I + δ W`` with
         ``δ = diag(δ_i)``, ‖δ_i‖∞ < γ (``LureLoop.with_weight``).
-    multiplier : ``"paper"`` (sector weight I, as in (20)) or ``"relaxed"`` (a free diagonal
+    multiplier : str, optional
+        ``"paper"`` (default; sector weight I, as in (20)) or ``"relaxed"`` (a free diagonal
         sector weight too).
-    options : solver settings.
-    rtol : relative tolerance on γ.
-    start : the initial diagonal scaling S (m1 numbers or an m1 × m1 diagonal matrix);
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (``None``: the defaults).
+    rtol : float, optional
+        Relative width of the final bracket on γ (default 1e-4).
+    start : array_like, optional
+        The initial diagonal scaling S (m1 positive numbers or an m1 × m1 diagonal matrix);
         ``None``: S = I, and ``paper`` of the result is the γ with S = I.
-    max_solves : budget of SDPs (at least 3).
+    max_solves : int, optional
+        Budget of SDPs of the bisection (at least 3; default 15).
 
     Returns
     -------
     StructuredMargin
+        ``value`` 0 and no certificate when no γ was certified with any scaling.
+
+    Raises
+    ------
+    AWInputError
+        A bad ``multiplier``, ``rtol``, ``max_solves`` or ``start``, a malformed L, or a
+        weight that is not stable, continuous-time and m × m.
 
     Examples
     --------
@@ -386,20 +429,36 @@ def structured_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike |
 
     Parameters
     ----------
-    loop, Qc, Rc, alpha, options, h2_form : as for ``aw.core.synthesis.robust_design``.
-    weight : a stable m × m weight W(s) (``Δ_act = I + δ W``, δ diagonal).
-    iterations : the number of D-scaled designs after step 0.
-    tol : relative improvement of J below which the iteration stops.
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc, Rc : array_like, optional
+        Weights of eq. (13) (``None``: identity; a vector: its diagonal).
+    alpha : tuple of float, optional
+        (α1, α2) ≥ 0 of (22), not both zero; default (1, 1).
+    weight : control.StateSpace, optional
+        A stable m × m weight W(s) (``Δ_act = I + δ W``, δ diagonal).
+    iterations : int, optional
+        The number of D-scaled designs after step 0 (≥ 0; default 4).
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (``None``: the defaults).
+    h2_form : str, optional
+        ``"gramian"`` (default) or ``"paper"``, as for ``aw.core.synthesis.robust_design``.
+    tol : float, optional
+        Relative improvement of J below which the iteration stops (default 1e-4).
 
     Returns
     -------
-    (design, margin) : the best design (verified by its own certificate; its
-        ``gamma_certified`` is the γ of its design LMI at the scaling it used) and the
-        ``structured_margin`` analysis of its gain (``margin.value ≥ gamma_certified``).
+    (design, margin) : tuple of (Design, StructuredMargin)
+        The best design (verified by its own certificate; its ``gamma_certified`` is the γ
+        of its design LMI at the scaling it used) and the ``structured_margin`` analysis of
+        its gain (``margin.value ≥ gamma_certified``).
 
     Raises
     ------
-    LMIInfeasibleError : neither (22) with S = I nor the D-scaled start is feasible.
+    LMIInfeasibleError
+        Neither (22) with S = I nor the D-scaled start is feasible.
+    AWInputError
+        A bad ``iterations`` or ``h2_form``, or bad weights, ``alpha`` or ``weight``.
     """
     if not (isinstance(iterations, int) and iterations >= 0):
         raise AWInputError(f"iterations must be a non-negative integer, got {iterations!r}")

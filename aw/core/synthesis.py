@@ -74,6 +74,13 @@ class Design:
 
     @property
     def verified(self) -> bool:
+        """Whether the design's certificate, and its H2 certificate if any, passed the
+        re-check.
+
+        Returns
+        -------
+        bool
+        """
         return self.certificate.verified and (self.h2_certificate is None
                                               or self.h2_certificate.verified)
 
@@ -117,7 +124,28 @@ def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
     genuinely infeasible design (the studies and the D–L iteration meet them and only ask
     "certified?"), and on the 14-decade loop that prompted the Farkas certificates every unit
     reports "infeasible" alike. Whether it is proved is decided where it matters, by the
-    error's own ``certify()`` (the command line's exit 1 or 3)."""
+    error's own ``certify()`` (the command line's exit 1 or 3).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    attempt : callable
+        ``attempt(bal) -> result``: states and solves the problem on a ``BalancedLoop``
+        (``bal.scaled`` is the loop in the time τ = ω t, ``bal.omega`` that ω).
+
+    Returns
+    -------
+    object
+        What the first successful ``attempt`` returned.
+
+    Raises
+    ------
+    NumericalTroubleError
+        The first one, when every unit of time fails.
+    InfeasibleStatusError
+        As soon as an attempt reports the problem infeasible (not retried).
+    """
     omega = loop.balanced.omega
     units = [omega, 1.0] + [omega * f for f in TIME_SCALE_RETRIES]
     first: NumericalTroubleError | None = None
@@ -146,19 +174,28 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    Qc, Rc : weights of eq. (13) (``None``: identity; a vector: its diagonal).
-    options : solver settings (default ``SolverOptions()``).
-    h2_form : ``"gramian"`` (default, equivalent and much faster) or ``"paper"`` (the H2
-        LMIs exactly as printed), see ``add_h2_bound``.
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc, Rc : array_like, optional
+        Weights of eq. (13), n_c × n_c and m × m (``None``: identity; a vector: its
+        diagonal).
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (default ``SolverOptions()``).
+    h2_form : str, optional
+        ``"gramian"`` (default, equivalent and much faster) or ``"paper"`` (the H2 LMIs
+        exactly as printed), see ``add_h2_bound``.
 
     Returns
     -------
-    Design with a verified certificate.
+    Design
+        With a verified certificate; ``gamma_certified`` is ``None``.
 
     Raises
     ------
-    LMIInfeasibleError : (14) is infeasible or its certificate fails.
+    LMIInfeasibleError
+        (14) is infeasible or its certificate fails.
+    AWInputError
+        A weight is malformed (not symmetric positive definite, wrong size).
 
     Examples
     --------
@@ -222,6 +259,32 @@ def h2_scaling(Qc: np.ndarray, Rc: np.ndarray, alpha: tuple[float, float] | None
     enters only through α1/α2), after Rn's scale ρ (within 1e±4) took up their ratio, so that
     both terms and the H2 variables are of one size (an objective 1 γ_Δ + 1e-7 γ_p² with
     W ~ 1e7 stops Clarabel early). ``alpha=None`` (design 14): ``(0, 1)``.
+
+    Parameters
+    ----------
+    Qc : numpy.ndarray
+        (n_c, n_c) validated output weight of eq. (13).
+    Rc : numpy.ndarray
+        (m, m) validated input weight of eq. (13).
+    alpha : tuple of float or None
+        (α1, α2) of (22), validated; ``None`` for the nominal design (14).
+    h2_form : str, optional
+        ``"gramian"`` (default; the objective holds γ_p²) or ``"paper"`` (γ_p).
+    time : float, optional
+        √ω of the time scale the solver sees (default 1).
+
+    Returns
+    -------
+    (Qn, Rn, scale, (c1, c2)) : tuple of (numpy.ndarray, numpy.ndarray, float, tuple)
+        The weights given to the solver, the factor from their bound to the bound of
+        ``(Qc, Rc)`` in the loop's own time, and the objective's coefficients (the larger
+        is 1).
+
+    Examples
+    --------
+    >>> Qn, Rn, scale, c = h2_scaling(2.0 * np.eye(2), 3.0 * np.eye(1), None)
+    >>> float(np.linalg.norm(Qn, 2)), float(np.linalg.norm(Rn, 2)), scale, c
+    (1.0, 1.0, 6.0, (0.0, 1.0))
     """
     (Qn, sq), (Rn, sr) = unit_scale(Qc), unit_scale(Rc)
     time = float(time)
@@ -261,16 +324,34 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
 
     Parameters
     ----------
-    loop, Qc, Rc, options, h2_form : as for ``nominal_design``.
-    alpha : (α1, α2) ≥ 0, not both zero.
-    weight : a stable m × m weight W(s): design against ``Δ_act = I + δ W``, ‖δ‖∞ < γ
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc, Rc : array_like, optional
+        Weights of eq. (13), as for ``nominal_design``.
+    alpha : tuple of float, optional
+        (α1, α2) ≥ 0, not both zero; default (1, 1).
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (default ``SolverOptions()``).
+    h2_form : str, optional
+        ``"gramian"`` (default) or ``"paper"``, as for ``nominal_design``.
+    weight : control.StateSpace, optional
+        A stable m × m weight W(s): design against ``Δ_act = I + δ W``, ‖δ‖∞ < γ
         (``LureLoop.with_weight``); ``gamma_certified`` is then that bound on δ.
-    dscale : fixed diagonal D-scales ``S = D⁻¹`` (m entries > 0) of a diagonal Δ̃
+    dscale : array_like, optional
+        Fixed diagonal D-scales ``S = D⁻¹`` (m entries > 0) of a diagonal Δ̃
         (``aw.core.lmi.conditions.robust_lmi``); ``None``: the paper's unit scaling.
 
     Returns
     -------
-    Design with ``gamma_certified`` and a verified certificate.
+    Design
+        With ``gamma_certified`` and a verified certificate.
+
+    Raises
+    ------
+    LMIInfeasibleError
+        (22) is infeasible or its certificate fails.
+    AWInputError
+        A malformed weight Qc or Rc, ``alpha``, ``dscale`` or ``weight``.
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
@@ -341,9 +422,23 @@ def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,
     approached only as ‖L‖ → ∞ the returned γ is a lower bound (the strictness margin caps
     it), which the caller can see from that comparison.
 
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    options : aw.core.lmi.SolverOptions, optional
+        Solver settings (``None``: the defaults).
+
     Returns
     -------
-    (γ, L, certificate)
+    (γ, L, certificate) : tuple of (float, numpy.ndarray, Certificate)
+        The margin γ = 1/√γ_Δ, the (n_c, m) gain that attains it and the re-check of the
+        small-gain LMI.
+
+    Raises
+    ------
+    LMIInfeasibleError
+        The SDP is infeasible or its certificate fails.
     """
     def attempt(bal: BalancedLoop) -> tuple[float, np.ndarray, Certificate]:
         prob, work, ls = _gain_problem("small-gain part of (22)", bal)

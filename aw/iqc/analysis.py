@@ -66,7 +66,16 @@ class IQCResult:
 
     def as_dict(self) -> dict[str, Any]:
         """The command line's JSON: stable, l2_gain, verified, multiplier (+ the twin and the
-        certificate)."""
+        certificate).
+
+        Returns
+        -------
+        dict of str to Any
+            JSON-ready: ``stable``, ``l2_gain`` (``None`` without performance), ``verified``,
+            ``multiplier`` (``Multiplier.describe`` at the solver's values),
+            ``frequency_twin`` (``stability``, ``l2_gain``, ``omega``), ``validity_slack`` and
+            ``certificate`` (``Certificate.as_dict``).
+        """
         return {"stable": self.stable, "l2_gain": self.l2_gain, "verified": self.verified,
                 "multiplier": self.multiplier.describe(self.values),
                 "frequency_twin": {"stability": self.twin.stability,
@@ -78,7 +87,28 @@ class IQCResult:
 def kyp_maps(sys: LureSystem, mult: Multiplier, performance: bool) -> SimpleNamespace:
     """The data of the KYP LMI: the augmented system ``(Aa, Ba)`` of M and the multiplier's
     filter, and the numeric selectors of η = [X; w; f] (``Lp``, ``Lq``, ``LHp``, ``LHq``,
-    ``Lvdot``, ``Lz``, ``Lf``), all in balanced coordinates ``X = T X̃`` (``T`` returned)."""
+    ``Lvdot``, ``Lz``, ``Lf``), all in balanced coordinates ``X = T X̃`` (``T`` returned).
+
+    Parameters
+    ----------
+    sys : LureSystem
+        The Lur'e system M, inputs [w; f], outputs [v; z].
+    mult : Multiplier
+        The multiplier class: its bound k (``Multiplier.k``) and its filter
+        ``(Aψ, Bψ)`` (``Multiplier.filter``), whose states augment those of M.
+    performance : bool
+        Keep the performance input f in η (else η = [X; w] and the f columns are dropped).
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``Aa`` (nx, nx) and ``Ba`` (nx, nu), the augmented system in balanced coordinates;
+        the selectors ``Lp``, ``Lq``, ``Lvdot`` (n_w rows each), ``Lz`` (n_z rows), ``Lf``
+        (n_f rows, none without performance) and the lists ``LHp``, ``LHq`` (one (n_w,
+        nx + nu) selector per pole), all with ``nx + nu`` columns; the sizes
+        ``nx = n + 2 n_w · len(poles)`` and ``nu = n_w (+ n_f)``, and the (nx, nx)
+        transformation ``T``.
+    """
     pt = sys.parts()
     n, nw = sys.n, sys.n_w
     nf = sys.n_f if performance else 0
@@ -125,7 +155,29 @@ def iqc_problem(sys: LureSystem, mult: Multiplier, performance: bool = False,
     """The KYP LMI of the module docstring as an ``LMIProblem``: variables P, the
     multiplier's, and ``g`` = γ² (minimised) with performance; without performance the least
     ``s`` with ``F ⪯ s I`` for a multiplier normalised to ``Σ m0 = n_w`` (sector:
-    ``Σ t = n_w``; Popov: ``Σ t + Σ λ = n_w``), the loop being certified iff ``s < 0``."""
+    ``Σ t = n_w``; Popov: ``Σ t + Σ λ = n_w``), the loop being certified iff ``s < 0``.
+
+    Parameters
+    ----------
+    sys : LureSystem
+        The Lur'e system.
+    mult : Multiplier
+        The multiplier class; its variables and validity constraints are declared in the
+        problem (``Multiplier.declare``).
+    performance : bool, default False
+        Minimise the bound γ² on the L2 gain f → z (else stability only, f = 0).
+
+    Returns
+    -------
+    LMIProblem
+        The problem, not yet solved: ``solve(options)`` returns the values of ``P`` (nx, nx),
+        the multiplier's variables and ``g`` (performance) or ``s`` (stability).
+
+    Raises
+    ------
+    AWInputError
+        The class is not valid for the system (``Multiplier.check``).
+    """
     mult.check(sys, performance)
     maps = kyp_maps(sys, mult, performance)
     what = "L2 gain" if performance else "stability"
@@ -176,24 +228,33 @@ def iqc_analysis(sys: LureSystem, multiplier: Multiplier | str = "sector", *,
 
     Parameters
     ----------
-    sys : the Lur'e system (``LureSystem``).
-    multiplier : a ``Multiplier`` or a class name (``"sector"``, ``"popov"``,
-        ``"zames-falb"`` static).
-    performance : bound the L2 gain f → z (else stability only, f = 0).
-    options : solver settings.
-    grid : frequencies of the twin (default ``aw.iqc.frequency.twin_grid``).
+    sys : LureSystem
+        The Lur'e system.
+    multiplier : Multiplier or str, default "sector"
+        A ``Multiplier`` or a class name (``"sector"``, ``"popov"``, ``"zames-falb"``, the
+        latter then static).
+    performance : bool, default False
+        Bound the L2 gain f → z (else stability only, f = 0).
+    options : SolverOptions or None, default None
+        Solver settings (``None``: the defaults).
+    grid : numpy.ndarray or None, default None
+        Frequencies of the twin in rad/s (``None``: ``aw.iqc.frequency.twin_grid``).
 
     Returns
     -------
-    IQCResult whose certificate passed the numpy re-check.
+    IQCResult
+        The analysis, whose certificate passed the numpy re-check.
 
     Raises
     ------
-    AWInputError : the class is not valid for the system (``Multiplier.check``).
-    LMIInfeasibleError : the LMI is infeasible, or (stability) its least eigenvalue bound
-        s is not negative: nothing is certified.
-    NumericalTroubleError : (a subclass) the solver could not decide, or it reported
-        success but the numpy re-check failed (``CertificateError``).
+    AWInputError
+        The class is not valid for the system (``Multiplier.check``), or a bad class name.
+    LMIInfeasibleError
+        The LMI is infeasible, or (stability) its least eigenvalue bound s is not negative:
+        nothing is certified.
+    NumericalTroubleError
+        (A subclass) the solver could not decide, or it reported success but the numpy
+        re-check failed (``CertificateError``).
     """
     mult = Multiplier(multiplier) if isinstance(multiplier, str) else multiplier
     sol = iqc_problem(sys, mult, performance).solve(options)

@@ -63,6 +63,13 @@ class L2Design:
 
     @property
     def verified(self) -> bool:
+        """Whether the design LMI passed its numpy re-check.
+
+        Returns
+        -------
+        bool
+            ``certificate.verified``.
+        """
         return self.certificate.verified
 
 
@@ -73,17 +80,25 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    Qc : weight of the controller states (``None``: I; a vector: its diagonal).
-    options : solver settings.
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc : array_like or None, default None
+        Weight of the controller states, (n_c, n_c) symmetric positive definite (``None``:
+        I; a vector: its diagonal).
+    options : SolverOptions or None, default None
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
-    L2Design with a verified certificate.
+    L2Design
+        The gain L (n_c, m), its bound γ for the weight ``Qc`` and a verified certificate.
 
     Raises
     ------
-    LMIInfeasibleError : no static L certifies a finite bound (or the re-check failed).
+    AWInputError
+        ``Qc`` has the wrong shape or is not symmetric positive definite.
+    LMIInfeasibleError
+        No static L certifies a finite bound (or the re-check failed).
     """
     work = loop.balanced.loop
     Qm = weight_matrix(Qc, loop.n_controller, "Qc")
@@ -141,10 +156,25 @@ class Alternation:
 
     @property
     def L(self) -> np.ndarray:
+        """The last (best) gain.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_c, m) AW gain of the last step.
+        """
         return self.steps[-1].L
 
     @property
     def bounds(self) -> list[float]:
+        """The certified bounds, one per step.
+
+        Returns
+        -------
+        list of float
+            The multiplier step's γ of every step, the starting gain's first
+            (non-increasing).
+        """
         return [float(s.analysis.l2_gain) for s in self.steps]
 
 
@@ -192,17 +222,35 @@ def zf_alternation(loop: AWLoop, L0: ArrayLike, multiplier: Multiplier, Qc: Arra
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L0 : the starting gain (e.g. ``l2_design(loop).L``); it must be certified by the class.
-    multiplier : the Zames–Falb class (its poles and structure).
-    Qc : weight of the controller states.
-    tol : stop when a round improves the bound by less than this fraction.
-    max_rounds : at most this many L-steps.
-    options : solver settings.
+    loop : AWLoop
+        The loop of eq. (9).
+    L0 : array_like
+        The starting gain (n_c, m) (e.g. ``l2_design(loop).L``); it must be certified by
+        the class.
+    multiplier : Multiplier
+        The Zames–Falb class (its poles and structure).
+    Qc : array_like or None, default None
+        Weight of the controller states (``None``: I; a vector: its diagonal).
+    tol : float, default 1e-3
+        Stop when a round improves the bound by less than this fraction.
+    max_rounds : int, default 8
+        At most this many L-steps.
+    options : SolverOptions or None, default None
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
-    Alternation: every round's gain and its re-certifying analysis (bounds non-increasing).
+    Alternation
+        Every round's gain and its re-certifying analysis (bounds non-increasing).
+
+    Raises
+    ------
+    AWInputError
+        ``L0`` or ``Qc`` has the wrong shape, ``Qc`` is not symmetric positive definite, or
+        the class is not valid for the mismatch channel (``Multiplier.check``).
+    LMIInfeasibleError
+        The starting gain is not certified by the class (a later round that fails only
+        ends the alternation).
     """
     Qm = weight_matrix(Qc, loop.n_controller, "Qc")
     L = loop.gain(L0)

@@ -45,7 +45,23 @@ class TwinResult:
 
 
 def twin_grid(sys: LureSystem, mult: Multiplier, points: int = 1200) -> np.ndarray:
-    """Log-spaced frequencies around the poles of M and of the multiplier's factor, plus 0."""
+    """Log-spaced frequencies around the poles of M and of the multiplier's factor, plus 0.
+
+    Parameters
+    ----------
+    sys : LureSystem
+        The Lur'e system (the eigenvalues of its A).
+    mult : Multiplier
+        The multiplier class (the poles −a of its basis ``a / (s + a)``).
+    points : int, default 1200
+        Number of log-spaced frequencies, from 10⁻³ times the slowest to 10³ times the
+        fastest pole modulus (``aw.core.frequency.frequency_grid``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (points + 1,) frequencies in rad/s, ω = 0 first.
+    """
     poles = np.array(mult.poles, dtype=float)
     A = scipy.linalg.block_diag(sys.A, -np.diag(poles)) if poles.size else sys.A
     return frequency_grid(A, points)
@@ -54,7 +70,30 @@ def twin_grid(sys: LureSystem, mult: Multiplier, points: int = 1200) -> np.ndarr
 def frequency_condition(sys: LureSystem, mult: Multiplier, values: SimpleNamespace,
                         omegas: np.ndarray, performance: bool) -> tuple[np.ndarray, np.ndarray]:
     """``(λmax(F_ww) / ‖F_ww‖, γ²(ω))`` per ω (γ² = inf where F_ww ⊀ 0; 0 without
-    performance)."""
+    performance).
+
+    Parameters
+    ----------
+    sys : LureSystem
+        The Lur'e system.
+    mult : Multiplier
+        The multiplier class.
+    values : types.SimpleNamespace
+        The multiplier's variables (the solver's values, e.g. ``IQCResult.values``).
+    omegas : numpy.ndarray
+        Frequencies in rad/s (a scalar is one frequency).
+    performance : bool
+        Include the performance channel f → z and compute γ²(ω) (else it is 0).
+
+    Returns
+    -------
+    stability : numpy.ndarray
+        (len ω,) ``λmax(F_ww(ω)) / ‖F_ww(ω)‖₂`` in [−1, 1]; negative where the stability
+        condition holds.
+    gain2 : numpy.ndarray
+        (len ω,) the least γ² with ``F(ω) ≺ 0`` at that ω (``inf`` where ``F_ww ⊀ 0``; zeros
+        without performance).
+    """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     nw = sys.n_w
     ncols = sys.B.shape[1] if performance else nw
@@ -87,7 +126,27 @@ def frequency_condition(sys: LureSystem, mult: Multiplier, values: SimpleNamespa
 
 def iqc_twin(sys: LureSystem, mult: Multiplier, values: SimpleNamespace, performance: bool,
              grid: np.ndarray | None = None) -> TwinResult:
-    """The twin at the multiplier ``values`` (a dense grid refined by a scalar search)."""
+    """The twin at the multiplier ``values`` (a dense grid refined by a scalar search).
+
+    Parameters
+    ----------
+    sys : LureSystem
+        The Lur'e system.
+    mult : Multiplier
+        The multiplier class.
+    values : types.SimpleNamespace
+        The multiplier's variables (the solver's values).
+    performance : bool
+        Also compute the least L2-gain bound γ for this multiplier.
+    grid : numpy.ndarray or None, default None
+        Frequencies in rad/s to search (``None``: ``twin_grid(sys, mult)``).
+
+    Returns
+    -------
+    TwinResult
+        The supremum of the normalised stability condition and, with performance and when
+        that condition holds, the least γ, each with the frequency where it is attained.
+    """
     grid = twin_grid(sys, mult) if grid is None else grid
     stab = extremum_over_frequency(
         lambda w: frequency_condition(sys, mult, values, w, performance)[0], grid, True)

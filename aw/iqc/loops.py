@@ -29,10 +29,23 @@ def uncertainty_channel(loop: AWLoop, L: np.ndarray) -> LureSystem:
     realisation): φ the dead-zone, sector and slope [0, 1], odd when every saturation is
     symmetric, not repeated (one limit pair per channel).
 
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (16) (with the uncertainty channel w1 → z1).
+    L : numpy.ndarray
+        (n_c, m) AW gain, validated by ``loop.gain``.
+
+    Returns
+    -------
+    LureSystem
+        n_w = m, inputs ``[w2; w1]`` (f = w1), outputs ``[v; z1]``, sector and slope 1.
+
     Raises
     ------
-    AWInputError : the loop's sector matrix is not I (a regional sector K_κ < I is not a
-        slope bound).
+    AWInputError
+        The loop's sector matrix is not I (a regional sector K_κ < I is not a slope
+        bound), or ``L`` has the wrong shape.
     """
     lp = loop.balanced.loop.lure(loop.gain(L))
     if not np.allclose(lp.sector, np.eye(lp.m)):
@@ -56,7 +69,13 @@ def _mimo(entries: list[list[control.TransferFunction]]) -> control.StateSpace:
 def kothare_morari() -> LureSystem:
     """The Kothare–Morari loop of the module docstring from its published transfer
     functions: inputs ``[w; f]`` (2 + 2), outputs ``[v; w]`` (the gain f → w), a minimal
-    realisation (8 states)."""
+    realisation (8 states).
+
+    Returns
+    -------
+    LureSystem
+        n_w = 2, sector and slope 1, ``odd=True``, ``repeated=True``.
+    """
     s = control.tf([1, 0], [1])
     g = 10 / (100 * s + 1)
     d = 1 / (0.1 * s + 1)
@@ -88,6 +107,26 @@ def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) 
     so the L2 gain f → z bounds the weighted mismatch ``z_p`` of (12) by the size of the
     unsaturated control signal, through the saturation (book appendix,
     :ref:`app-iqc-l2design`). ``Qc`` defaults to I.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : numpy.ndarray
+        (n_c, m) AW gain, validated by the loop's ``gain``.
+    Qc : numpy.ndarray or None, default None
+        Weight of the controller states, (k, n_c) (``None``: I); used as given, not checked.
+
+    Returns
+    -------
+    LureSystem
+        n_w = m, inputs ``[w; f]`` (f = û_c, m channels), outputs ``[v; z]`` (z = Qc Cp_c ξ̄),
+        sector and slope 1, odd when every saturation is symmetric, not repeated.
+
+    Raises
+    ------
+    AWInputError
+        ``L`` has the wrong shape.
     """
     work = loop.balanced.loop
     lp = work.lure(work.gain(L))

@@ -107,38 +107,91 @@ class LureSystem:
     # ---------------------------------------------------------------- partition
     @property
     def n(self) -> int:
-        """Number of states."""
+        """Number of states.
+
+        Returns
+        -------
+        int
+            n, the order of A.
+        """
         return self.A.shape[0]
 
     @property
     def n_f(self) -> int:
-        """Number of performance inputs f."""
+        """Number of performance inputs f.
+
+        Returns
+        -------
+        int
+            Columns of B after the first n_w (0 without performance input).
+        """
         return self.B.shape[1] - self.n_w
 
     @property
     def n_z(self) -> int:
-        """Number of performance outputs z."""
+        """Number of performance outputs z.
+
+        Returns
+        -------
+        int
+            Rows of C after the first n_w (0 without performance output).
+        """
         return self.C.shape[0] - self.n_w
 
     @property
     def k(self) -> float:
         """The sector bound that holds: min(k, k_s) (a slope bound k_s with φ(0) = 0 puts φ
-        in the sector [0, k_s] too)."""
+        in the sector [0, k_s] too).
+
+        Returns
+        -------
+        float
+            ``sector`` without a slope bound, else ``min(sector, slope)``.
+        """
         return self.sector if self.slope is None else min(self.sector, self.slope)
 
     def parts(self) -> dict[str, np.ndarray]:
-        """Bw, Bf, Cv, Cz, Dvw, Dvf, Dzw, Dzf of the module docstring."""
+        """Bw, Bf, Cv, Cz, Dvw, Dvf, Dzw, Dzf of the module docstring.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            The blocks of B, C and D split at n_w: ``"Bw"`` (n, n_w), ``"Bf"`` (n, n_f),
+            ``"Cv"`` (n_w, n), ``"Cz"`` (n_z, n), ``"Dvw"``, ``"Dvf"``, ``"Dzw"``, ``"Dzf"``.
+        """
         nw = self.n_w
         return {"Bw": self.B[:, :nw], "Bf": self.B[:, nw:], "Cv": self.C[:nw],
                 "Cz": self.C[nw:], "Dvw": self.D[:nw, :nw], "Dvf": self.D[:nw, nw:],
                 "Dzw": self.D[nw:, :nw], "Dzf": self.D[nw:, nw:]}
 
     def statespace(self) -> control.StateSpace:
-        """M as a python-control state-space system (inputs [w; f], outputs [v; z])."""
+        """M as a python-control state-space system (inputs [w; f], outputs [v; z]).
+
+        Returns
+        -------
+        control.StateSpace
+            ``(A, B, C, D)``, continuous time.
+        """
         return control.ss(self.A, self.B, self.C, self.D)
 
     def as_json(self) -> dict[str, Any]:
-        """The LURE.json dictionary."""
+        """The LURE.json dictionary.
+
+        Returns
+        -------
+        dict of str to Any
+            JSON-ready, the keys of ``LURE_KEYS``: the matrices as nested lists,
+            ``"sector"`` ``[0, k]``, ``"slope"`` ``[0, k_s]`` or ``None``; ``lure_from_dict``
+            reads it back.
+
+        Examples
+        --------
+        >>> sys = LureSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1)
+        >>> sorted(sys.as_json()) == sorted(LURE_KEYS)
+        True
+        >>> lure_from_dict(sys.as_json()).as_json() == sys.as_json()
+        True
+        """
         return {"A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(),
                 "D": self.D.tolist(), "n_w": self.n_w, "sector": [0.0, self.sector],
                 "slope": None if self.slope is None else [0.0, self.slope],
@@ -146,7 +199,27 @@ class LureSystem:
 
     @classmethod
     def from_statespace(cls, sys: control.StateSpace, n_w: int, **kw: Any) -> LureSystem:
-        """From a python-control system with inputs [w; f] and outputs [v; z]."""
+        """From a python-control system with inputs [w; f] and outputs [v; z].
+
+        Parameters
+        ----------
+        sys : control.StateSpace
+            M, continuous time, the first ``n_w`` inputs w and the first ``n_w`` outputs v.
+        n_w : int
+            Number of nonlinearity channels.
+        **kw : Any
+            ``sector``, ``slope``, ``odd``, ``repeated`` of ``LureSystem``.
+
+        Returns
+        -------
+        LureSystem
+            The validated system.
+
+        Raises
+        ------
+        AWInputError
+            As ``LureSystem`` (shapes, non-finite entries, A not Hurwitz, bad bounds).
+        """
         return cls(np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C),
                    np.asarray(sys.D), n_w, **kw)
 
@@ -187,9 +260,33 @@ def _matrix(value: Any, name: str) -> np.ndarray:
 def lure_from_dict(data: Any, where: str = "LURE.json") -> LureSystem:
     """Validate a LURE.json dictionary strictly and build the ``LureSystem``.
 
+    Parameters
+    ----------
+    data : Any
+        The parsed JSON (a dict with exactly the keys of ``LURE_KEYS``).
+    where : str, default "LURE.json"
+        What to call the source in error messages (e.g. the file's name).
+
+    Returns
+    -------
+    LureSystem
+        The validated system.
+
     Raises
     ------
-    AWInputError : a missing or unknown key, a wrong type or shape, a non-finite number.
+    AWInputError
+        A missing or unknown key, a wrong type or shape (``DimensionError``), a non-finite
+        number (``NonFiniteError``), a bound not of the form [0, k] with k > 0, A not Hurwitz
+        (``UnstablePlantError``).
+
+    Examples
+    --------
+    >>> data = {"A": [[-1.0]], "B": [[1.0, 1.0]], "C": [[1.0], [1.0]],
+    ...         "D": [[0.0, 0.0], [0.0, 0.0]], "n_w": 1, "sector": [0, 1],
+    ...         "slope": None, "odd": True, "repeated": False}
+    >>> sys = lure_from_dict(data)
+    >>> sys.n_f, sys.n_z, sys.k
+    (1, 1, 1.0)
     """
     if not isinstance(data, dict):
         raise AWInputError(f"{where} must hold a JSON object")

@@ -44,11 +44,20 @@ class Multiplier:
 
     Parameters
     ----------
-    kind : ``"sector"``, ``"popov"`` or ``"zames-falb"``.
-    poles : the poles a > 0 of the first-order basis ``a / (s + a)`` of a Zames–Falb
+    kind : str
+        ``"sector"``, ``"popov"`` or ``"zames-falb"`` (``MULTIPLIERS``).
+    poles : tuple of float, default ()
+        The distinct poles a > 0 of the first-order basis ``a / (s + a)`` of a Zames–Falb
         multiplier (empty: its static member).
-    structure : ``"diagonal"`` (one multiplier per channel) or ``"full"`` (Zames–Falb only,
-        for a repeated φ).
+    structure : str, default "diagonal"
+        ``"diagonal"`` (one multiplier per channel) or ``"full"`` (Zames–Falb only, for a
+        repeated φ).
+
+    Raises
+    ------
+    AWInputError
+        An unknown kind or structure, poles that are not distinct positive finite numbers,
+        poles or ``"full"`` with a class other than Zames–Falb.
 
     Examples
     --------
@@ -85,7 +94,20 @@ class Multiplier:
     def check(self, sys: LureSystem, performance: bool) -> None:
         """Raise ``AWInputError`` when the class is not valid for ``sys`` (module docstring):
         Popov needs no feedthrough w → v (and, with performance, none f → v: the IQC holds
-        in v̇); Zames–Falb needs a slope bound; ``full`` needs a repeated φ."""
+        in v̇); Zames–Falb needs a slope bound; ``full`` needs a repeated φ.
+
+        Parameters
+        ----------
+        sys : LureSystem
+            The Lur'e system to analyse.
+        performance : bool
+            The analysis bounds the L2 gain f → z (Popov then also needs ``Dvf = 0``).
+
+        Raises
+        ------
+        AWInputError
+            The class is not valid for ``sys``.
+        """
         parts = sys.parts()
         if self.kind == "popov":
             if np.any(parts["Dvw"]):
@@ -101,15 +123,51 @@ class Multiplier:
                                "(\"repeated\": true)")
 
     def k(self, sys: LureSystem) -> float:
-        """The bound in ``p = k v − w``: the slope bound for Zames–Falb, else the sector."""
+        """The bound in ``p = k v − w``: the slope bound for Zames–Falb, else the sector.
+
+        Parameters
+        ----------
+        sys : LureSystem
+            The Lur'e system (its ``slope`` or ``k``).
+
+        Returns
+        -------
+        float
+            ``sys.slope`` for Zames–Falb, else ``sys.k`` = min(sector, slope).
+        """
         return float(sys.slope) if self.kind == "zames-falb" else sys.k
 
     def n_filter_states(self, n_w: int) -> int:
-        """States of the factor Ψ: ``H_a p`` and ``H_a q`` per pole."""
+        """States of the factor Ψ: ``H_a p`` and ``H_a q`` per pole.
+
+        Parameters
+        ----------
+        n_w : int
+            Number of nonlinearity channels.
+
+        Returns
+        -------
+        int
+            ``2 n_w · len(poles)`` (0 for the static classes).
+        """
         return 2 * n_w * len(self.poles)
 
     def filter(self, n_w: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(Aψ, Bψ)`` with ``ξ̇ = Aψ ξ + Bψ [p; q]``, ``ξ = [H_a p; H_a q]`` per pole."""
+        """``(Aψ, Bψ)`` with ``ξ̇ = Aψ ξ + Bψ [p; q]``, ``ξ = [H_a p; H_a q]`` per pole.
+
+        Parameters
+        ----------
+        n_w : int
+            Number of nonlinearity channels.
+
+        Returns
+        -------
+        Apsi : numpy.ndarray
+            (n_ψ, n_ψ) block diagonal, ``−a I`` (2 n_w × 2 n_w) per pole a;
+            ``n_ψ = n_filter_states(n_w)`` (0 × 0 without poles).
+        Bpsi : numpy.ndarray
+            (n_ψ, 2 n_w), ``a I`` per pole.
+        """
         nr = 2 * n_w
         A = np.zeros((nr * len(self.poles),) * 2)
         B = np.zeros((nr * len(self.poles), nr))
@@ -133,7 +191,19 @@ class Multiplier:
         return out
 
     def declare(self, prob: LMIProblem, sys: LureSystem) -> None:
-        """Declare the multiplier's variables in ``prob`` and its validity constraints."""
+        """Declare the multiplier's variables in ``prob`` and its validity constraints.
+
+        Sector: ``t`` (n_w,) ≥ 0; Popov: ``t`` and ``lam`` (n_w,) ≥ 0; Zames–Falb: ``m0``
+        (n_w,), ``H0`` (``"full"``) and ``C{i}``, ``D{i}`` per pole (vectors, or n_w × n_w
+        matrices for ``"full"``) with their auxiliary absolute values ``abs_*``.
+
+        Parameters
+        ----------
+        prob : LMIProblem
+            The problem to add to (modified in place).
+        sys : LureSystem
+            The Lur'e system (its n_w, and ``odd`` for the sign constraints).
+        """
         n_w = sys.n_w
         if self.kind in ("sector", "popov"):
             prob.vector("t", n_w)
@@ -179,7 +249,24 @@ class Multiplier:
                        maps: SimpleNamespace) -> Any:
         """The IQC as ``ηᵀ F η`` (F not symmetrised) in the KYP signal η: ``maps`` holds the
         numeric selectors ``Lp``, ``Lq`` (p, q from η), ``LHp[i]``, ``LHq[i]`` (the filter
-        states H_a p, H_a q of pole i) and ``Lvdot`` (v̇ from η, Popov)."""
+        states H_a p, H_a q of pole i) and ``Lvdot`` (v̇ from η, Popov).
+
+        Parameters
+        ----------
+        v : types.SimpleNamespace
+            The multiplier's variables: cvxpy variables while the problem is built, their
+            values for the numpy re-check.
+        ops : types.SimpleNamespace
+            The operations matching ``v`` (``CVXPY_OPS`` or ``NUMPY_OPS`` of
+            ``aw.core.lmi.problem``).
+        maps : types.SimpleNamespace
+            The selectors of ``aw.iqc.analysis.kyp_maps``.
+
+        Returns
+        -------
+        Any
+            F, (dim η, dim η): a cvxpy expression or a numpy array, as ``ops``.
+        """
         Lp, Lq = maps.Lp, maps.Lq
         if self.kind in ("sector", "popov"):
             F = Lq.T @ ops.diag(v.t) @ Lp
@@ -197,7 +284,20 @@ class Multiplier:
     def validity(self, values: SimpleNamespace, sys: LureSystem) -> float:
         """The numpy re-check of the class's constraints at the solver's values: the least
         slack (≥ 0 when valid), relative to the multiplier's size. Uses the true absolute
-        values, so the L1 bound is checked exactly, not through the auxiliary variables."""
+        values, so the L1 bound is checked exactly, not through the auxiliary variables.
+
+        Parameters
+        ----------
+        values : types.SimpleNamespace
+            The solver's values of the multiplier's variables.
+        sys : LureSystem
+            The Lur'e system (its n_w and ``odd``).
+
+        Returns
+        -------
+        float
+            The least slack divided by ``max(1, largest |t|, |λ| or |m0|)``; ≥ 0 when valid.
+        """
         if self.kind in ("sector", "popov"):
             vals = [values.t] + ([values.lam] if self.kind == "popov" else [])
             scale = max(1.0, *(float(np.max(np.abs(x))) for x in vals))
@@ -222,7 +322,22 @@ class Multiplier:
 
     def response(self, values: SimpleNamespace, omegas: np.ndarray,
                  n_w: int) -> np.ndarray:
-        """M(jω) on p (array (len ω, n_w, n_w)); the Popov term is ``popov_gain``."""
+        """M(jω) on p (array (len ω, n_w, n_w)); the Popov term is ``popov_gain``.
+
+        Parameters
+        ----------
+        values : types.SimpleNamespace
+            The multiplier's values.
+        omegas : numpy.ndarray
+            Frequencies in rad/s (a scalar is one frequency).
+        n_w : int
+            Number of nonlinearity channels.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, (len ω, n_w, n_w).
+        """
         omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
         if self.kind in ("sector", "popov"):
             return np.broadcast_to(np.diag(values.t).astype(complex),
@@ -241,13 +356,44 @@ class Multiplier:
         return out
 
     def popov_gain(self, values: SimpleNamespace, n_w: int) -> np.ndarray:
-        """diag(λ) of the Popov term (zero for the other classes)."""
+        """diag(λ) of the Popov term (zero for the other classes).
+
+        Parameters
+        ----------
+        values : types.SimpleNamespace
+            The multiplier's values (``lam`` for Popov; unused otherwise).
+        n_w : int
+            Number of nonlinearity channels.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_w, n_w) diagonal.
+        """
         if self.kind != "popov":
             return np.zeros((n_w, n_w))
         return np.diag(values.lam)
 
     def describe(self, values: SimpleNamespace | None = None) -> dict[str, Any]:
-        """The class and, given the solver's values, its parameters (JSON-ready)."""
+        """The class and, given the solver's values, its parameters (JSON-ready).
+
+        Parameters
+        ----------
+        values : types.SimpleNamespace or None, default None
+            The solver's values of the multiplier's variables (``None``: the class only).
+
+        Returns
+        -------
+        dict of str to Any
+            ``"class"``, ``"structure"``, ``"poles"`` and, with ``values``, the variables as
+            nested lists: ``"t"`` (and ``"lam"`` for Popov), or ``"m0"``, ``"H0"``
+            (``"full"``), ``"C0"``, ``"D0"``, ….
+
+        Examples
+        --------
+        >>> Multiplier("popov").describe()
+        {'class': 'popov', 'structure': 'diagonal', 'poles': []}
+        """
         out: dict[str, Any] = {"class": self.kind, "structure": self.structure,
                                "poles": list(self.poles)}
         if values is None:

@@ -64,7 +64,35 @@ Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def foh(A: np.ndarray, W: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Φ = e^{Ah}, Γ₁ = ∫₀ʰ e^{As} ds W, Γ₂ = ∫₀ʰ e^{A(h−s)} (s/h) ds W (Van Loan)."""
+    """Φ = e^{Ah}, Γ₁ = ∫₀ʰ e^{As} ds W, Γ₂ = ∫₀ʰ e^{A(h−s)} (s/h) ds W (Van Loan).
+
+    One ``expm`` of the (n + 2q) block matrix ``[[A h, W h, 0], [0, 0, I], [0, 0, 0]]``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        (n, n) state matrix (the mode's A_μ).
+    W : numpy.ndarray
+        (n, q) input matrix of w.
+    h : float
+        Step length in seconds.
+
+    Returns
+    -------
+    Phi : numpy.ndarray
+        (n, n) the transition matrix e^{Ah}.
+    Gamma1 : numpy.ndarray
+        (n, q) zero-order-hold input matrix: the response to w held at w_n.
+    Gamma2 : numpy.ndarray
+        (n, q) first-order-hold input matrix: the response to the change of w over the
+        step, ramping from 0 to Δw.
+
+    Examples
+    --------
+    >>> Phi, G1, G2 = foh(np.array([[-1.0]]), np.array([[1.0]]), 1.0)
+    >>> round(float(Phi[0, 0]), 6), round(float(G1[0, 0]), 6), round(float(G2[0, 0]), 6)
+    (0.367879, 0.632121, 0.367879)
+    """
     n, q = W.shape
     big = np.zeros((n + 2 * q, n + 2 * q))
     big[:n, :n] = A * h
@@ -108,6 +136,23 @@ def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
     """The ring buffer for channels ``delayed`` with dead times ``tau`` on the step ``h``.
 
     Flat layout: time index k, channel j -> ``(k mod n_ring) * m_d + j``.
+
+    Parameters
+    ----------
+    delayed : numpy.ndarray
+        (m_d,) integer indices of the delayed channels of u_p.
+    tau : numpy.ndarray
+        (m_d,) their dead times in seconds (> 0).
+    h : float
+        Step length in seconds; ``τ_j / h`` need not be an integer (linear interpolation
+        between the two neighbouring samples).
+
+    Returns
+    -------
+    DelayLine
+        ``store(k, u_p)`` saves the delayed entries of u_p at t_k, ``at(k)`` returns the
+        (m_d,) inputs ``u_p,j(t_k − τ_j)`` (zero before t = 0); ``known`` is true when every
+        ``τ_j ≥ h``.
     """
     m_d = delayed.size
     q_steps = tau / h
@@ -141,7 +186,21 @@ class Residual(NamedTuple):
 
 
 def nonlinear_residual(model: LoopModel) -> Residual:
-    """The residual of the nonlinear plant's Jacobian linearisation, as entries of w."""
+    """The residual of the nonlinear plant's Jacobian linearisation, as entries of w.
+
+    Parameters
+    ----------
+    model : LoopModel
+        The stacked loop, with a nonlinear plant (``model.nonlinear`` not ``None``).
+
+    Returns
+    -------
+    Residual
+        ``signals(z, r) -> (x, δy, vz, v)`` with ``δy = h(x) − C_p x``, ``vz = C_v z`` and
+        the saturation input ``v = vz + D_v (r − δy)``; ``w(x, δy, u_p, u_d) -> [δy; ν_x]``
+        with ``ν_x = f(x, u) − A_p x − B_p u_p`` (the delayed channels of u taken from
+        ``u_d`` when given).
+    """
     nl = model.nonlinear
     assert nl is not None
     n_p, dch = model.n_p, model.delayed
@@ -180,17 +239,25 @@ def integrate(
 
     Parameters
     ----------
-    model : the stacked loop.
-    ref : the reference r(t) returning a (p,) array, or ``None`` for the step ``r_const``.
-    r_const : r(0) (the step's value for ``ref=None``).
-    grid : the step and the output sampling.
+    model : LoopModel
+        The stacked loop.
+    ref : callable or None
+        The reference ``r(t)`` returning a (p,) array, or ``None`` for the step
+        ``r_const``.
+    r_const : numpy.ndarray
+        (p,) r(0) (the step's value for ``ref=None``).
+    grid : TimeGrid
+        The step and the output sampling.
 
     Returns
     -------
-    Z : (N, n) stacked states at the output samples.
-    R : (N, p) the reference at the output samples.
-    R_all : every value of r(t) that was evaluated (to check it for finiteness; empty for a
-        step reference).
+    Z : numpy.ndarray
+        (N, n) stacked states at the output samples, ``N = n_steps // every + 1``.
+    R : numpy.ndarray
+        (N, p) the reference at the output samples.
+    R_all : numpy.ndarray
+        (2 n_steps + 1, p) every value of r(t) that was evaluated (to check it for
+        finiteness; (0, p) for a step reference).
 
     Notes
     -----

@@ -113,11 +113,25 @@ class LoopModel:
 
     @property
     def n(self) -> int:
+        """Number of stacked states.
+
+        Returns
+        -------
+        int
+            ``n_p + n_c + n_a + n_e`` (plant, controller, actuator, estimator).
+        """
         return self.n_p + self.n_c + self.n_a + self.n_e
 
     def W(self) -> np.ndarray:
         """Input matrix of w = [r; u_p mismatch; delayed inputs] or, for a nonlinear plant,
-        [r; u_p mismatch; δy; ν_x] (see ``aw.sim.integrator``)."""
+        [r; u_p mismatch; δy; ν_x] (see ``aw.sim.integrator``).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[B_r, G_p, G_d]``, (n, p + m + m_d), or ``[B_r, G_p, B_y, E]``,
+            (n, p + m + p + n_p) with E selecting the plant rows, for a nonlinear plant.
+        """
         cols = [self.Br, self.Gp]
         if self.nonlinear is None:
             cols.append(self.Gd)
@@ -130,20 +144,48 @@ class LoopModel:
     def P_mode(self, free: np.ndarray) -> np.ndarray:
         """``P_μ`` with ``u_p = P_μ v + c_μ`` in the mode where the channels with
         ``free == 1`` pass their input: ``diag(free)``, or with the feedthrough
-        ``(I − diag(free) G)⁻¹ diag(free)``."""
+        ``(I − diag(free) G)⁻¹ diag(free)``.
+
+        Parameters
+        ----------
+        free : numpy.ndarray
+            (m,) 1.0 for a channel that passes its input, 0.0 for one at a limit.
+
+        Returns
+        -------
+        numpy.ndarray
+            (m, m) P_μ.
+        """
         if self.G is None:
             return np.diag(free)
         return np.linalg.solve(np.eye(self.m) - free[:, None] * self.G, np.diag(free))
 
     def A_mode(self, free: np.ndarray) -> np.ndarray:
-        """Closed-loop matrix A_μ when the channels with ``free == 1`` pass u_act."""
+        """Closed-loop matrix A_μ when the channels with ``free == 1`` pass u_act.
+
+        Parameters
+        ----------
+        free : numpy.ndarray
+            (m,) 1.0 for a channel that passes u_act, 0.0 for one held at a limit.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n) ``A_μ = M + G_p P_μ C_v``.
+        """
         if self.G is None:
             return self.M + self.Gp @ (free[:, None] * self.Cv)
         return self.M + self.Gp @ (self.P_mode(free) @ self.Cv)
 
     def A_free(self) -> np.ndarray:
         """A_μ with every channel free: eq. (9)'s closed loop when the stack is [xp; xc]
-        alone (no actuator, estimator or dead time)."""
+        alone (no actuator, estimator or dead time).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n) ``A_cl`` for the [xp; xc] stack, else ``A_mode(ones(m))``.
+        """
         if self.n_a == 0 and self.n_e == 0 and self.delayed.size == 0:
             return self.A_cl
         return self.A_mode(np.ones(self.m))
@@ -359,6 +401,19 @@ def default_step(model: LoopModel, duration: float) -> float:
     ρ is the largest eigenvalue modulus of the linear blocks (plant or its Jacobian,
     A_c, A_c − L C_c, actuator, estimator) and of the closed loop with every channel free
     and with every channel saturated.
+
+    Parameters
+    ----------
+    model : LoopModel
+        The stacked loop (its blocks and closed-loop matrices).
+    duration : float
+        Simulated time in seconds (> 0).
+
+    Returns
+    -------
+    float
+        The step h in seconds, a round number {1, 2, 2.5, 5}·10^k; not reduced to divide
+        ``duration`` (``time_grid`` does that).
     """
     mats = [*model.blocks, model.A_free(), model.A_mode(np.zeros(model.m))]
     rho = max((float(np.max(np.abs(np.linalg.eigvals(X)))) for X in mats if X.size),
@@ -395,10 +450,14 @@ def time_grid(model: LoopModel, duration: float, dt: float | None,
 
     Parameters
     ----------
-    model : the stacked loop (for the default step).
-    duration : simulated time (validated, > 0).
-    dt : the step, or ``None`` for :func:`default_step`.
-    output_dt : the output sampling, or ``None`` for every step.
+    model : LoopModel
+        The stacked loop (for the default step).
+    duration : float
+        Simulated time in seconds (validated, > 0).
+    dt : float or None
+        The step in seconds, or ``None`` for :func:`default_step`.
+    output_dt : float or None
+        The output sampling period in seconds, or ``None`` for every step.
 
     Returns
     -------

@@ -14,7 +14,27 @@ __all__ = ["traces"]
 def traces(model: LoopModel, Z: np.ndarray, R: np.ndarray, t: np.ndarray,
            labels: dict[str, list[str]]) -> SimulationResult:
     """Every signal of Fig. 1 / Fig. 4 / Fig. 5 at the samples ``t`` of the states ``Z``
-    (N, n) and the reference ``R`` (N, p)."""
+    (N, n) and the reference ``R`` (N, p).
+
+    Parameters
+    ----------
+    model : LoopModel
+        The stacked loop the states belong to.
+    Z : numpy.ndarray
+        (N, n) stacked states ``[x_p; x_c; x_act; x_est]`` at the samples.
+    R : numpy.ndarray
+        (N, p) the reference at the samples.
+    t : numpy.ndarray
+        (N,) sample times in seconds.
+    labels : dict of str to list of str
+        Channel names, keys ``"y"`` (p names) and ``"u"`` (m names).
+
+    Returns
+    -------
+    SimulationResult
+        t, r, y, u_c, u_p (the saturation's output, before any dead time), x_c, and u_act
+        (with an actuator) and u_hat (with an estimator), else ``None``.
+    """
     n_p, n_c, n_a = model.n_p, model.n_c, model.n_a
     Xp = Z[:, :n_p]
     Xc = Z[:, n_p : n_p + n_c]

@@ -28,7 +28,27 @@ __all__ = ["PWLSaturation", "check_loop_well_posed"]
 
 def check_loop_well_posed(G: np.ndarray) -> None:
     """Require ``det(I − D_f G) > 0`` for every 0/1 diagonal ``D_f`` (a unique solution of
-    ``u_p = sat(v + G u_p)`` for every v); raise ``AWInputError`` naming the free set."""
+    ``u_p = sat(v + G u_p)`` for every v); raise ``AWInputError`` naming the free set.
+
+    Parameters
+    ----------
+    G : numpy.ndarray
+        (m, m) gain of the algebraic loop ``s = v + G u_p`` (2^m free sets are checked).
+
+    Raises
+    ------
+    AWInputError
+        Some ``det(I − D_f G)`` is not positive, or ``I − D_f G`` has a condition number
+        above 10⁸.
+
+    Examples
+    --------
+    >>> check_loop_well_posed(np.array([[0.5]]))
+    >>> check_loop_well_posed(np.array([[2.0]]))
+    Traceback (most recent call last):
+        ...
+    aw.errors.AWInputError: the algebraic loop ... with the channels [1] free
+    """
     m = G.shape[0]
     for free in itertools.product((0.0, 1.0), repeat=m):
         f = np.array(free)

@@ -23,7 +23,34 @@ __all__ = ["check_nonlinear", "delays", "feedthrough", "labels", "matrix", "posi
 
 
 def matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
-    """``value`` as a finite float array of exactly ``shape`` (a scalar is a 1 × 1)."""
+    """``value`` as a finite float array of exactly ``shape`` (a scalar is a 1 × 1).
+
+    Parameters
+    ----------
+    name : str
+        The quantity's name in error messages.
+    value : array_like
+        The matrix.
+    shape : tuple of int
+        The required ``(rows, columns)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value`` as floats, of shape ``shape``.
+
+    Raises
+    ------
+    DimensionError
+        The shape is not ``shape``.
+    NonFiniteError
+        An entry is NaN or infinite.
+
+    Examples
+    --------
+    >>> matrix("L", 2.0, (1, 1))
+    array([[2.]])
+    """
     a = np.asarray(value, dtype=float)
     if a.ndim == 0 and shape == (1, 1):
         a = a.reshape(1, 1)
@@ -36,7 +63,31 @@ def matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
 
 def vector(name: str, value: ArrayLike, n: int, *, allow_inf: bool = False) -> np.ndarray:
     """``value`` as a float vector of length ``n`` without NaN (and without ±inf unless
-    ``allow_inf``); a scalar is accepted for ``n = 1``."""
+    ``allow_inf``); a scalar is accepted for ``n = 1``.
+
+    Parameters
+    ----------
+    name : str
+        The quantity's name in error messages.
+    value : array_like
+        The vector.
+    n : int
+        The required length.
+    allow_inf : bool, default False
+        Accept ±inf entries (saturation limits).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) floats.
+
+    Raises
+    ------
+    DimensionError
+        The shape is not (n,) (or a scalar for ``n ≠ 1``).
+    NonFiniteError
+        An entry is NaN (or ±inf without ``allow_inf``).
+    """
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
         if n != 1:
@@ -52,7 +103,32 @@ def vector(name: str, value: ArrayLike, n: int, *, allow_inf: bool = False) -> n
 
 
 def positive(name: str, value: float) -> float:
-    """``value`` as a finite float > 0."""
+    """``value`` as a finite float > 0.
+
+    Parameters
+    ----------
+    name : str
+        The quantity's name in error messages.
+    value : float
+        The number (anything ``float()`` accepts).
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    AWInputError
+        ``value`` is not a number or is ≤ 0.
+    NonFiniteError
+        ``value`` is NaN or infinite.
+
+    Examples
+    --------
+    >>> positive("dt", "0.01")
+    0.01
+    """
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:
@@ -65,7 +141,27 @@ def positive(name: str, value: float) -> float:
 
 
 def statespace(name: str, sys: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The finite (A, B, C, D) of a continuous-time ``control.StateSpace``."""
+    """The finite (A, B, C, D) of a continuous-time ``control.StateSpace``.
+
+    Parameters
+    ----------
+    name : str
+        The system's name in error messages (``"plant"``, ``"controller"``, …).
+    sys : object
+        The system; it must be a continuous-time ``control.StateSpace``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` as float arrays.
+
+    Raises
+    ------
+    AWInputError
+        ``sys`` is not a ``control.StateSpace`` or is discrete-time.
+    NonFiniteError
+        A matrix has a NaN or infinite entry.
+    """
     if not isinstance(sys, control.StateSpace):
         raise AWInputError(
             f"{name} must be a control.StateSpace (use control.ss(...)), got {type(sys).__name__}"
@@ -80,7 +176,25 @@ def statespace(name: str, sys: object) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def check_nonlinear(plant: NonlinearPlant, x0: np.ndarray) -> None:
-    """Sizes of a nonlinear plant, and shapes and finiteness of f and h at ``(x0, u = 0)``."""
+    """Sizes of a nonlinear plant, and shapes and finiteness of f and h at ``(x0, u = 0)``.
+
+    Parameters
+    ----------
+    plant : NonlinearPlant
+        The plant; ``n_states`` must be an integer ≥ 0, ``n_inputs`` and ``n_outputs``
+        integers ≥ 1.
+    x0 : numpy.ndarray
+        (n_states,) the state at which f and h are evaluated.
+
+    Raises
+    ------
+    AWInputError
+        A size is not a valid integer.
+    DimensionError
+        ``plant.derivative`` or ``plant.output`` returns the wrong shape.
+    NonFiniteError
+        f or h is not finite at ``(x0, 0)``.
+    """
     for name in ("n_states", "n_inputs", "n_outputs"):
         v = getattr(plant, name)
         if not isinstance(v, (int, np.integer)) or v < (0 if name == "n_states" else 1):
@@ -101,7 +215,31 @@ def saturation_limits(saturation: tuple[ArrayLike, ArrayLike] | None, m: int,
                       ) -> tuple[np.ndarray, np.ndarray]:
     """``(lower, upper)`` of m channels (a scalar is broadcast, ±inf allowed); ``None`` gives
     ±inf. The limits must contain the operating point 0 and satisfy lower < upper: they
-    may be asymmetric around it (book appendix, section app-signs)."""
+    may be asymmetric around it (book appendix, section app-signs).
+
+    Parameters
+    ----------
+    saturation : tuple of array_like or None
+        ``(lower, upper)``, each a scalar or a length-m vector; ``None``: no saturation.
+    m : int
+        Number of channels.
+
+    Returns
+    -------
+    lower, upper : numpy.ndarray
+        (m,) each, ``lower ≤ 0 ≤ upper`` and ``lower < upper``.
+
+    Raises
+    ------
+    AWInputError
+        Not a pair, limits that do not contain 0 or with ``lower ≥ upper``
+        (``DimensionError``: wrong length; ``NonFiniteError``: NaN).
+
+    Examples
+    --------
+    >>> saturation_limits((-1.0, [2.0, np.inf]), 2)
+    (array([-1., -1.]), array([ 2., inf]))
+    """
     if saturation is None:
         return np.full(m, -np.inf), np.full(m, np.inf)
     try:
@@ -131,7 +269,26 @@ def _limit(name: str, value: ArrayLike, m: int) -> np.ndarray:
 
 
 def delays(delay: ArrayLike | None, m: int) -> np.ndarray:
-    """The (m,) input dead times (≥ 0, finite); ``None`` gives zeros."""
+    """The (m,) input dead times (≥ 0, finite); ``None`` gives zeros.
+
+    Parameters
+    ----------
+    delay : array_like or None
+        Dead times in seconds, length m (a scalar for m = 1); ``None``: no delay.
+    m : int
+        Number of plant inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) dead times in seconds.
+
+    Raises
+    ------
+    AWInputError
+        A negative dead time (``DimensionError``: wrong length; ``NonFiniteError``: NaN or
+        infinite).
+    """
     if delay is None:
         return np.zeros(m)
     tau = vector("delay", delay, m)
@@ -143,7 +300,31 @@ def delays(delay: ArrayLike | None, m: int) -> np.ndarray:
 def reference(value: Callable[[float], ArrayLike] | ArrayLike, p: int,
               ) -> tuple[Callable[[float], np.ndarray] | None, np.ndarray]:
     """``(r, r0)``: the reference as a callable returning a (p,) array (``None`` for a step)
-    and its value at t = 0 (the step's value)."""
+    and its value at t = 0 (the step's value).
+
+    Parameters
+    ----------
+    value : callable or array_like
+        ``r(t)`` returning p values (a scalar for p = 1), or a (p,) step applied at t = 0.
+    p : int
+        Number of plant outputs.
+
+    Returns
+    -------
+    r : callable or None
+        ``r(t) -> (p,) numpy.ndarray`` (``value``, wrapped to return shape (1,) for a
+        scalar-valued callable when p = 1), or ``None`` for a step.
+    r0 : numpy.ndarray
+        (p,) the reference at t = 0.
+
+    Raises
+    ------
+    DimensionError
+        The step or ``r(0)`` does not have p entries.
+    NonFiniteError
+        The step or ``r(0)`` has a NaN or infinite entry (later values are checked by
+        ``aw.sim.simulate_system``).
+    """
     if not callable(value):
         return None, vector("reference", value, p)
     ref0 = np.asarray(value(0.0), dtype=float)
@@ -166,7 +347,37 @@ def reference(value: Callable[[float], ArrayLike] | ArrayLike, p: int,
 def labels(plant: object, p: int, m: int, given: dict[str, list[str]] | None,
            ) -> dict[str, list[str]]:
     """Channel names ``{"y": p names, "u": m names}``: ``given``, else the plant's labels,
-    else ``y[i]`` / ``u[i]``."""
+    else ``y[i]`` / ``u[i]``.
+
+    Parameters
+    ----------
+    plant : object
+        The plant; its ``output_labels`` / ``input_labels`` are used when there are at
+        least p / m of them.
+    p : int
+        Number of outputs.
+    m : int
+        Number of inputs.
+    given : dict of str to list of str or None
+        Names given by the caller, keys ``"y"`` and/or ``"u"``; they take precedence.
+
+    Returns
+    -------
+    dict of str to list of str
+        ``{"y": p names, "u": m names}``.
+
+    Raises
+    ------
+    AWInputError
+        ``given`` is not a dict or has a key other than ``"y"``, ``"u"``.
+    DimensionError
+        A given list has the wrong number of names.
+
+    Examples
+    --------
+    >>> labels(None, 2, 1, {"u": ["pedal"]})
+    {'y': ['y[0]', 'y[1]'], 'u': ['pedal']}
+    """
     y_lab = list(getattr(plant, "output_labels", None) or [f"y[{i}]" for i in range(p)])
     u_lab = list(getattr(plant, "input_labels", None) or [f"u[{i}]" for i in range(m)])
     out = {"y": y_lab[:p] if len(y_lab) >= p else [f"y[{i}]" for i in range(p)],
@@ -190,7 +401,26 @@ def labels(plant: object, p: int, m: int, given: dict[str, list[str]] | None,
 def feedthrough(value: ArrayLike, m: int) -> np.ndarray:
     """The feedthrough gain L̃ (m × m, finite), with ``I + L̃`` a P-matrix so that the
     algebraic loop through the saturation has exactly one solution
-    (``aw.core.feedthrough.check_well_posed``)."""
+    (``aw.core.feedthrough.check_well_posed``).
+
+    Parameters
+    ----------
+    value : array_like
+        L̃, (m, m).
+    m : int
+        Number of plant inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, m) L̃ as floats.
+
+    Raises
+    ------
+    AWInputError
+        ``I + L̃`` is not a P-matrix (``DimensionError``: wrong shape;
+        ``NonFiniteError``: NaN or infinite entries).
+    """
     from aw.core.feedthrough.loop import check_well_posed
 
     return check_well_posed(matrix("L_tilde", value, (m, m)), m)

@@ -59,15 +59,26 @@ def sector_margin_ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | Non
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L, L_tilde : the gains (``None``: 0); ``I + L̃`` must be a P-matrix.
-    options : solver settings.
-    rtol : relative tolerance of the bisection.
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    rtol : float, optional
+        Relative tolerance of the bisection on t (default 1e-5).
 
     Returns
     -------
     Margin
         κ* and the re-checked certificate.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains, or an ill-posed algebraic loop (``check_well_posed``).
     """
     lp = _ft(loop, L, L_tilde).lure
     prob = LMIProblem("circle criterion (11) with L̃")
@@ -108,12 +119,24 @@ def allowable_uncertainty_ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLi
 
     Parameters
     ----------
-    loop, L, L_tilde, options : as for ``sector_margin_ft``.
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
     Margin
         γ and the re-checked certificate.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains, or an ill-posed algebraic loop (``check_well_posed``).
     """
     ft = _ft(loop, L, L_tilde)
     prob = LMIProblem("robust stability (21) with L̃, multiplier paper")
@@ -141,13 +164,31 @@ def h2_bound_ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | None,
 
     Parameters
     ----------
-    loop, L, L_tilde, options : as for ``sector_margin_ft``.
-    Qc, Rc : weights of eq. (13).
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: I), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
     Margin
-        The bound (≥ ``h2_norm_ft``) and its certificate.
+        The bound (≥ ``h2_norm_ft``), in the loop's own unit of time, and its certificate.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains or weights, or an ill-posed algebraic loop.
+    LMIInfeasibleError
+        The SDP is infeasible, the solver fails, or its certificate fails the re-check.
     """
     lp = _ft(loop, L, L_tilde).lure
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
@@ -172,7 +213,32 @@ def _mismatch(loop: AWLoop, L, L_tilde, Qc, Rc, deficit: bool) -> control.StateS
 def h2_norm_ft(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | None,
                Qc: ArrayLike | None = None, Rc: ArrayLike | None = None) -> float:
     """‖T_{zp,w}‖₂ = ‖Qc Cp_c (sI − A)⁻¹ B2 Rc‖₂ with ``B2 = −[Bp (I + L̃); L]``
-    (``control.norm``): the twin of ``h2_bound_ft``."""
+    (``control.norm``): the twin of ``h2_bound_ft``.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: I), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+
+    Returns
+    -------
+    float
+        The H2 norm.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains or weights, or an ill-posed algebraic loop.
+    """
     return float(control.norm(_mismatch(loop, L, L_tilde, Qc, Rc, False), p=2))
 
 
@@ -182,6 +248,30 @@ def deficit_h2_norm(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | None
 
     ``B2 (I + L̃)⁻¹ = −[Bp; L (I + L̃)⁻¹]``, so this is eq. (13)'s index of the gain
     ``L (I + L̃)⁻¹`` and equals it for L̃ = 0 (book appendix, :ref:`app-ft-invariance`).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: I), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+
+    Returns
+    -------
+    float
+        The H2 norm of the deficit-driven mismatch.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains or weights, or an ill-posed algebraic loop.
     """
     return float(control.norm(_mismatch(loop, L, L_tilde, Qc, Rc, True), p=2))
 
@@ -204,10 +294,27 @@ class FeedthroughAnalysis:
 
     @property
     def verified(self) -> bool:
+        """The κ*, γ and H2 certificates all verified.
+
+        Returns
+        -------
+        bool
+            ``True`` when the κ* and H2 certificates are verified and the γ one too (unless
+            γ = 0, which claims nothing); the agreement with the twins is not required.
+        """
         return bool(self.sector_margin.verified and self.h2_bound.verified
                     and (self.gamma_margin.verified or self.gamma_margin.value == 0.0))
 
     def as_dict(self) -> dict:
+        """The analysis as a JSON-ready record (the command line's ``margin`` output).
+
+        Returns
+        -------
+        dict
+            The gains, the well-posedness, the figures and their twins (an infinite sector
+            margin as ``None``), ``verified`` and the certificates (``None`` where absent).
+        """
+
         def num(x: float) -> float | None:
             return float(x) if np.isfinite(x) else None
 
@@ -236,19 +343,31 @@ def analyse_feedthrough(loop: AWLoop, L: ArrayLike | None, L_tilde: ArrayLike | 
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L : the AW gain (``None``: 0).
-    L_tilde : the feedthrough gain (``None``: 0; ``I + L̃`` must be a P-matrix).
-    Qc, Rc : weights of the H2 figures (eq. 13).
-    options : solver settings.
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like or None
+        The feedthrough gain (m × m); ``None``: 0. ``I + L̃`` must be a P-matrix.
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: I), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
     FeedthroughAnalysis
+        Every figure with its certificate and its twin, and the well-posedness of L̃.
 
     Raises
     ------
-    AWInputError : malformed gains, or an ill-posed algebraic loop.
+    AWInputError
+        Malformed gains or weights, or an ill-posed algebraic loop.
+    LMIInfeasibleError
+        The H2 bound is not certified (κ* and γ are reported as 0 instead).
     """
     Lv = loop.gain(L)
     Lt = check_well_posed(L_tilde, loop.m)

@@ -39,6 +39,22 @@ def robust_lmi_ft(ft: FeedthroughLure, X, gamma_delta, bmat: Bmat):
     ``γ² |C1 x + D11 w1 + D12 w2|²`` after the congruence diag(X, I, I) and a Schur
     complement (book appendix, :ref:`app-ft-lmis`). Linear in (X, L, L̃) for fixed γ_Δ and
     in (X, γ_Δ) for fixed gains; with D11 = D12 = 0 it is ``robust_lmi``.
+
+    Parameters
+    ----------
+    ft : FeedthroughLure
+        The loop with L̃ (``feedthrough_lure``); its gains numeric or cvxpy expressions.
+    X : numpy.ndarray or cvxpy expression
+        The symmetric n × n variable, X = P⁻¹.
+    gamma_delta : float or cvxpy expression
+        γ_Δ = 1/γ², with γ the bound on ‖Δ̃‖∞.
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy expression
+        The (n + m1 + m + m1)-square left-hand side, to be ≺ 0.
     """
     lp = ft.lure
     m, m1, n = lp.m, lp.m1, lp.n
@@ -58,7 +74,20 @@ def robust_condition_ft(ft: FeedthroughLure, omegas: ArrayLike) -> np.ndarray:
     """Largest γ(ω) with ``N(ω) + γ² Gz* Gz ≺ 0`` (0 where ``N(ω) ⊀ 0``): the KYP twin of
     ``robust_lmi_ft``, with ``Gz = C1 (sI − A)⁻¹ [B1, B2] + [D11, D12]`` and
     ``N = diag(−I, −2I) + E2ᵀ K Gv + Gv* K E2``, ``Gv = C2 (sI − A)⁻¹ [B1, B2] + [D21, D22]``
-    (as ``aw.core.frequency.robust_condition``, with the direct term of z1)."""
+    (as ``aw.core.frequency.robust_condition``, with the direct term of z1).
+
+    Parameters
+    ----------
+    ft : FeedthroughLure
+        The loop with L̃, numeric gains.
+    omegas : array_like
+        Frequencies ω (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        γ(ω) ≥ 0, one per frequency.
+    """
     lp = ft.lure
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
@@ -75,7 +104,21 @@ def robust_condition_ft(ft: FeedthroughLure, omegas: ArrayLike) -> np.ndarray:
 def allowable_uncertainty_frequency_ft(ft: FeedthroughLure, grid: np.ndarray | None = None,
                                        ) -> FrequencyResult:
     """The largest ‖Δ̃_act‖∞ bound γ certified by the multiplier (20) for the loop with L̃,
-    from the KYP twin of ``robust_lmi_ft``; 0 when the condition fails even for γ → 0."""
+    from the KYP twin of ``robust_lmi_ft``; 0 when the condition fails even for γ → 0.
+
+    Parameters
+    ----------
+    ft : FeedthroughLure
+        The loop with L̃, numeric gains.
+    grid : numpy.ndarray or None, optional
+        Frequencies ω (rad/s) searched, refined near the smallest values; ``None``:
+        ``aw.core.frequency.frequency_grid(ft.lure.A)``.
+
+    Returns
+    -------
+    FrequencyResult
+        γ, the infimum of γ(ω) over ω, and the frequency where it is attained.
+    """
     grid = frequency_grid(ft.lure.A) if grid is None else grid
     return extremum_over_frequency(lambda w: robust_condition_ft(ft, w), grid,
                                    maximise=False)

@@ -71,6 +71,14 @@ class FeedthroughDesign:
 
     @property
     def verified(self) -> bool:
+        """The certificate verified and the algebraic loop well posed.
+
+        Returns
+        -------
+        bool
+            ``True`` when ``certificate`` passed its numpy re-check and ``I + L̃`` is a
+            P-matrix (``well_posedness``).
+        """
         return bool(self.certificate.verified and self.well_posedness.well_posed)
 
 
@@ -98,21 +106,37 @@ def feedthrough_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike 
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    Qc, Rc : weights of eq. (13) (``None``: identity; a vector: its diagonal).
-    robust : design by (22) instead of (14).
-    alpha : (α1, α2) of (22).
-    structure : ``"full"``, ``"diagonal"``, ``"offdiagonal"`` (zero diagonal) or ``"zero"``.
-    options, h2_form : as for ``aw.core.synthesis.nominal_design``.
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
+        its diagonal; ``None``: identity), eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    robust : bool, optional
+        Design by (22) instead of (14).
+    alpha : tuple of (float, float), optional
+        (α1, α2) of (22) (default (1, 1)); not used by (14).
+    structure : str, optional
+        ``"full"`` (default), ``"diagonal"``, ``"offdiagonal"`` (zero diagonal) or
+        ``"zero"`` (L̃ = 0).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+    h2_form : str, optional
+        ``"gramian"`` (default) or ``"paper"``, as for ``aw.core.synthesis.nominal_design``.
 
     Returns
     -------
-    FeedthroughDesign with a verified certificate.
+    FeedthroughDesign
+        The pair (L, L̃) with a verified certificate and a well-posed L̃.
 
     Raises
     ------
-    LMIInfeasibleError : infeasible, or the certificate fails its numpy re-check.
-    AWInputError : bad weights, α or structure.
+    LMIInfeasibleError
+        Infeasible, the certificate fails its numpy re-check, or the returned L̃ is not
+        well posed.
+    AWInputError
+        Bad weights, α, structure or ``h2_form``.
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
@@ -185,15 +209,28 @@ def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = N
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    Qc, Rc : weights of eq. (13).
-    options : solver settings.
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c; a vector: its diagonal; ``None``: I),
+        eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
 
     Returns
     -------
     float
         The floor (an upper bound of the infimum, within the solver's strictness): the SDP's
         bound, or the constructed least-Gramian bound of its gain when that is smaller.
+
+    Raises
+    ------
+    AWInputError
+        Malformed weights.
+    LMIInfeasibleError
+        The SDP is not solved, or its certificate fails the re-check.
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")

@@ -45,9 +45,27 @@ def _is_cvx(M) -> bool:
 def feedthrough_gain(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
     """Validate a feedthrough gain L̃ (m × m); ``None`` means L̃ = 0.
 
+    Parameters
+    ----------
+    L_tilde : array_like or None
+        The feedthrough gain; ``None``: 0.
+    m : int
+        Number of plant inputs (saturated channels).
+
+    Returns
+    -------
+    numpy.ndarray
+        L̃ as an m × m float array (not checked for well-posedness: ``check_well_posed``).
+
     Raises
     ------
-    DimensionError, NonFiniteError, AWInputError : not a finite m × m matrix.
+    AWInputError
+        Not a finite m × m matrix (``DimensionError``, ``NonFiniteError``).
+
+    Examples
+    --------
+    >>> feedthrough_gain(None, 2).tolist()
+    [[0.0, 0.0], [0.0, 0.0]]
     """
     if L_tilde is None:
         return np.zeros((m, m))
@@ -78,15 +96,24 @@ def feedthrough_lure(loop: AWLoop, L, L_tilde) -> FeedthroughLure:
 
     Parameters
     ----------
-    loop : the loop of eq. (9).
-    L : the AW gain (n_c × m), numeric or a cvxpy expression.
-    L_tilde : the feedthrough (m × m), numeric or a cvxpy expression.
+    loop : AWLoop
+        The loop of eq. (9), in any state coordinates.
+    L : array_like, None or cvxpy expression
+        The AW gain (n_c × m); ``None``: 0.
+    L_tilde : array_like, None or cvxpy expression
+        The feedthrough (m × m); ``None``: 0.
 
     Returns
     -------
     FeedthroughLure
         The Lur'e loop (B2 = −[Bp (I + L̃); L], D21 = I + L̃, D22 = −L̃) and D11 = L̃,
         D12 = −L̃ of the uncertainty channel.
+
+    Raises
+    ------
+    AWInputError
+        A numeric gain that is not a finite matrix of its size (``DimensionError``,
+        ``NonFiniteError``).
 
     Examples
     --------
@@ -144,12 +171,21 @@ def well_posedness(L_tilde: ArrayLike | None, m: int | None = None) -> WellPosed
 
     Parameters
     ----------
-    L_tilde : the feedthrough (m × m); ``None`` with ``m`` given means 0.
-    m : number of inputs (default: from ``L_tilde``).
+    L_tilde : array_like or None
+        The feedthrough (m × m); ``None`` with ``m`` given means 0.
+    m : int or None, optional
+        Number of inputs (default: from ``L_tilde``).
 
     Returns
     -------
     WellPosedness
+        The verdict, the smallest principal minor and where, the largest inverse norm and
+        the symmetric margin.
+
+    Raises
+    ------
+    AWInputError
+        ``L_tilde`` is not a finite m × m matrix, or m > 12.
 
     Examples
     --------
@@ -182,8 +218,10 @@ def check_well_posed(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
 
     Parameters
     ----------
-    L_tilde : the feedthrough (m × m); ``None`` means 0.
-    m : number of inputs.
+    L_tilde : array_like or None
+        The feedthrough (m × m); ``None`` means 0.
+    m : int
+        Number of inputs.
 
     Returns
     -------
@@ -192,9 +230,11 @@ def check_well_posed(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
 
     Raises
     ------
-    AWInputError : ``I + L̃`` is not a P-matrix (or a principal submatrix is numerically
-        singular): for some ū the loop through the saturation has no or several solutions
-        (or its solution jumps by more than ``WELL_POSED_GAIN`` per unit of ū).
+    AWInputError
+        ``L_tilde`` is not a finite m × m matrix, or ``I + L̃`` is not a P-matrix (or a
+        principal submatrix is numerically singular): for some ū the loop through the
+        saturation has no or several solutions (or its solution jumps by more than
+        ``WELL_POSED_GAIN`` per unit of ū).
     """
     F = feedthrough_gain(L_tilde, m)
     wp = well_posedness(F, m)

@@ -20,7 +20,39 @@ def design_record_ft(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None, *
                      options: SolverOptions) -> dict:
     """Design (L, L̃) by (14) or (22) extended and return the DESIGN.json object: the keys
     of an ordinary DESIGN.json plus ``"L_tilde"``, ``"structure"``, the well-posedness and
-    the deficit-driven H2 norm (``aw.core.feedthrough.analysis.deficit_h2_norm``)."""
+    the deficit-driven H2 norm (``aw.core.feedthrough.analysis.deficit_h2_norm``).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc : array_like or None
+        Weight of the controller states (n_c × n_c; a vector: its diagonal; ``None``: I),
+        eq. (13).
+    Rc : array_like or None
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    robust : bool
+        Design by (22) instead of (14).
+    alpha : tuple of (float, float)
+        (α1, α2) of (22).
+    structure : str
+        The structure of L̃, one of ``aw.core.feedthrough.design.STRUCTURES``.
+    options : SolverOptions
+        Solver settings (its ``solver`` is recorded).
+
+    Returns
+    -------
+    dict
+        The DESIGN.json object; ``"verified"`` needs the design's certificate, a well-posed
+        L̃ and the certified κ* and γ (or γ = 0) of the analysis.
+
+    Raises
+    ------
+    AWInputError
+        Bad weights, α or structure.
+    LMIInfeasibleError
+        The design (or the H2 bound of its analysis) is not certified.
+    """
     d: FeedthroughDesign = feedthrough_design(loop, Qc, Rc, robust=robust, alpha=alpha,
                                               structure=structure, options=options)
     a = analyse_feedthrough(loop, d.L, d.L_tilde, d.Qc, d.Rc, options=options)
@@ -43,5 +75,31 @@ def design_record_ft(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None, *
 
 def margin_record_ft(loop: AWLoop, L: np.ndarray, L_tilde: np.ndarray, Qc: ArrayLike | None,
                      Rc: ArrayLike | None, options: SolverOptions) -> dict:
-    """``margin``'s JSON for a pair (L, L̃): κ*, Table I's γ, the H2 figures and twins."""
+    """``margin``'s JSON for a pair (L, L̃): κ*, Table I's γ, the H2 figures and twins.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : numpy.ndarray
+        The AW gain (n_c × m).
+    L_tilde : numpy.ndarray
+        The feedthrough gain (m × m); ``I + L̃`` must be a P-matrix.
+    Qc, Rc : array_like or None
+        Weights of the H2 figures (eq. 13; ``None``: identity).
+    options : SolverOptions
+        Solver settings.
+
+    Returns
+    -------
+    dict
+        ``FeedthroughAnalysis.as_dict`` of ``analyse_feedthrough``.
+
+    Raises
+    ------
+    AWInputError
+        Malformed gains or weights, or an ill-posed algebraic loop.
+    LMIInfeasibleError
+        The H2 bound is not certified.
+    """
     return analyse_feedthrough(loop, L, L_tilde, Qc, Rc, options=options).as_dict()

@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import zipfile
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -62,7 +63,38 @@ def _feed(h: hashlib._Hash, value: object) -> None:
 
 def data_key(data: dict, solver: str, settings: dict) -> str:
     """The SHA-256 key of one solver call: its conic data, solver, version, settings and
-    BLAS kernel."""
+    BLAS kernel.
+
+    Parameters
+    ----------
+    data : dict
+        The conic data of ``cvxpy.Problem.get_problem_data``; only the entries the solver
+        sees (``"A"``, ``"b"``, ``"c"``, ``"P"``, ``"dims"``) enter the key.
+    solver : str
+        The solver's name, ``"clarabel"`` or ``"scs"``.
+    settings : dict
+        The solver's keyword settings for the call (``{}`` for its defaults).
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits; equal data, solver, versions, settings and
+        ``OPENBLAS_CORETYPE`` give equal keys.
+
+    Raises
+    ------
+    TypeError
+        An entry of the data is of a type that cannot be keyed (no ``__dict__`` to read).
+
+    Examples
+    --------
+    >>> data = {"A": np.eye(2), "b": np.ones(2), "c": np.zeros(2), "dims": None}
+    >>> key = data_key(data, "clarabel", {})
+    >>> len(key), key == data_key(dict(data, b=np.ones(2)), "clarabel", {})
+    (64, True)
+    >>> key == data_key(data, "scs", {})
+    False
+    """
     import clarabel
     import scs
 
@@ -118,20 +150,49 @@ class SolveCache:
         return self.root / key[:2] / f"{key}.npz"
 
     def load(self, key: str) -> object | None:
-        """The stored result of ``key``, or ``None``."""
+        """The stored result of ``key``, or ``None``.
+
+        Parameters
+        ----------
+        key : str
+            A key of ``data_key``.
+
+        Returns
+        -------
+        object or None
+            What the solver's cvxpy interface unpacks, as if just solved: for SCS a dict of
+            the vectors ``x``, ``y``, ``s`` and ``info``, for Clarabel a namespace of ``x``,
+            ``z``, ``s``, ``status``, ``obj_val``, ``solve_time`` and ``iterations``;
+            ``None`` when nothing is stored under ``key`` or the file cannot be read.
+        """
         try:
             with np.load(self._path(key), allow_pickle=False) as f:
                 return _result({k: f[k] for k in f.files})
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError):
             return None
 
     def store(self, key: str, raw: object) -> None:
-        """Store a solver's result under ``key`` (a failure to write is not an error)."""
+        """Store a solver's result under ``key`` (a failure to write is not an error).
+
+        The file ``root/key[:2]/key.npz`` is written to a temporary name and renamed, so a
+        reader never sees half a file.
+
+        Parameters
+        ----------
+        key : str
+            A key of ``data_key``.
+        raw : object
+            The solver's result as its cvxpy interface returns it: SCS's dict of vectors
+            and ``info``, or Clarabel's ``DefaultSolution``.
+        """
         path = self._path(key)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-            np.savez(tmp, **_arrays(raw))
-            os.replace(tmp, path)
+            try:
+                np.savez(tmp, **_arrays(raw))
+                os.replace(tmp, path)
+            finally:
+                tmp.unlink(missing_ok=True)
         except OSError:
             pass

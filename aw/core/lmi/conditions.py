@@ -65,6 +65,33 @@ def circle_lmi(lp: LureLoop, X, bmat: Bmat, t=1.0, V=None):
     multiplier of the sector [0, K]: the sector term weighted by ``W = V⁻¹`` per channel,
     ``[[X Aᵀ + A X, B2 V + X C2ᵀ K], [*, −2V + K D22 V + V D22ᵀ K]] ≺ 0`` (congruence
     ``diag(X, V)``; book appendix, :ref:`app-multiplier`).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    X : numpy.ndarray or cvxpy expression
+        The symmetric n × n ``X = Q⁻¹`` (n = ``lp.n``).
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+    t : float or cvxpy expression, optional
+        The sector [0, K/t] (default 1, the paper's); affine in a scalar variable for a
+        search over the sector. Must be 1 when ``V`` is given.
+    V : numpy.ndarray or cvxpy expression, optional
+        The relaxed multiplier, diagonal m × m ≻ 0 (m = ``lp.m``); ``None`` (default): the
+        circle criterion with the scaled sector term as above.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + m) × (n + m) block matrix, to be imposed ``≺ 0`` (what ``bmat`` returns).
+
+    Raises
+    ------
+    ValueError
+        ``V`` is given with ``t ≠ 1``, or ``V`` is not numeric while ``lp.D22`` is not a
+        numeric zero (the LMI would not be linear).
     """
     K = lp.sector
     if V is None:
@@ -100,6 +127,36 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None, t: floa
     truth unchanged: the last block row and column become ``t X C1ᵀ`` and ``−t² γ_Δ S``.
     For a fixed γ_Δ, ``t = 1/√γ_Δ = γ`` makes that block ``−S`` whatever γ: a small γ then
     no longer puts entries of 1/γ² into the solver's data.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    X : numpy.ndarray or cvxpy expression
+        The symmetric n × n ``X = P⁻¹`` (n = ``lp.n``).
+    gamma_delta : float or cvxpy expression
+        ``γ_Δ = 1/γ²``, γ the bound on ‖Δ̃‖∞ (a scalar variable when γ is maximised).
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+    V : numpy.ndarray or cvxpy expression, optional
+        The relaxed multiplier, diagonal m × m ≻ 0 (m = ``lp.m``); default I.
+    S : numpy.ndarray or cvxpy expression, optional
+        The D-scaling, diagonal m1 × m1 ≻ 0 (m1 = ``lp.m1``); default I.
+    t : float, optional
+        The scale of the congruence ``diag(I, I, I, t I)``, > 0; default 1.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + 2 m1 + m) square block matrix, to be imposed ``≺ 0`` (what ``bmat``
+        returns).
+
+    Raises
+    ------
+    ValueError
+        ``V`` is not numeric while ``lp.D22`` is not a numeric zero (the LMI would not be
+        linear).
     """
     K = lp.sector
     m, m1 = K.shape[0], lp.C1.shape[0]
@@ -131,6 +188,23 @@ def small_gain_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat):
 
     A principal submatrix of (22), so every γ that (22) certifies satisfies it: the
     small-gain margin of the unsaturated loop against Δ̃ bounds what (20) can certify.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    X : numpy.ndarray or cvxpy expression
+        The symmetric n × n ``X = P⁻¹`` (n = ``lp.n``).
+    gamma_delta : float or cvxpy expression
+        ``γ_Δ = 1/γ²``, γ the bound on ‖Δ̃‖∞.
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + 2 m1) square block matrix (m1 = ``lp.m1``), to be imposed ``≺ 0``.
     """
     m1 = lp.C1.shape[0]
     XC = X @ lp.C1.T
@@ -147,13 +221,52 @@ def h2_gramian_lmi(lp: LureLoop, Y, gamma, Qc: np.ndarray, bmat: Bmat):
 
     which with ``P = γ Y⁻¹`` says ``Aᵀ P + P A + Czᵀ Qcᵀ Qc Cz ≺ 0`` (book appendix,
     :ref:`app-h2`).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    Y : numpy.ndarray or cvxpy expression
+        The symmetric n × n variable (the paper's "K"; n = ``lp.n``).
+    gamma : float or cvxpy expression
+        The scalar γ (the paper's γ_p of (14)).
+    Qc : numpy.ndarray
+        The output weight of eq. (13), square of the size of ``zp`` (rows of ``lp.Cz``).
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + rows of Cz) square block matrix, to be imposed ``≺ 0``.
     """
     off = Y @ lp.Cz.T @ Qc.T
     return bmat([[lp.A @ Y + Y @ lp.A.T, off], [off.T, -gamma * np.eye(lp.Cz.shape[0])]])
 
 
 def h2_input_lmi(lp: LureLoop, Y, Z, Rc: np.ndarray, bmat: Bmat):
-    """Third LMI of eq. (14) / (22): ``[[Y, (−Bw − BL L) Rc], [*, Z]] ≻ 0`` (= −B2 Rc)."""
+    """Third LMI of eq. (14) / (22): ``[[Y, (−Bw − BL L) Rc], [*, Z]] ≻ 0`` (= −B2 Rc).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    Y : numpy.ndarray or cvxpy expression
+        The symmetric n × n variable of ``h2_gramian_lmi`` (n = ``lp.n``).
+    Z : numpy.ndarray or cvxpy expression
+        The symmetric r × r variable whose trace bounds γ (r = columns of ``Rc``).
+    Rc : numpy.ndarray
+        The input weight of eq. (13), m × r (m = ``lp.m``).
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + r) square block matrix, to be imposed ``≻ 0``.
+    """
     G = -lp.B2 @ Rc
     return bmat([[Y, G], [G.T, Z]])
 
@@ -167,6 +280,23 @@ def h2_controllability_lmi(lp: LureLoop, W, Rc: np.ndarray, bmat: Bmat):
     The first says ``A W + W Aᵀ + B2 Rc Rcᵀ B2ᵀ ≺ 0``, so W exceeds the controllability
     Gramian of T_{zp,w1} (eq. 13) and ``‖T‖₂² < trace(Qc Cz W Czᵀ Qcᵀ)``. Linear in (W, L)
     jointly, with one cone of size n + m instead of three (book appendix, :ref:`app-h2`).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    W : numpy.ndarray or cvxpy expression
+        The symmetric n × n Gramian bound (n = ``lp.n``).
+    Rc : numpy.ndarray
+        The input weight of eq. (13), m × r (m = ``lp.m``).
+    bmat : callable
+        ``cvxpy.bmat`` while solving, ``numpy.block`` while re-checking.
+
+    Returns
+    -------
+    cvxpy expression or numpy.ndarray
+        The (n + r) square block matrix, to be imposed ``≺ 0``.
     """
     G = lp.B2 @ Rc
     return bmat([[lp.A @ W + W @ lp.A.T, G], [G.T, -np.eye(G.shape[1])]])
@@ -174,6 +304,25 @@ def h2_controllability_lmi(lp: LureLoop, W, Rc: np.ndarray, bmat: Bmat):
 
 def h2_controllability_trace(lp: LureLoop, W, Qc: np.ndarray, trace):
     """``trace(Qc Cz W Czᵀ Qcᵀ)``, the bound on ‖T_{zp,w1}‖₂² of the Gramian form
-    (``trace`` is ``numpy.trace`` or ``cvxpy.trace``)."""
+    (``trace`` is ``numpy.trace`` or ``cvxpy.trace``).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop; its matrices are numbers (analysis) or cvxpy expressions affine in the
+        AW gain (synthesis).
+    W : numpy.ndarray or cvxpy expression
+        The symmetric n × n Gramian bound of ``h2_controllability_lmi``.
+    Qc : numpy.ndarray
+        The output weight of eq. (13), with as many columns as ``zp`` has entries.
+    trace : callable
+        ``numpy.trace`` or ``cvxpy.trace``.
+
+    Returns
+    -------
+    float or cvxpy expression
+        The trace (a number for numeric W, else an expression affine in W), ≥ ‖T‖₂² when
+        W satisfies ``h2_controllability_lmi``.
+    """
     M = Qc @ lp.Cz
     return trace(M @ W @ M.T)

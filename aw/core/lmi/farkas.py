@@ -200,16 +200,41 @@ class InfeasibilityCertificate:
 
     @property
     def time(self) -> float:
-        """Seconds in all: the margin solve and the re-check."""
+        """Seconds in all: the margin solve and the re-check.
+
+        Returns
+        -------
+        float
+            ``solve_time + check_time``.
+        """
         return self.solve_time + self.check_time
 
     def recheck(self, problem: LMIProblem) -> InfeasibilityCertificate:
-        """The numpy re-check of these multipliers against ``problem`` again (``recheck``)."""
+        """The numpy re-check of these multipliers against ``problem`` again (``recheck``).
+
+        Parameters
+        ----------
+        problem : LMIProblem
+            The problem the multipliers are for (its imposed inequalities, in order).
+
+        Returns
+        -------
+        InfeasibilityCertificate
+            A fresh re-check of ``multipliers``, with this certificate's solver, status and
+            solve time.
+        """
         return recheck(problem, self.multipliers, solver=self.solver, status=self.status,
                        solve_time=self.solve_time)
 
     def describe(self) -> str:
-        """One line: what is proved, with its numbers (no numpy reprs)."""
+        """One line: what is proved, with its numbers (no numpy reprs).
+
+        Returns
+        -------
+        str
+            For an accepted certificate its t, ‖r‖, the radius proved, the solver and the
+            time; otherwise why no certificate re-checks.
+        """
         if not self.accepted:
             return f"no certificate of infeasibility re-checks ({self.reason})"
         ball = ("no solution at all" if not np.isfinite(self.radius)
@@ -218,7 +243,15 @@ class InfeasibilityCertificate:
                 f"{self.residual:.2g}, {ball}; solver {self.solver}, {self.time:.2g} s)")
 
     def as_dict(self) -> dict:
-        """The numbers, JSON-ready (an infinite radius as ``None``)."""
+        """The numbers, JSON-ready (an infinite radius as ``None``).
+
+        Returns
+        -------
+        dict
+            The fields (times as ``solve_time_s`` and ``check_time_s``, the names as
+            ``inequalities``; no multipliers), floats, ints, bools and strings only; a
+            non-finite ``radius`` or ``point_eigenvalue`` as ``None``.
+        """
         return {"problem": self.problem, "solver": self.solver, "status": self.status,
                 "accepted": bool(self.accepted), "reason": self.reason, "t": float(self.t),
                 "residual": float(self.residual),
@@ -274,14 +307,21 @@ def recheck(problem: LMIProblem, multipliers: Sequence[np.ndarray], *, solver: s
 
     Parameters
     ----------
-    problem : the problem whose imposed inequalities the Z_j are for.
-    multipliers : one symmetric matrix per imposed inequality, in order (1 × 1 for a
-        scalar one).
-    solver, status, solve_time : where the multipliers came from (reported only).
+    problem : LMIProblem
+        The problem whose imposed inequalities the Z_j are for.
+    multipliers : sequence of numpy.ndarray
+        One symmetric matrix per imposed inequality, in order, of its block's size (1 × 1
+        for a scalar one; only the symmetric part counts).
+    solver, status : str, optional
+        The solver that gave the multipliers and its status (reported only).
+    solve_time : float, optional
+        Seconds the multipliers took (reported only).
 
     Returns
     -------
-    InfeasibilityCertificate, ``accepted`` or with the ``reason`` it was not.
+    InfeasibilityCertificate
+        ``accepted``, or with the ``reason`` it was not (wrong count or size, non-finite
+        entries, t not above its allowances, or a radius below ``RADIUS_MIN``).
     """
     t0 = time.perf_counter()
     ineqs = _imposed(problem)
@@ -375,15 +415,17 @@ def farkas_certificate(problem: LMIProblem, options: SolverOptions | None = None
 
     Parameters
     ----------
-    problem : an ``LMIProblem`` (its variables' values are left alone).
-    options : the solver settings (default ``SolverOptions()``).
+    problem : LMIProblem
+        The problem (its variables' values are left alone).
+    options : SolverOptions, optional
+        The solver settings; only ``options.solver`` is used (default ``SolverOptions()``).
 
     Returns
     -------
-    InfeasibilityCertificate: ``accepted`` when it re-checks; otherwise its ``reason``
-    (the margin problem failed, the LMIs look feasible — ``point_verified`` when the
-    margin problem's point proves it —, or the residual is too large). Never raises for a
-    solver's failure.
+    InfeasibilityCertificate
+        ``accepted`` when it re-checks; otherwise its ``reason`` (the margin problem
+        failed, the LMIs look feasible — ``point_verified`` when the margin problem's point
+        proves it —, or the residual is too large). Never raises for a solver's failure.
     """
     options = SolverOptions() if options is None else options
     ineqs = _imposed(problem)

@@ -35,18 +35,31 @@ def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop
 
     Parameters
     ----------
-    prob : the problem to extend.
-    lure_of : ``v -> LureLoop``, the loop for the problem's variables (L free or fixed).
-    Qc, Rc : validated weights of eq. (13).
-    form : ``"gramian"`` or ``"paper"``.
+    prob : LMIProblem
+        The problem to extend; it gains the variables Y, Z, ``gamma_p`` (paper) or W,
+        ``gamma_p_squared`` (Gramian), which must not be declared already.
+    lure_of : callable
+        ``v -> LureLoop``, the loop for the problem's variables (L free or fixed); called
+        once on ``prob.variables`` for the sizes.
+    Qc, Rc : numpy.ndarray
+        Validated weights of eq. (13): Qc square of the size of ``zp``, Rc m × m.
+    form : str, optional
+        ``"gramian"`` (default) or ``"paper"`` (``H2_FORMS``).
 
     Returns
     -------
-    objective : ``v -> expression``: γ_p in the paper's form, γ_p² in the Gramian form
-        (linear in the variables either way).
-    gamma : ``values -> float``, the certified γ_p at the solution: the paper's γ_p, or
+    objective : callable
+        ``v -> expression``: γ_p in the paper's form, γ_p² in the Gramian form (linear in
+        the variables either way), for ``prob.minimise``.
+    gamma : callable
+        ``values -> float``, the certified γ_p at the solution: the paper's γ_p, or
         √trace(Qc Cz W Czᵀ Qcᵀ) evaluated in numpy at W (the bound itself, free of the
         solver's tolerance on the scalar constraint).
+
+    Raises
+    ------
+    AWInputError
+        ``form`` is not one of ``H2_FORMS``.
     """
     if form not in H2_FORMS:
         raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {form!r}")
@@ -74,7 +87,22 @@ def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop
 
 def h2_gramian_bound(lp: LureLoop, W: np.ndarray, Qc: np.ndarray) -> float:
     """The H2 bound certified by a Gramian W of ``add_h2_gramian``:
-    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, in numpy (free of the solver's tolerance on the trace)."""
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, in numpy (free of the solver's tolerance on the trace).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop, numeric (L fixed at the solution).
+    W : numpy.ndarray
+        The n × n Gramian bound, the solution's value of the variable ``W``.
+    Qc : numpy.ndarray
+        The output weight of eq. (13).
+
+    Returns
+    -------
+    float
+        The bound on ‖T_{zp,w1}‖₂ (a negative trace, rounding only, counts as 0).
+    """
     tr = lmis.h2_controllability_trace(lp, W, Qc, np.trace)
     return float(np.sqrt(max(float(tr), 0.0)))
 
@@ -83,7 +111,22 @@ def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLo
                    Rc: np.ndarray) -> None:
     """Register the Gramian W and its LMI (``h2_controllability_lmi``) on ``prob``: the part
     of the Gramian form of ``add_h2_bound`` that the certificate consists of (the bound is
-    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, evaluated at W)."""
+    ``√trace(Qc Cz W Czᵀ Qcᵀ)``, evaluated at W).
+
+    The LMI is imposed; ``W ≻ 0`` (implied by it, A Hurwitz) is only re-checked, against
+    the rounding level.
+
+    Parameters
+    ----------
+    prob : LMIProblem
+        The problem to extend; it gains the symmetric n × n variable ``W``, which must not
+        be declared already.
+    lure_of : callable
+        ``v -> LureLoop``, the loop for the problem's variables (L free or fixed); called
+        once on ``prob.variables`` for the size n.
+    Rc : numpy.ndarray
+        The validated input weight of eq. (13), m × m.
+    """
     prob.symmetric("W", lure_of(prob.variables).n)
     prob.add("H2 controllability-Gramian LMI",
              lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))

@@ -68,11 +68,29 @@ class SolverOptions:
 
     @property
     def delta(self) -> float:
-        """The strictness δ in force."""
+        """The strictness δ in force.
+
+        Returns
+        -------
+        float
+            The given ``strictness``, else the solver's ``DEFAULT_STRICTNESS``.
+        """
         return DEFAULT_STRICTNESS[self.solver] if self.strictness is None else self.strictness
 
     @property
     def constructed_delta(self) -> float:
         """The strictness of a constructed certificate: the given δ, else
-        ``CONSTRUCTED_STRICTNESS``."""
+        ``CONSTRUCTED_STRICTNESS``.
+
+        Returns
+        -------
+        float
+            The given ``strictness``, else ``CONSTRUCTED_STRICTNESS`` (1e-8), whatever the
+            solver.
+
+        Examples
+        --------
+        >>> SolverOptions().constructed_delta, SolverOptions(strictness=1e-5).constructed_delta
+        (1e-08, 1e-05)
+        """
         return CONSTRUCTED_STRICTNESS if self.strictness is None else self.strictness

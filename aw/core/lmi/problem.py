@@ -80,6 +80,13 @@ class Solution:
 
     @property
     def verified(self) -> bool:
+        """Whether the certificate verified.
+
+        Returns
+        -------
+        bool
+            ``certificate.verified``.
+        """
         return self.certificate.verified
 
 
@@ -124,39 +131,135 @@ class LMIProblem:
         return var
 
     def symmetric(self, name: str, n: int) -> None:
-        """Declare a symmetric n × n variable."""
+        """Declare a symmetric n × n variable.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name: ``v.<name>`` in builders, objectives and the solution's
+            ``values``.
+        n : int
+            Its size.
+
+        Raises
+        ------
+        ValueError
+            A variable of that name is declared already.
+        """
         self._new(name, cp.Variable((n, n), symmetric=True, name=name))
 
     def matrix(self, name: str, shape: tuple[int, int]) -> None:
-        """Declare a full matrix variable."""
+        """Declare a full matrix variable.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name: ``v.<name>`` in builders, objectives and the solution's
+            ``values``.
+        shape : tuple of int
+            Its ``(rows, columns)``.
+
+        Raises
+        ------
+        ValueError
+            A variable of that name is declared already.
+        """
         self._new(name, cp.Variable(shape, name=name))
 
     def vector(self, name: str, k: int) -> None:
-        """Declare a vector variable of k entries."""
+        """Declare a vector variable of k entries.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name: ``v.<name>`` in builders, objectives and the solution's
+            ``values``.
+        k : int
+            Its number of entries (a 1-D variable of shape ``(k,)``).
+
+        Raises
+        ------
+        ValueError
+            A variable of that name is declared already.
+        """
         self._new(name, cp.Variable(k, name=name))
 
     def scalar(self, name: str) -> None:
-        """Declare a scalar variable."""
+        """Declare a scalar variable.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name: ``v.<name>`` in builders, objectives and the solution's
+            ``values`` (a 0-d array there).
+
+        Raises
+        ------
+        ValueError
+            A variable of that name is declared already.
+        """
         self._new(name, cp.Variable(name=name))
 
     @property
     def variables(self) -> SimpleNamespace:
-        """The cvxpy variables by name (for objectives written by the caller)."""
+        """The cvxpy variables by name (for objectives written by the caller).
+
+        Returns
+        -------
+        types.SimpleNamespace
+            One ``cvxpy.Variable`` per declared name (the problem's own, not a copy).
+        """
         return self._vars
 
     @property
     def inequalities(self) -> tuple[Inequality, ...]:
-        """The registered inequalities, in order (plain bounds left out)."""
+        """The registered inequalities, in order (plain bounds left out).
+
+        Returns
+        -------
+        tuple of Inequality
+            Imposed and re-checked-only ones alike, in the order of ``add``.
+        """
         return tuple(q for q in self._items if isinstance(q, Inequality))
 
     @property
     def bound_count(self) -> int:
-        """How many plain constraints (``bound``) are registered."""
+        """How many plain constraints (``bound``) are registered.
+
+        Returns
+        -------
+        int
+            The number of ``bound`` builders (not of the constraints each returns).
+        """
         return sum(not isinstance(q, Inequality) for q in self._items)
 
     def add(self, name: str, builder: Builder, sense: str = "<0", *, imposed: bool = True,
             strict: bool = True, scalar: bool = False) -> None:
-        """Register an inequality (see ``Inequality``)."""
+        """Register an inequality (see ``Inequality``).
+
+        Parameters
+        ----------
+        name : str
+            Shown in the certificate and in error messages.
+        builder : callable
+            ``(v, ops) -> F``: the matrix (or, for ``scalar=True``, the scalar) from the
+            variables ``v`` and the operations ``ops`` (``CVXPY_OPS`` or ``NUMPY_OPS``).
+        sense : str, optional
+            ``"<0"`` (default) for ``F ≺ 0``, ``">0"`` for ``F ≻ 0``.
+        imposed : bool, optional
+            Impose it with the strictness δ (default); ``False`` only re-checks it (an
+            inequality implied by the others).
+        strict : bool, optional
+            Re-check it against the margin of δ (default); ``False`` against the rounding
+            level only.
+        scalar : bool, optional
+            ``F`` is a scalar (imposed ``f ≥ δ`` or ``f ≤ −δ``); default ``False``.
+
+        Raises
+        ------
+        ValueError
+            ``sense`` is neither ``"<0"`` nor ``">0"``.
+        """
         if sense not in ("<0", ">0"):
             raise ValueError(f"sense must be '<0' or '>0', got {sense!r}")
         self._items.append(Inequality(name, builder, sense, imposed, strict, scalar))
@@ -164,11 +267,28 @@ class LMIProblem:
     def bound(self, builder: Callable[[SimpleNamespace, float], list]) -> None:
         """A plain constraint that is not part of the certificate (a cap that keeps the
         problem bounded, a positivity imposed elementwise): ``builder(v, δ) -> [constraints]``,
-        in order among the registered inequalities."""
+        in order among the registered inequalities.
+
+        A problem with a bound is never ``construct``-ed, and a certificate of
+        infeasibility leaves its bounds out (``InfeasibilityCertificate.bounds``).
+
+        Parameters
+        ----------
+        builder : callable
+            ``(v, δ) -> list``: cvxpy constraints on the variables ``v`` for the strictness
+            δ in force; not re-checked in numpy.
+        """
         self._items.append(builder)
 
     def minimise(self, objective: Callable[[SimpleNamespace], object]) -> None:
-        """The objective ``v -> expression`` (omit for a feasibility problem)."""
+        """The objective ``v -> expression`` (omit for a feasibility problem).
+
+        Parameters
+        ----------
+        objective : callable
+            ``v -> expression``: a scalar cvxpy expression of the variables ``v``, to be
+            minimised; a later call replaces an earlier one.
+        """
         self._objective = objective
 
     # ------------------------------------------------------------------ solution
@@ -268,8 +388,28 @@ class LMIProblem:
         ``"riccati"``, status ``"constructed"``). ``None`` — not applicable, or no X passed
         the re-check — proves nothing; solve the SDP then.
 
-        ``minimal`` asks for the least X that passes (for a figure computed from X that
-        grows with it, as the H2 bound of the Gramian form) instead of one deep inside.
+        Parameters
+        ----------
+        options : SolverOptions, optional
+            Only its ``constructed_delta`` is used (default ``SolverOptions()``).
+        minimal : bool, optional
+            Ask for the least X that passes (for a figure computed from X that grows with
+            it, as the H2 bound of the Gramian form) instead of one deep inside (default).
+
+        Returns
+        -------
+        Solution or None
+            The verified solution, or ``None`` (not applicable, or no X passed).
+
+        Examples
+        --------
+        >>> prob = LMIProblem("circle criterion")
+        >>> prob.symmetric("X", 1)
+        >>> prob.add("F(X) < 0", lambda v, o: o.bmat([[-2.0 * v.X, 1.0 + v.X],
+        ...                                           [1.0 + v.X, -4.0 * np.eye(1)]]))
+        >>> sol = prob.construct()
+        >>> sol.certificate.solver, sol.certificate.status, sol.verified
+        ('riccati', 'constructed', True)
         """
         options = SolverOptions() if options is None else options
         names = list(vars(self._vars))
@@ -310,7 +450,19 @@ class LMIProblem:
                            ) -> InfeasibilityCertificate:
         """A certificate of infeasibility of the imposed inequalities (theorem of
         alternatives), re-checked in numpy: ``aw.core.lmi.farkas.farkas_certificate``. Look at
-        ``accepted`` — a candidate that does not re-check proves nothing."""
+        ``accepted`` — a candidate that does not re-check proves nothing.
+
+        Parameters
+        ----------
+        options : SolverOptions, optional
+            Its solver solves the margin problem (default ``SolverOptions()``).
+
+        Returns
+        -------
+        InfeasibilityCertificate
+            The candidate and its re-check (``accepted``, else its ``reason``); a solver's
+            failure gives a candidate that is not accepted, not an exception.
+        """
         return farkas_certificate(self, options)
 
     def solve(self, options: SolverOptions | None = None, *, escalate: bool = True,
@@ -327,21 +479,27 @@ class LMIProblem:
 
         Parameters
         ----------
-        options : solver settings (default ``SolverOptions()``).
-        escalate : try δ, 10δ, … up to ``options.attempts`` levels (``False``: δ only).
+        options : SolverOptions, optional
+            Solver settings (default ``SolverOptions()``).
+        escalate : bool, optional
+            Try δ, 10δ, … up to ``options.attempts`` levels (default); ``False``: δ only.
 
         Returns
         -------
-        Solution with verified certificate.
+        Solution
+            The values and their verified certificate.
 
         Raises
         ------
-        InfeasibleStatusError : (an ``LMIInfeasibleError``) the solver reports infeasibility;
-            not a proof until its ``certify()`` returns a certificate.
-        NumericalTroubleError : (a subclass) the solver failed, or its status was
-            inaccurate, at every strictness tried.
-        CertificateError : (a subclass of that) the re-check failed at the last strictness
-            tried.
+        InfeasibleStatusError
+            (An ``LMIInfeasibleError``.) The solver reports infeasibility; not a proof
+            until its ``certify()`` returns a certificate.
+        NumericalTroubleError
+            (A subclass.) Every strictness tried failed, the last because the solver
+            failed or its status was inaccurate.
+        CertificateError
+            (A subclass of that.) Every strictness tried failed, the last because the
+            numpy re-check failed.
         """
         options = SolverOptions() if options is None else options
         attempts = options.attempts if escalate else 1

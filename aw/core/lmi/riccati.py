@@ -59,7 +59,34 @@ def dual_kyp_form(builder: Callable[[np.ndarray], np.ndarray], n: int,
     it does not have the shape (R.1) (confirmed on a random symmetric X to 1e-10 relative).
 
     ``A`` is read from the (1, 1) block at ``X = e_j e_jᵀ`` (column j of ``A X + X Aᵀ`` is
-    ``a_j`` off the diagonal, ``2 a_jj`` on it), ``C`` from the (2, 1) block at X = I."""
+    ``a_j`` off the diagonal, ``2 a_jj`` on it), ``C`` from the (2, 1) block at X = I.
+
+    Parameters
+    ----------
+    builder : callable
+        ``X -> F(X)``, the LMI's matrix in numpy for a symmetric n × n X (its symmetric
+        part at X = 0 gives B and R).
+    n : int
+        The size of X.
+    seed : int, optional
+        Seed of the random symmetric X the form is confirmed on (default 0).
+
+    Returns
+    -------
+    DualKYP or None
+        The data (A n × n, B n × k, C k × n, R k × k) with ``F(X) = form(X)``; ``None``
+        when F has no block beyond X's, is not finite at 0, has a nonzero (1, 1) block at
+        X = 0, or does not match the form at the random X.
+
+    Examples
+    --------
+    >>> F = lambda X: np.block([[-2.0 * X, 1.0 + X], [1.0 + X, -4.0 * np.eye(1)]])
+    >>> form = dual_kyp_form(F, 1)
+    >>> form.A, form.B, form.C, form.R
+    (array([[-1.]]), array([[1.]]), array([[1.]]), array([[-4.]]))
+    >>> dual_kyp_form(lambda X: np.block([[X @ X, X], [X, -np.eye(1)]]), 1) is None
+    True
+    """
     F0 = sym(np.asarray(builder(np.zeros((n, n))), dtype=float))
     if F0.shape[0] <= n or not np.all(np.isfinite(F0)):
         return None
@@ -114,7 +141,41 @@ def riccati_solution(form: DualKYP, accept: Callable[[np.ndarray], bool], floor:
 
     ``minimal``: the smallest X instead, for a figure that grows with X (the H2 bound
     ``trace(M X Mᵀ)``): the stabilising solution — the least X with ``F(X) ⪯ −εI`` — for ε
-    rising from ``floor`` by half decades (``descent`` levels); the first accepted."""
+    rising from ``floor`` by half decades (``descent`` levels); the first accepted.
+
+    Parameters
+    ----------
+    form : DualKYP
+        The LMI's data (A Hurwitz, R ≺ 0 for a solution to exist).
+    accept : callable
+        ``X -> bool``, the caller's re-check of a candidate X (``LMIProblem``'s numpy
+        checks); the first candidate accepted is returned.
+    floor : float
+        The least strictness ε tried, > 0 (``LMIProblem.construct``: twice the re-check
+        margin).
+    steps : int, optional
+        Bisection steps of log ε between ``floor`` and half the margin of R (default 6).
+    descent : int, optional
+        How many half-decade levels of ε are offered (default 4).
+    minimal : bool, optional
+        The least X (stabilising solutions, ε rising) instead of one deep inside (default
+        ``False``).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The symmetric n × n X that ``accept`` passed, or ``None``: R not ≺ 0 by more than
+        ``2 floor``, no solution found, or none accepted (which proves nothing).
+
+    Examples
+    --------
+    >>> F = lambda X: np.block([[-2.0 * X, 1.0 + X], [1.0 + X, -4.0 * np.eye(1)]])
+    >>> form = dual_kyp_form(F, 1)
+    >>> X = riccati_solution(form, lambda X: np.linalg.eigvalsh(form(X)).max() < -1e-3,
+    ...                      floor=1e-8)
+    >>> bool(np.linalg.eigvalsh(form(X)).max() < -1e-3)
+    True
+    """
     r_margin = -float(np.linalg.eigvalsh(sym(form.R)).max())
     if not (r_margin > 0 and floor > 0 and 0.5 * r_margin > floor):
         return None

@@ -46,10 +46,28 @@ __all__ = ["balanced_extended_loop", "extended_loop", "extended_loop_margin",
 def extended_loop(loop: AWLoop, L: ArrayLike, uio: UIO) -> LureLoop:
     """The Lur'e loop of Fig. 5 (module docstring), state ``[xp; xc; x̂]``.
 
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like
+        The robust AW gain (n_c × m), fed the estimate û_p instead of up.
+    uio : UIO
+        The observer (26), designed for this plant (``design_uio``).
+
+    Returns
+    -------
+    LureLoop
+        The extended loop, of order n_p + n_c + (n_p + m) (``states``: plant, controller,
+        observer), with ``D21 = I``, ``D22 = 0`` and ``Cz`` selecting the controller states.
+
     Raises
     ------
-    AWInputError : the UIO was designed for a plant of other sizes.
-    UnstablePlantError : (an ``AWInputError``) the unsaturated extended loop is unstable.
+    AWInputError
+        The UIO was designed for a plant of other sizes, or ``L`` is not a finite n_c × m
+        matrix.
+    UnstablePlantError
+        (an ``AWInputError``) The unsaturated extended loop is unstable.
     """
     Lv = loop.gain(L)
     n_p, n_c, m, p = loop.n_plant, loop.n_controller, loop.m, loop.p
@@ -78,7 +96,19 @@ def extended_loop(loop: AWLoop, L: ArrayLike, uio: UIO) -> LureLoop:
 
 def balanced_extended_loop(lp: LureLoop) -> tuple[LureLoop, np.ndarray, str]:
     """``lp`` in the balanced coordinates the LMIs see: ``(loop, T, method)`` (the default
-    of ``LureLoop.balanced``: controller and observer states selected)."""
+    of ``LureLoop.balanced``: controller and observer states selected).
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The extended loop (``extended_loop``).
+
+    Returns
+    -------
+    tuple of (LureLoop, numpy.ndarray, str)
+        The loop in the coordinates ``x = T x̃``, the transformation T and the name of the
+        balancing method used.
+    """
     return lp.balanced()
 
 
@@ -90,6 +120,29 @@ def extended_loop_margin(loop: AWLoop, L: ArrayLike, uio: UIO, *,
     the saturation, when the AW term uses the estimate û_p. Returns value 0 with no
     certificate when no γ > 0 is certified (the note says why). The frequency-domain twin
     is ``aw.core.frequency.allowable_uncertainty_frequency(extended_loop(loop, L, uio))``.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like
+        The robust AW gain (n_c × m), fixed.
+    uio : UIO
+        The observer (26), designed for this plant.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    Margin
+        γ and its certificate, the note naming the balanced coordinates and cond(T); value
+        0 and certificate ``None`` when nothing is certified.
+
+    Raises
+    ------
+    AWInputError
+        As for ``extended_loop``: sizes that do not fit, a malformed L, or an unstable
+        unsaturated extended loop (``UnstablePlantError``).
     """
     work, T, method = balanced_extended_loop(extended_loop(loop, L, uio))
     margin = lure_allowable_uncertainty(
@@ -107,7 +160,31 @@ def extended_loop_stable_nominal(loop: AWLoop, L: ArrayLike, uio: UIO, *,
     uncertainty (w1 = 0): the numpy-verified certificate, or ``None`` when none was found
     (then global stability of the saturated loop with the UIO is not certified by (11)). The
     frequency-domain twin is ``aw.core.frequency.sector_margin_frequency(extended_loop(...))``
-    (certified iff κ* > 1)."""
+    (certified iff κ* > 1).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    L : array_like
+        The AW gain (n_c × m), fixed.
+    uio : UIO
+        The observer (26), designed for this plant.
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults); the strictness is escalated when the
+        re-check fails.
+
+    Returns
+    -------
+    Certificate or None
+        The numpy re-check of the circle LMI (X ≻ 0 imposed), or ``None``.
+
+    Raises
+    ------
+    AWInputError
+        As for ``extended_loop``: sizes that do not fit, a malformed L, or an unstable
+        unsaturated extended loop (``UnstablePlantError``).
+    """
     work, _, _ = balanced_extended_loop(extended_loop(loop, L, uio))
     return lure_circle_certificate(
         work, name="circle criterion (11) of the loop with the UIO (Fig. 5), L fixed",

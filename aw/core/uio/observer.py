@@ -59,6 +59,33 @@ def extended_plant(Ap: ArrayLike, Bp: ArrayLike, Cp: ArrayLike,
 
     ``A_ext = [[Ap, Bp], [0, 0]]`` (state ``[xp; up]``, ``u̇p = 0``), ``C_ext = [Cp, 0]``
     (``yp = C_ext x``), ``C_up = [0, I_m]`` (``up = C_up x``).
+
+    Parameters
+    ----------
+    Ap : array_like
+        Plant state matrix (n_p × n_p) of eq. (24).
+    Bp : array_like
+        Plant input matrix (n_p × m).
+    Cp : array_like
+        Plant output matrix (p × n_p).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``A_ext`` ((n_p + m) × (n_p + m)), ``C_ext`` (p × (n_p + m)) and ``C_up``
+        (m × (n_p + m)).
+
+    Raises
+    ------
+    AWInputError
+        The matrices are not finite, do not fit together, or the plant has no state, input
+        or output (``DimensionError``, ``NonFiniteError``).
+
+    Examples
+    --------
+    >>> A_ext, C_ext, C_up = extended_plant([[-1.0]], [[2.0]], [[3.0]])
+    >>> A_ext.tolist(), C_ext.tolist(), C_up.tolist()
+    ([[-1.0, 2.0], [0.0, 0.0]], [[3.0, 0.0]], [[0.0, 1.0]])
     """
     A, B, C = _plant_matrices(Ap, Bp, Cp)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
@@ -146,24 +173,53 @@ class UIO:
 
     @property
     def n_plant(self) -> int:
+        """Number of plant states n_p.
+
+        Returns
+        -------
+        int
+        """
         return self.A_ext.shape[0] - self.m
 
     @property
     def m(self) -> int:
+        """Number of plant inputs m, the inputs estimated.
+
+        Returns
+        -------
+        int
+        """
         return self.C_up.shape[0]
 
     @property
     def p(self) -> int:
+        """Number of plant outputs p, the observer's inputs.
+
+        Returns
+        -------
+        int
+        """
         return self.C_ext.shape[0]
 
     @property
     def n(self) -> int:
-        """Order of the observer, n_p + m."""
+        """Order of the observer, n_p + m.
+
+        Returns
+        -------
+        int
+        """
         return self.A_ext.shape[0]
 
     @property
     def A_obs(self) -> np.ndarray:
-        """``A_ext − L_uio C_ext``, the error dynamics of eq. (27)."""
+        """``A_ext − L_uio C_ext``, the error dynamics of eq. (27).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_p + m) × (n_p + m), Hurwitz for an observer of ``design_uio``.
+        """
         return self.A_ext - self.L_uio @ self.C_ext
 
     def estimator(self) -> control.StateSpace:
@@ -172,12 +228,37 @@ class UIO:
             x̂' = (A_ext − L_uio C_ext) x̂ + L_uio y,   û_p = C_up x̂.
 
         For ``aw.sim.simulate(..., estimator=...)`` (Fig. 5).
+
+        Returns
+        -------
+        control.StateSpace
+            The observer, n_p + m states, p inputs and m outputs, no feedthrough.
         """
         return control.ss(self.A_obs, self.L_uio, self.C_up, np.zeros((self.m, self.p)))
 
     def input_estimate_system(self, Ap: ArrayLike, Bp: ArrayLike, Cp: ArrayLike,
                               ) -> control.StateSpace:
-        """The map up → û_p through the plant (24) and the observer (26) (DC gain I)."""
+        """The map up → û_p through the plant (24) and the observer (26) (DC gain I).
+
+        Parameters
+        ----------
+        Ap : array_like
+            Plant state matrix (n_p × n_p) of eq. (24), the plant the UIO was designed for.
+        Bp : array_like
+            Plant input matrix (n_p × m).
+        Cp : array_like
+            Plant output matrix (p × n_p).
+
+        Returns
+        -------
+        control.StateSpace
+            The series connection plant → observer, m inputs and m outputs.
+
+        Raises
+        ------
+        AWInputError
+            The plant matrices are not finite, do not fit together or are empty.
+        """
         A, B, C = _plant_matrices(Ap, Bp, Cp)
         plant = control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])))
         return control.series(plant, self.estimator())
@@ -206,11 +287,40 @@ def design_uio(Ap: ArrayLike, Bp: ArrayLike, Cp: ArrayLike, *, input_noise: floa
     the (mirrored) zeros of the noise-to-output map. So a factor 10⁴ on input_noise speeds
     the input estimate up by ≈ 10^(2/k); faster estimates amplify the measurement noise.
 
+    Parameters
+    ----------
+    Ap : array_like
+        Plant state matrix (n_p × n_p) of eq. (24).
+    Bp : array_like
+        Plant input matrix (n_p × m).
+    Cp : array_like
+        Plant output matrix (p × n_p), p ≥ m.
+    input_noise : float, optional
+        Intensity (> 0) of the random walk modelling up, the input block of QN (default
+        1e4); larger is a faster input estimate.
+    state_noise : float, optional
+        Process noise intensity (> 0) on the plant states, the state block of QN
+        (default 1).
+    measurement_noise : float, optional
+        Measurement noise intensity (> 0), ``RN = measurement_noise · I_p`` (default 1).
+
+    Returns
+    -------
+    UIO
+        The observer, with ``A_obs`` Hurwitz and its poles sorted slowest first.
+
     Raises
     ------
-    AWInputError : wrong shapes, non-finite entries, non-positive weights, an undetectable
-        extended pair (A_ext, C_ext) (naming the mode; e.g. a transmission zero at s = 0),
-        or an observer that is not Hurwitz.
+    AWInputError
+        Wrong shapes, non-finite entries, non-positive weights, an undetectable extended
+        pair (A_ext, C_ext) (naming the mode; e.g. a transmission zero at s = 0), a Riccati
+        equation solved only inaccurately, or an observer that is not Hurwitz.
+
+    Examples
+    --------
+    >>> uio = design_uio([[-1.0]], [[1.0]], [[1.0]])
+    >>> uio.n, uio.L_uio.shape, bool(np.all(uio.poles.real < 0))
+    (2, (2, 1), True)
     """
     A, B, C = _plant_matrices(Ap, Bp, Cp)
     qu = _positive_weight(input_noise, "input_noise")
