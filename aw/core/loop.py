@@ -30,14 +30,13 @@ Two types:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 
 from aw.core.linalg import (
     as_matrix,
@@ -46,6 +45,12 @@ from aw.core.linalg import (
     check_hurwitz,
     require_continuous,
     weight_matrix,
+)
+from aw.core.lure import LureLoop
+from aw.core.scaling import (
+    gain_scale,
+    stiffness_note,
+    time_scale,
 )
 from aw.errors import (
     AWInputError,
@@ -157,176 +162,6 @@ def closed_loop_matrices(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.
     A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
     C = np.hstack([-Dc @ Cp, Cc])
     return A, C
-
-
-@dataclass(frozen=True, eq=False)
-class LureLoop:
-    """A Lur'e loop with the uncertainty channel of eq. (16) and the dead-zone::
-
-        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x
-        v = C2 x + D21 w1 + D22 w2,   w2 = dz(v) in the sector [0, K]
-        zp = Cz x                      (performance output, eq. 12)
-
-    Matrices may be cvxpy expressions affine in a decision variable (the AW gain while an
-    SDP is built); ``transform`` and the conditions of ``aw.core.lmi.conditions`` work on both.
-
-    Attributes
-    ----------
-    A, B1, B2, C1, C2, D21, D22, Cz : as above; m1 = rows of C1, m = rows of C2.
-    sector : the sector matrix K_κ of eq. (10), diagonal (m × m).
-    states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
-    """
-
-    A: np.ndarray
-    B1: object
-    B2: object
-    C1: np.ndarray
-    C2: np.ndarray
-    D21: np.ndarray
-    D22: object
-    sector: np.ndarray
-    Cz: np.ndarray
-    states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
-
-    @property
-    def n(self) -> int:
-        """Number of states (rows of A).
-
-        Returns
-        -------
-        int
-        """
-        return self.A.shape[0]
-
-    @property
-    def m(self) -> int:
-        """Number of dead-zone channels.
-
-        Returns
-        -------
-        int
-            The size of the sector matrix (rows of C2).
-        """
-        return self.sector.shape[0]
-
-    @property
-    def m1(self) -> int:
-        """Number of uncertainty channels.
-
-        Returns
-        -------
-        int
-            The rows of C1 (0 for a loop without uncertainty channel).
-        """
-        return self.C1.shape[0]
-
-    def transform(self, T: np.ndarray) -> LureLoop:
-        """The same loop in coordinates ``x = T x̃``.
-
-        ``A → T⁻¹ A T``, ``B1, B2 → T⁻¹ B1, T⁻¹ B2``, ``C1, C2, Cz → C1 T, C2 T, Cz T``; the
-        feedthroughs D21, D22, the sector and the ``states`` partition are unchanged (so T
-        should respect the partition for ``states`` to stay meaningful).
-
-        Parameters
-        ----------
-        T : numpy.ndarray
-            (n, n) invertible transformation.
-
-        Returns
-        -------
-        LureLoop
-            A new loop; B1 and B2 may be cvxpy expressions.
-        """
-        Ti = np.linalg.inv(T)
-        return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
-                       C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
-
-    def with_weight(self, weight: control.StateSpace) -> LureLoop:
-        """The loop with a stable weight W(s) (m1 × m1) appended to the uncertainty channel:
-        ``z1 → W z1``, so that ``w1 = δ (W z1)`` with ‖δ‖∞ < k describes the actuator
-        ``Δ_act = I + δ W`` (frequency-weighted multiplicative uncertainty)::
-
-            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; 0], [B2; 0],
-            C1 → [Dw C1, Cw],  C2 → [C2, 0],  Cz → [Cz, 0].
-
-        The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
-        are only padded with zeros: a design LMI stays linear in L (book appendix,
-        :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
-
-        Parameters
-        ----------
-        weight : control.StateSpace
-            The continuous-time weight W(s), m1 × m1, A_w Hurwitz (e.g.
-            ``aw.core.channels.Channels.statespace``).
-
-        Returns
-        -------
-        LureLoop
-            The loop with n + n_w states, the weight's appended last as ``("weight", n_w)``.
-
-        Raises
-        ------
-        AWInputError
-            ``weight`` is discrete-time or not stable.
-        DimensionError
-            ``weight`` is not m1 × m1.
-        """
-        require_continuous(weight, "the weight W(s)")
-        Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
-                          (weight.A, weight.B, weight.C, weight.D))
-        if Dw.shape != (self.m1, self.m1):
-            raise DimensionError(f"the weight must be {self.m1}×{self.m1} (one channel per "
-                                 f"uncertainty input), got {Dw.shape[0]}×{Dw.shape[1]}")
-        check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
-        nw, n = Aw.shape[0], self.n
-        A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
-        return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
-                       C1=np.hstack([Dw @ self.C1, Cw]),
-                       C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
-                       Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
-                       states=self.states + (("weight", nw),))
-
-    def balanced(self, Bb: np.ndarray | None = None, Cb: np.ndarray | None = None,
-                 ) -> tuple[LureLoop, np.ndarray, str]:
-        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``.
-
-        Default: ``Bb = [B2, E]``, ``Cb = [C2; Eᵀ]`` with E selecting every state but the
-        plant's (controller, observer, actuator, weight), the recipe of
-        ``AWLoop.balanced`` for a loop whose gains are fixed (book appendix,
-        :ref:`app-balancing`).
-
-        Parameters
-        ----------
-        Bb : numpy.ndarray, optional
-            (n, k) input matrix of the balanced Gramians.
-        Cb : numpy.ndarray, optional
-            (q, n) output matrix of the balanced Gramians. The default recipe is used unless
-            both are given.
-
-        Returns
-        -------
-        (loop, T, method) : tuple of (LureLoop, numpy.ndarray, str)
-            The transformed loop, the (n, n) transformation ``x = T x̃`` and the method of
-            ``aw.core.linalg.balancing_transformation``.
-        """
-        if Bb is None or Cb is None:
-            n_p = dict(self.states).get("plant", 0)
-            E = np.vstack([np.zeros((n_p, self.n - n_p)), np.eye(self.n - n_p)])
-            Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
-        T, method = balancing_transformation(self.A, Bb, Cb)
-        return self.transform(T), T, method
-
-
-def _pad_rows(B, rows: int):
-    """``[B; 0]`` with ``rows`` zero rows, for numpy arrays and cvxpy expressions."""
-    if rows == 0:
-        return B
-    zeros = np.zeros((rows, B.shape[1]))
-    if hasattr(B, "curvature"):
-        import cvxpy as cp
-
-        return cp.vstack([B, zeros])
-    return np.vstack([B, zeros])
 
 
 @dataclass(frozen=True, eq=False)
@@ -655,69 +490,6 @@ class BalancedLoop:
         the user's unit of time; H2 figures of it are multiplied by √ω."""
         return self.loop.time_scaled(self.omega)
 
-
-
-def gain_scale(A: np.ndarray, Bw: np.ndarray, BL: np.ndarray, Cb: np.ndarray) -> float:
-    """The power of two nearest ``‖Cb (sI − A)⁻¹ Bw‖₂ / ‖Cb (sI − A)⁻¹ BL‖₂`` (A Hurwitz):
-    how much L must be worth for its channel to weigh as much as the w-channel. Free of the
-    state coordinates; scaled by c with L's unit (a rate gain, so with the unit of time)."""
-    # the H2 norms in a diagonally balanced realisation (the same norms, well-scaled data)
-    _, (d, _) = matrix_balance(A, permute=False, separate=True)
-    Ab = A * (1.0 / d)[:, None] * d[None, :]
-    Cd = Cb * d[None, :]
-
-    def h2(B: np.ndarray) -> float:
-        Bd = B / d[:, None]
-        W = solve_continuous_lyapunov(Ab, -Bd @ Bd.T)
-        return float(np.sqrt(max(float(np.trace(Cd @ W @ Cd.T)), 0.0)))
-
-    try:
-        ratio = h2(Bw) / h2(BL)
-    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
-        return 1.0
-    if not (np.isfinite(ratio) and ratio > 0):
-        return 1.0
-    return float(2.0 ** np.round(np.log2(ratio)))
-
-
-#: a loop whose poles span more than this ratio is called stiff in numerical-trouble messages
-STIFF_RATIO = 1e8
-
-
-def stiffness_note(A: np.ndarray) -> str:
-    """A clause for a numerical-trouble message when the poles of A span more than
-    ``STIFF_RATIO`` (empty otherwise): an SDP in double precision does not resolve time
-    scales that far apart in one Lyapunov matrix, whatever the realisation."""
-    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
-    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
-        return ""
-    ratio = float(mags.max() / mags.min())
-    if ratio <= STIFF_RATIO:
-        return ""
-    return (f"the loop is stiff: its poles span |λ| from {mags.min():.1e} to "
-            f"{mags.max():.1e} (ratio {ratio:.0e}), more than one Lyapunov matrix resolves in "
-            "double precision; residualise the fastest modes (keep their DC gain, e.g. "
-            "control.modred(..., method='matchdc'))")
-
-
-def time_scaled_system(sys: control.StateSpace, omega: float) -> control.StateSpace:
-    """``G(ω s)``: the system in the time τ = ω t (A → A/ω, B → B/ω), for a weight or
-    actuator appended to a loop that the LMIs see in that time (``BalancedLoop.scaled``)."""
-    return control.ss(np.asarray(sys.A, float) / omega, np.asarray(sys.B, float) / omega,
-                      sys.C, sys.D)
-
-
-def time_scale(A: np.ndarray) -> float:
-    """The power of two nearest ``√(|λ|max |λ|min)`` over the eigenvalues of A (1 when A has
-    a zero eigenvalue): the loop's own unit of time for the LMIs, centred on its poles and
-    scaled with them (a loop given in seconds or in hours is one problem), and exact in
-    floating point. (Two other choices were tried on the study's loops: the fastest pole
-    moved κ* by 2.5e-4 between two controller realisations of one loop; ``‖B‖₂²`` of the
-    balanced input made a robust design of the distillation column escalate δ to 1e-4.)"""
-    mags = np.abs(np.linalg.eigvals(A)) if A.size else np.array([])
-    if not mags.size or not np.all(np.isfinite(mags)) or mags.min() <= 0:
-        return 1.0
-    return float(2.0 ** np.round(0.5 * np.log2(mags.max() * mags.min())))
 
 
 def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: str,

@@ -41,7 +41,8 @@ from aw.core.frequency import (
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
 from aw.core.lmi.h2 import H2_FORMS
-from aw.core.loop import AWLoop, LureLoop, time_scaled_system
+from aw.core.loop import AWLoop, LureLoop
+from aw.core.scaling import time_scaled_system
 from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError
 

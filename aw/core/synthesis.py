@@ -24,14 +24,8 @@ from aw.core.linalg import unit_scale, weight_matrix
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
 from aw.core.lmi.h2 import add_h2_bound
-from aw.core.loop import (
-    AWLoop,
-    BalancedLoop,
-    LureLoop,
-    mismatch_system,
-    solve_on,
-    time_scaled_system,
-)
+from aw.core.loop import AWLoop, BalancedLoop, LureLoop, mismatch_system, solve_on
+from aw.core.scaling import time_scaled_system
 from aw.errors import (
     AWInputError,
     LMIInfeasibleError,

@@ -1,0 +1,195 @@
+"""The Lur'e loop type that every condition, frequency twin and the simulator consume:
+``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C1 x``, ``z2 = C2 x + D21 w1 + D22 w2`` with the uncertainty
+channel (w1, z1) and the dead-zone channel ``w2 = dz(z2)`` (eq. 16, the loop closed through
+the UIO, a loop with a known actuator). ``aw.core.loop.AWLoop.lure`` builds it from the
+anti-windup loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import control
+import numpy as np
+
+from aw.core.linalg import (
+    balancing_transformation,
+    check_hurwitz,
+    require_continuous,
+)
+from aw.errors import (
+    AWInputError,
+    DimensionError,
+)
+
+__all__ = ["LureLoop"]
+
+
+@dataclass(frozen=True, eq=False)
+class LureLoop:
+    """A Lur'e loop with the uncertainty channel of eq. (16) and the dead-zone::
+
+        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x
+        v = C2 x + D21 w1 + D22 w2,   w2 = dz(v) in the sector [0, K]
+        zp = Cz x                      (performance output, eq. 12)
+
+    Matrices may be cvxpy expressions affine in a decision variable (the AW gain while an
+    SDP is built); ``transform`` and the conditions of ``aw.core.lmi.conditions`` work on both.
+
+    Attributes
+    ----------
+    A, B1, B2, C1, C2, D21, D22, Cz : as above; m1 = rows of C1, m = rows of C2.
+    sector : the sector matrix K_κ of eq. (10), diagonal (m × m).
+    states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
+    """
+
+    A: np.ndarray
+    B1: object
+    B2: object
+    C1: np.ndarray
+    C2: np.ndarray
+    D21: np.ndarray
+    D22: object
+    sector: np.ndarray
+    Cz: np.ndarray
+    states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
+
+    @property
+    def n(self) -> int:
+        """Number of states (rows of A).
+
+        Returns
+        -------
+        int
+        """
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Number of dead-zone channels.
+
+        Returns
+        -------
+        int
+            The size of the sector matrix (rows of C2).
+        """
+        return self.sector.shape[0]
+
+    @property
+    def m1(self) -> int:
+        """Number of uncertainty channels.
+
+        Returns
+        -------
+        int
+            The rows of C1 (0 for a loop without uncertainty channel).
+        """
+        return self.C1.shape[0]
+
+    def transform(self, T: np.ndarray) -> LureLoop:
+        """The same loop in coordinates ``x = T x̃``.
+
+        ``A → T⁻¹ A T``, ``B1, B2 → T⁻¹ B1, T⁻¹ B2``, ``C1, C2, Cz → C1 T, C2 T, Cz T``; the
+        feedthroughs D21, D22, the sector and the ``states`` partition are unchanged (so T
+        should respect the partition for ``states`` to stay meaningful).
+
+        Parameters
+        ----------
+        T : numpy.ndarray
+            (n, n) invertible transformation.
+
+        Returns
+        -------
+        LureLoop
+            A new loop; B1 and B2 may be cvxpy expressions.
+        """
+        Ti = np.linalg.inv(T)
+        return replace(self, A=Ti @ self.A @ T, B1=Ti @ self.B1, B2=Ti @ self.B2,
+                       C1=self.C1 @ T, C2=self.C2 @ T, Cz=self.Cz @ T)
+
+    def with_weight(self, weight: control.StateSpace) -> LureLoop:
+        """The loop with a stable weight W(s) (m1 × m1) appended to the uncertainty channel:
+        ``z1 → W z1``, so that ``w1 = δ (W z1)`` with ‖δ‖∞ < k describes the actuator
+        ``Δ_act = I + δ W`` (frequency-weighted multiplicative uncertainty)::
+
+            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; 0], [B2; 0],
+            C1 → [Dw C1, Cw],  C2 → [C2, 0],  Cz → [Cz, 0].
+
+        The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
+        are only padded with zeros: a design LMI stays linear in L (book appendix,
+        :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
+
+        Parameters
+        ----------
+        weight : control.StateSpace
+            The continuous-time weight W(s), m1 × m1, A_w Hurwitz (e.g.
+            ``aw.core.channels.Channels.statespace``).
+
+        Returns
+        -------
+        LureLoop
+            The loop with n + n_w states, the weight's appended last as ``("weight", n_w)``.
+
+        Raises
+        ------
+        AWInputError
+            ``weight`` is discrete-time or not stable.
+        DimensionError
+            ``weight`` is not m1 × m1.
+        """
+        require_continuous(weight, "the weight W(s)")
+        Aw, Bw, Cw, Dw = (np.asarray(M, dtype=float) for M in
+                          (weight.A, weight.B, weight.C, weight.D))
+        if Dw.shape != (self.m1, self.m1):
+            raise DimensionError(f"the weight must be {self.m1}×{self.m1} (one channel per "
+                                 f"uncertainty input), got {Dw.shape[0]}×{Dw.shape[1]}")
+        check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
+        nw, n = Aw.shape[0], self.n
+        A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
+        return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
+                       C1=np.hstack([Dw @ self.C1, Cw]),
+                       C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
+                       Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
+                       states=self.states + (("weight", nw),))
+
+    def balanced(self, Bb: np.ndarray | None = None, Cb: np.ndarray | None = None,
+                 ) -> tuple[LureLoop, np.ndarray, str]:
+        """``transform`` by the square-root balancing of ``(A, Bb, Cb)``: ``(loop, T, method)``.
+
+        Default: ``Bb = [B2, E]``, ``Cb = [C2; Eᵀ]`` with E selecting every state but the
+        plant's (controller, observer, actuator, weight), the recipe of
+        ``AWLoop.balanced`` for a loop whose gains are fixed (book appendix,
+        :ref:`app-balancing`).
+
+        Parameters
+        ----------
+        Bb : numpy.ndarray, optional
+            (n, k) input matrix of the balanced Gramians.
+        Cb : numpy.ndarray, optional
+            (q, n) output matrix of the balanced Gramians. The default recipe is used unless
+            both are given.
+
+        Returns
+        -------
+        (loop, T, method) : tuple of (LureLoop, numpy.ndarray, str)
+            The transformed loop, the (n, n) transformation ``x = T x̃`` and the method of
+            ``aw.core.linalg.balancing_transformation``.
+        """
+        if Bb is None or Cb is None:
+            n_p = dict(self.states).get("plant", 0)
+            E = np.vstack([np.zeros((n_p, self.n - n_p)), np.eye(self.n - n_p)])
+            Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
+        T, method = balancing_transformation(self.A, Bb, Cb)
+        return self.transform(T), T, method
+
+
+def _pad_rows(B, rows: int):
+    """``[B; 0]`` with ``rows`` zero rows, for numpy arrays and cvxpy expressions."""
+    if rows == 0:
+        return B
+    zeros = np.zeros((rows, B.shape[1]))
+    if hasattr(B, "curvature"):
+        import cvxpy as cp
+
+        return cp.vstack([B, zeros])
+    return np.vstack([B, zeros])
