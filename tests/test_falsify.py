@@ -279,3 +279,24 @@ def test_lowpass_family_per_channel_boxes():
                draw_actuators(fam, 6, inside=False, rng=rng, m=2))
     with pytest.raises(AWInputError):
         LowpassFamily(((300.0, 3000.0), (600.0, 3000.0)), ((0.3, 1.0),) * 3)
+
+
+@pytest.mark.parametrize("zeta", [1e-1, 1e-2, 1e-3, 1e-4])
+def test_the_one_sup_routine_finds_a_lightly_damped_peak(zeta):
+    """``aw.core.frequency.sup_over_frequency`` against the closed form of a second-order
+    resonance: peak 1/(2ζ√(1−ζ²) ωn²) at ωn√(1−2ζ²), on a log grid of 100 points per decade
+    whose spacing (2.3 %) is far wider than the peak (≈ 2ζ relative) at ζ ≤ 1e-2."""
+    from aw.core.frequency import inf_over_frequency
+    from aw.core.frequency import sup_over_frequency as sup
+
+    wn = 37.0
+    f = lambda w: 1.0 / np.abs(wn**2 - w**2 + 2j * zeta * wn * w)  # noqa: E731
+    exact = 1.0 / (2 * zeta * np.sqrt(1 - zeta**2) * wn**2)
+    peak = sup(f, np.logspace(-2, 4, 600))
+    assert peak.value == pytest.approx(exact, rel=1e-9)
+    assert peak.omega == pytest.approx(wn * np.sqrt(1 - 2 * zeta**2), rel=1e-6)
+    low = inf_over_frequency(lambda w: -f(w), np.logspace(-2, 4, 600))
+    assert low.value == pytest.approx(-exact, rel=1e-9)
+    # the falsification's sets use the same routine
+    value, omega = sup_over_frequency(f, 1e-2, 1e4, points=600)
+    assert value == pytest.approx(exact, rel=1e-9)

@@ -63,24 +63,15 @@ def load_point_function(spec: str) -> Callable:
 
 
 def _study_point() -> Callable | None:
-    """``aw.study.sweep.point.study_point``, or None (with the reason on stderr) if missing."""
-    module_name, _, name = STUDY_POINT.partition(":")
+    """``aw.study.sweep.point.study_point`` (``STUDY_POINT``), or ``None`` with the reason
+    on stderr (an internal error: the package's own point function must import)."""
     try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name == module_name:
-            _internal(f"the study point function {module_name}.{name} does not exist yet")
-        else:
-            _internal(f"cannot import {module_name}: {exc}")
-        return None
+        return load_point_function(STUDY_POINT)
+    except AWInputError as exc:
+        _internal(str(exc).replace("--point-function: ", ""))
     except Exception as exc:  # a broken module must not give a traceback
-        _internal(f"cannot import {module_name}: {type(exc).__name__}: {exc}")
-        return None
-    fn = getattr(module, name, None)
-    if not callable(fn):
-        _internal(f"{module_name} has no function {name}")
-        return None
-    return fn
+        _internal(f"cannot import {STUDY_POINT}: {type(exc).__name__}: {exc}")
+    return None
 
 
 def _command(args: argparse.Namespace) -> str:

@@ -34,7 +34,8 @@ __all__ = [
     "allowable_uncertainty_frequency",
     "circle_condition",
     "circle_margin_frequency",
-    "extremum_over_frequency",
+    "inf_over_frequency",
+    "sup_over_frequency",
     "frequency_grid",
     "frequency_response",
     "robust_condition",
@@ -199,10 +200,21 @@ def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: n
     return out
 
 
-def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
-                            maximise: bool) -> FrequencyResult:
-    """The supremum (``maximise``) or infimum of ``f(ω)`` over ``grid``, refined by a bounded
-    scalar search between the neighbours of the four best grid points.
+#: at most this many local extrema of the sampled function are refined
+REFINE_PEAKS = 20
+
+
+def sup_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, *,
+                       peaks: int = REFINE_PEAKS) -> FrequencyResult:
+    """The supremum of ``f(ω)`` over the range of ``grid``: the one routine of the package.
+
+    ``f`` is sampled on the grid; then each of the ``peaks`` largest local maxima of the
+    samples (an end point counts where ``f`` rises towards it; a point of a plateau, equal to
+    both neighbours, does not) is refined by a bounded scalar search between its two
+    neighbours. A narrow peak between grid points is found as long as the grid point nearest
+    to it is a local maximum of the samples: a lightly damped resonance of damping ratio
+    1e-4 is found to 1e-10 relative on a log grid of 100 points per decade. ``nan`` samples
+    are ignored.
 
     Parameters
     ----------
@@ -211,41 +223,76 @@ def extremum_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndar
         same length (e.g. ``circle_condition`` or ``robust_condition`` with ``lp`` bound).
     grid : numpy.ndarray
         1-D increasing frequencies [rad/s], e.g. ``frequency_grid``.
-    maximise : bool
-        ``True`` for the supremum, ``False`` for the infimum.
+    peaks : int, default ``REFINE_PEAKS``
+        How many local maxima to refine.
 
     Returns
     -------
     FrequencyResult
-        The extreme value found and the frequency where it is attained. The refinement
-        only improves on the best grid value; between grid points far from the four best
-        the extremum may still be missed.
+        The largest value found and the frequency where it is attained (the refinement
+        only improves on the best sample).
 
     Examples
     --------
-    >>> r = extremum_over_frequency(lambda w: 1.0 - (w - 2.0) ** 2, np.linspace(0.0, 5.0, 8),
-    ...                             maximise=True)
+    >>> r = sup_over_frequency(lambda w: 1.0 - (w - 2.0) ** 2, np.linspace(0.0, 5.0, 8))
     >>> round(r.value, 6), round(r.omega, 6)
     (1.0, 2.0)
     """
-    vals = f(grid)
-    sign = -1.0 if maximise else 1.0
-    order = np.argsort(sign * vals)
-    best = FrequencyResult(float(vals[order[0]]), float(grid[order[0]]))
-    for idx in order[:4]:
-        if not np.isfinite(vals[idx]):
-            continue
-        lo = grid[max(idx - 1, 0)]
-        hi = grid[min(idx + 1, grid.size - 1)]
-        if hi <= lo:
+    return _extremum(f, grid, 1.0, peaks)
+
+
+def inf_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, *,
+                       peaks: int = REFINE_PEAKS) -> FrequencyResult:
+    """The infimum of ``f(ω)`` over the range of ``grid``: ``sup_over_frequency`` of ``−f``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(omegas) -> values``, vectorised.
+    grid : numpy.ndarray
+        1-D increasing frequencies [rad/s].
+    peaks : int, default ``REFINE_PEAKS``
+        How many local minima to refine.
+
+    Returns
+    -------
+    FrequencyResult
+        The least value found and where.
+
+    Examples
+    --------
+    >>> r = inf_over_frequency(lambda w: (w - 3.0) ** 2, np.linspace(0.0, 5.0, 6))
+    >>> round(r.value, 9), round(r.omega, 6)
+    (0.0, 3.0)
+    """
+    return _extremum(f, grid, -1.0, peaks)
+
+
+def _extremum(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, sign: float,
+              peaks: int) -> FrequencyResult:
+    w = np.asarray(grid, dtype=float)
+    s = sign * np.asarray(f(w), dtype=float)
+    s = np.where(np.isnan(s), -np.inf, s)
+    k = int(np.argmax(s))
+    best, at = float(s[k]), float(w[k])
+    if not np.isfinite(best) or w.size < 2:
+        return FrequencyResult(sign * best, at)
+    left = np.r_[-np.inf, s[:-1]]
+    right = np.r_[s[1:], -np.inf]
+    local = (s >= left) & (s >= right) & ((s > left) | (s > right)) & np.isfinite(s)
+    cand = np.flatnonzero(local)
+    cand = cand[np.argsort(-s[cand], kind="stable")][:peaks]
+    for i in cand:
+        lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+        if not hi > lo:
             continue
         res = scipy.optimize.minimize_scalar(
-            lambda w: sign * float(f(np.array([w]))[0]), bounds=(lo, hi), method="bounded",
+            lambda x: -sign * float(f(np.array([x]))[0]), bounds=(lo, hi), method="bounded",
             options={"xatol": 1e-10 * max(hi, 1.0), "maxiter": 200})
-        v = sign * float(res.fun)
-        if sign * v < sign * best.value:
-            best = FrequencyResult(v, float(res.x))
-    return best
+        value = -float(res.fun)
+        if value > best:
+            best, at = value, float(res.x)
+    return FrequencyResult(sign * best, at)
 
 
 def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:
@@ -267,7 +314,7 @@ def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> Fre
         frequency [rad/s].
     """
     grid = frequency_grid(lp.A) if grid is None else grid
-    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
+    peak = sup_over_frequency(lambda w: circle_condition(lp, w), grid)
     return FrequencyResult(peak.value - 2.0, peak.omega)
 
 
@@ -299,7 +346,7 @@ def sector_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> Fre
     True
     """
     grid = frequency_grid(lp.A) if grid is None else grid
-    peak = extremum_over_frequency(lambda w: circle_condition(lp, w), grid, maximise=True)
+    peak = sup_over_frequency(lambda w: circle_condition(lp, w), grid)
     kappa = np.inf if peak.value <= 0 else 2.0 / peak.value
     return FrequencyResult(kappa, peak.omega)
 
@@ -330,5 +377,4 @@ def allowable_uncertainty_frequency(lp: LureLoop, grid: np.ndarray | None = None
         ``omega`` the frequency [rad/s] where it is attained.
     """
     grid = frequency_grid(lp.A) if grid is None else grid
-    return extremum_over_frequency(lambda w: robust_condition(lp, w, D, W), grid,
-                                   maximise=False)
+    return inf_over_frequency(lambda w: robust_condition(lp, w, D, W), grid)

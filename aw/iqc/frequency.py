@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.linalg
 
-from aw.core.frequency import extremum_over_frequency, frequency_grid, frequency_response
+from aw.core.frequency import frequency_grid, frequency_response, sup_over_frequency
 from aw.iqc.lure import LureSystem
 from aw.iqc.multipliers import Multiplier
 
@@ -148,10 +148,10 @@ def iqc_twin(sys: LureSystem, mult: Multiplier, values: SimpleNamespace, perform
         that condition holds, the least γ, each with the frequency where it is attained.
     """
     grid = twin_grid(sys, mult) if grid is None else grid
-    stab = extremum_over_frequency(
-        lambda w: frequency_condition(sys, mult, values, w, performance)[0], grid, True)
+    stab = sup_over_frequency(
+        lambda w: frequency_condition(sys, mult, values, w, performance)[0], grid)
     if not performance or stab.value >= 0:
         return TwinResult(stab.value, None, stab.omega)
-    g2 = extremum_over_frequency(
-        lambda w: frequency_condition(sys, mult, values, w, performance)[1], grid, True)
+    g2 = sup_over_frequency(
+        lambda w: frequency_condition(sys, mult, values, w, performance)[1], grid)
     return TwinResult(stab.value, float(np.sqrt(g2.value)), g2.omega)

@@ -15,10 +15,10 @@ from numpy.typing import ArrayLike
 from aw.core.feedthrough.loop import FeedthroughLure
 from aw.core.frequency import (
     FrequencyResult,
-    extremum_over_frequency,
     frequency_grid,
     frequency_response,
     gamma_per_frequency,
+    inf_over_frequency,
 )
 from aw.core.lmi import conditions as lmis
 from aw.core.lmi.conditions import Bmat
@@ -120,5 +120,4 @@ def allowable_uncertainty_frequency_ft(ft: FeedthroughLure, grid: np.ndarray | N
         γ, the infimum of γ(ω) over ω, and the frequency where it is attained.
     """
     grid = frequency_grid(ft.lure.A) if grid is None else grid
-    return extremum_over_frequency(lambda w: robust_condition_ft(ft, w), grid,
-                                   maximise=False)
+    return inf_over_frequency(lambda w: robust_condition_ft(ft, w), grid)

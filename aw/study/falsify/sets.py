@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import minimize_scalar
 
 from aw.core.channels import Channels
+from aw.core.frequency import sup_over_frequency as core_sup
 from aw.errors import AWInputError
 from aw.study.falsify.actuators import Actuator, lowpass_params, monic
 from aw.study.falsify.samplers import (
@@ -47,14 +47,12 @@ __all__ = [
 DENSE_POINTS = 2000
 #: decades of the grid beyond the smallest and the largest pole/zero magnitude.
 GRID_DECADES = 3.0
-#: local maxima of the grid refined by a bounded scalar search (the largest ones).
-REFINE_PEAKS = 20
 
 
 def sup_over_frequency(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, *,
                        points: int = DENSE_POINTS) -> tuple[float, float]:
-    """sup of a real function of ω on [lo, hi]: a log grid, then each of its largest local
-    maxima refined by a bounded scalar search on log ω between the neighbouring points.
+    """sup of a real function of ω on [lo, hi]: ``aw.core.frequency.sup_over_frequency`` on a
+    log grid of ``points`` frequencies, a ``nan`` value counting as unbounded (+∞).
 
     Parameters
     ----------
@@ -70,22 +68,14 @@ def sup_over_frequency(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: flo
     (value, ω)
         The largest value found and where.
     """
-    w = np.logspace(math.log10(lo), math.log10(hi), points)
-    v = np.asarray(f(w), dtype=float)
-    v = np.where(np.isnan(v), np.inf, v)
-    k_best = int(np.argmax(v))
-    best, w_best = float(v[k_best]), float(w[k_best])
-    if not math.isfinite(best):
-        return best, w_best
-    inner = np.flatnonzero((v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])) + 1
-    inner = inner[np.argsort(-v[inner])][:REFINE_PEAKS]
-    for k in inner:
-        a, b = math.log10(w[k - 1]), math.log10(w[k + 1])
-        res = minimize_scalar(lambda x: -float(f(np.array([10.0 ** x]))[0]), bounds=(a, b),
-                              method="bounded", options={"xatol": 1e-10 * max(1.0, abs(b))})
-        if -res.fun > best:
-            best, w_best = float(-res.fun), float(10.0 ** res.x)
-    return best, w_best
+    grid = np.logspace(math.log10(lo), math.log10(hi), points)
+
+    def g(w: np.ndarray) -> np.ndarray:
+        v = np.asarray(f(w), dtype=float)
+        return np.where(np.isnan(v), np.inf, v)
+
+    peak = core_sup(g, grid)
+    return peak.value, peak.omega
 
 
 def _response(channel: Channels, w: np.ndarray) -> np.ndarray:
@@ -322,10 +312,12 @@ class KnownActuator(ActuatorSet):
     def channel_ratio(self, channel: Channels, i: int) -> float:
         known = self.actuator.system.channel(i)
         lo, hi = _grid_range([channel, known])
-        w = np.logspace(math.log10(lo), math.log10(hi), DENSE_POINTS)
-        ref = _response(known, w)
-        diff = np.abs(_response(channel, w) - ref) / np.maximum(np.abs(ref), 1e-300)
-        return float(diff.max()) / self.rtol
+
+        def deviation(w: np.ndarray) -> np.ndarray:
+            ref = _response(known, w)
+            return np.abs(_response(channel, w) - ref) / np.maximum(np.abs(ref), 1e-300)
+
+        return sup_over_frequency(deviation, lo, hi)[0] / self.rtol
 
     def contains(self, actuator: Actuator) -> bool:
         return self.ratio(actuator) <= 1.0
