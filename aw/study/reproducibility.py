@@ -29,8 +29,10 @@ verdict turns on a comparison within them is *undecided* (``aw.study.claims``).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
-__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "exceeds", "negative", "within"]
+__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "exceeds", "negative", "within",
+           "within_nested"]
 
 #: relative tolerance of a figure of a study record (a sweep row: Table I's γ and κ* from
 #: their exact twins, H2 bounds, IAE, oscillation tails, the UIO's ratio) recomputed against
@@ -107,3 +109,27 @@ def negative(margin: float, atol: float = MARGIN_ATOL) -> bool | None:
     if margin > atol:
         return False
     return None
+
+
+def within_nested(new: object, old: object, rtol: float = FIGURE_RTOL) -> bool:
+    """``within`` for a JSON-like structure: the same keys and lengths, equal strings and
+    ``None``, every number within ``rtol`` relative (non-finite numbers equal).
+
+    Examples
+    --------
+    >>> within_nested({"a": [1.00005, "x"]}, {"a": [1.0, "x"]}), within_nested([1.0], [1.0, 2.0])
+    (True, False)
+    """
+    if isinstance(new, Mapping) and isinstance(old, Mapping):
+        return new.keys() == old.keys() and all(within_nested(new[k], old[k], rtol) for k in new)
+    if isinstance(new, list | tuple) and isinstance(old, list | tuple):
+        return len(new) == len(old) and all(
+            within_nested(x, y, rtol) for x, y in zip(new, old, strict=True))
+    if new is None or old is None:
+        return new is old
+    if isinstance(new, str) or isinstance(old, str):
+        return new == old
+    x, y = float(new), float(old)
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return x == y or (math.isnan(x) and math.isnan(y))
+    return within(x, y, rtol)

@@ -21,7 +21,6 @@ kernel needs (``aw.study.reproducibility``).
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 
@@ -32,7 +31,7 @@ from aw.study.falsify.run import FalsificationResult, Trial, falsify
 from aw.study.falsify.samplers import LowpassSampler
 from aw.study.falsify.sets import ActuatorSet, NormBall, WeightedSet
 from aw.study.oscillation import sustained_oscillation
-from aw.study.reproducibility import FIGURE_RTOL, within
+from aw.study.reproducibility import FIGURE_RTOL, within_nested
 
 __all__ = ["N_DRAWS", "PROFILE", "SEED", "SLOW", "bench_sets", "compare_sets", "compare_trial",
            "falsification", "linear_cause", "record", "recompute"]
@@ -127,7 +126,7 @@ def compare_sets(table1: Mapping, stored: Mapping[str, Mapping],
         return [f"sets {sorted(stored)} stored, {sorted(now)} now"]
     return [f"{label}: the set {rec['set']} stored, {now[label][1].describe()} now"
             for label, rec in stored.items()
-            if rec["design"] != now[label][0] or not _close(now[label][1].describe(),
+            if rec["design"] != now[label][0] or not within_nested(now[label][1].describe(),
                                                             rec["set"], rtol)]
 
 
@@ -142,26 +141,9 @@ def compare_trial(stored: Mapping, trial: Trial, rtol: float = FIGURE_RTOL) -> l
                    f"{fresh['oscillating']} against {stored['inside']}/{stored['oscillating']}")
     # the drawn parameters: a ball's proper actuators carry γ, which moves within rtol
     a, b = fresh["actuator"], stored["actuator"]
-    if a["kind"] != b["kind"] or not _close(a["params"], b["params"], rtol):
+    if a["kind"] != b["kind"] or not within_nested(a["params"], b["params"], rtol):
         bad.append(f"trial {trial.index}: another actuator was drawn")
     for key in ("ratio", "iae", "tail_p2p"):
-        if not _close(fresh[key], stored[key], rtol):
+        if not within_nested(fresh[key], stored[key], rtol):
             bad.append(f"trial {trial.index}: {key} {fresh[key]} against {stored[key]}")
     return bad
-
-
-def _close(new: object, old: object, rtol: float) -> bool:
-    """Equal structure; numbers within ``rtol`` relative (``aw.study.reproducibility.within``)."""
-    if isinstance(new, Mapping) and isinstance(old, Mapping):
-        return new.keys() == old.keys() and all(_close(new[k], old[k], rtol) for k in new)
-    if isinstance(new, list | tuple) and isinstance(old, list | tuple):
-        return len(new) == len(old) and all(
-            _close(x, y, rtol) for x, y in zip(new, old, strict=True))
-    if new is None or old is None:
-        return new is old
-    if isinstance(new, str) or isinstance(old, str):
-        return new == old
-    x, y = float(new), float(old)
-    if not (math.isfinite(x) and math.isfinite(y)):
-        return x == y or (math.isnan(x) and math.isnan(y))
-    return within(x, y, rtol)
