@@ -49,7 +49,7 @@ from aw.core.uio import (
     extended_loop_margin,
     extended_loop_stable_nominal,
 )
-from aw.errors import AWInputError, UnstablePlantError
+from aw.errors import AWInputError, NonFiniteError, UnstablePlantError
 from aw.sim import simulate
 from aw.sim.traces import SimulationResult
 from aw.study.weights import actuator_cover, bench_families, family_weight
@@ -86,7 +86,7 @@ LABELS = {"y": ["shaft torque", "engine speed"], "u": ["pedal", "dynamometer"]}
 #: the weightings C2 is also asked of (``Study.weighting_search``): Qc the identity or the
 #: rule's, and Rc = diag(r_pedal, r_dyno) from no preference to either actuator weighted
 #: a hundredfold (the rule's own span is tenfold)
-WEIGHT_SEARCH_RC = ((1.0, 1.0), (10.0, 1.0), (100.0, 1.0), (1.0, 10.0), (1.0, 100.0))
+WEIGHT_SEARCH_RC = ((1.0, 1.0), (100.0, 1.0), (1.0, 100.0))
 
 
 def iae(result: SimulationResult) -> np.ndarray:
@@ -246,6 +246,12 @@ class Study:
         """
         sat_run = self.simulate(self.base_design.L, profile=self.weights_profile)
         free_run = self.simulate(None, profile=self.weights_profile, saturated=False)
+        if not np.all(np.isfinite(free_run.x_c)):
+            bad = free_run.t[~np.all(np.isfinite(free_run.x_c), axis=1)]
+            raise NonFiniteError(
+                f"the unconstrained run of profile '{self.weights_profile}' (no limit on the "
+                f"input path) diverges at t = {bad[0]:.3g} s: the Section IV weighting rule "
+                "measures the controller states against it and has no reference")
         mismatch = np.sqrt(np.mean((free_run.x_c - sat_run.x_c) ** 2, axis=0))
         fraction = np.mean(saturated(sat_run), axis=0)
         return Weights(np.diag(_spread(mismatch, self.weight_span)),
@@ -286,7 +292,8 @@ class Study:
         n = self.loop.n_controller
         for qc_name, Qc in (("identity", np.eye(n)), ("rule", self.weights.Qc)):
             for rc in WEIGHT_SEARCH_RC:
-                d = nominal_design(self.loop, Qc, np.diag(rc), options=self.options)
+                d = self.base_design if qc_name == "identity" and set(rc) == {1.0} else \
+                    nominal_design(self.loop, Qc, np.diag(rc), options=self.options)
                 run = self.simulate(d.L, profile=self.weights_profile)
                 trials.append(WeightingTrial(qc_name, tuple(rc), iae(run), bool(d.verified)))
         return tuple(trials)

@@ -11,7 +11,10 @@ it rests on. The claims, in the paper's words and as we test them:
 * **C2** (Section VII.B, Fig. 7): the weights Qc, Rc improve the shaft-torque tracking
   significantly while the engine-speed tracking is kept close — IAE of the shaft torque of
   AW_QcRc below that of AW (ratio < 1 − ``C2_TORQUE_GAIN``) and the engine-speed IAE within
-  ``C2_SPEED_BAND`` of AW's.
+  ``C2_SPEED_BAND`` of AW's. **C2w** asks the same of every weighting of a small grid
+  (``Study.weighting_search``: Qc the identity or the rule's, Rc from no preference to
+  either actuator weighted a hundredfold) and holds if any of them passes: is it the rule's
+  weighting that fails, or every weighting?
 * **C3** (Section VII.C, Fig. 8): the actuator dynamics (31) drive the saturated loop with
   AW_QcRc into a limit cycle *through the saturation* — a sustained oscillation of the
   shaft torque (``aw.study.oscillation``) in the run with (31) while the saturation keeps
@@ -21,9 +24,10 @@ it rests on. The claims, in the paper's words and as we test them:
 * **C4** (Fig. 8): the robust design removes the oscillation — no sustained oscillation of
   AW_QcRc_DeltaAct with (31); testable only where C3 holds.
 
-C2–C4 are claims about anti-windup: they are testable only where windup is present on the
-scenario (the record's ``windup``, ``aw.study.windup.windup_present``: the run without AW tracks
-at least 1.5 times worse than the unconstrained run and an actuator saturates for 0.5 s).
+C2, C2w, C3 and C4 are claims about anti-windup: they are testable only where windup is
+present on the scenario (the record's ``windup``, ``aw.study.windup.windup_present``: the run
+without AW tracks at least 1.5 times worse than the unconstrained run and an actuator
+saturates for 0.5 s).
 * **C5** (Section VI, Fig. 8): with the UIO the performance is kept comparable to the
   measured plant input — total IAE of AW_UIO over that of AW_QcRc_DeltaAct with the measured
   input below 1 + ``C5_BAND``.
@@ -56,7 +60,7 @@ from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, exceeds, negative
 
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
            "rejudge",
-           "claim_C1", "claim_C2", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
+           "claim_C1", "claim_C2", "claim_C2w", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
            "claim_C7"]
 
 #: C2: "significantly" better shaft-torque tracking: at least this relative IAE reduction.
@@ -109,21 +113,49 @@ def _no_windup(rec: Mapping, claim: str) -> Verdict | None:
     return None
 
 
+def _c2(rec: Mapping, torque_key: str, speed_key: str) -> Verdict | None:
+    """C2's test of one weighting's IAEs against AW's (``None``: a number is missing)."""
+    vals = _get(rec, "iae_torque_AW", torque_key, "iae_speed_AW", speed_key)
+    if vals is None or vals[0] <= 0 or vals[2] <= 0:
+        return None
+    torque, speed = vals[1] / vals[0], vals[3] / vals[2]
+    # each ratio of two recomputed IAEs is reproducible to about twice FIGURE_RTOL
+    better = exceeds(1.0 - C2_TORQUE_GAIN, torque, 2 * FIGURE_RTOL)
+    close = exceeds(C2_SPEED_BAND, abs(speed - 1.0), 2 * FIGURE_RTOL)
+    return _both("C2", better, close, {"torque_ratio": torque, "speed_ratio": speed})
+
+
 def claim_C2(rec: Mapping) -> Verdict:
     """Qc, Rc improve shaft-torque tracking significantly, engine speed kept close
     (testable where windup is present)."""
     if (premise := _no_windup(rec, "C2")) is not None:
         return premise
-    vals = _get(rec, "iae_torque_AW", "iae_torque_AW_QcRc", "iae_speed_AW",
-                "iae_speed_AW_QcRc")
-    if vals is None or vals[0] <= 0 or vals[2] <= 0:
+    verdict = _c2(rec, "iae_torque_AW_QcRc", "iae_speed_AW_QcRc")
+    if verdict is None:
         return Verdict("C2", None, reason="IAE of AW or AW_QcRc missing")
-    torque, speed = vals[1] / vals[0], vals[3] / vals[2]
-    # each ratio of two recomputed IAEs is reproducible to about twice FIGURE_RTOL
-    better = exceeds(1.0 - C2_TORQUE_GAIN, torque, 2 * FIGURE_RTOL)
-    close = exceeds(C2_SPEED_BAND, abs(speed - 1.0), 2 * FIGURE_RTOL)
-    numbers = {"torque_ratio": torque, "speed_ratio": speed}
-    return _both("C2", better, close, numbers)
+    return verdict
+
+
+#: prefix of the record's IAE columns of C2's weighting search (``study_record``)
+SEARCH_PREFIX = "iae_torque_search_"
+
+
+def claim_C2w(rec: Mapping) -> Verdict:
+    """Some weighting of the grid (``Study.weighting_search``) improves shaft-torque tracking
+    significantly, engine speed kept close (C2's test; testable where windup is present)."""
+    if (premise := _no_windup(rec, "C2w")) is not None:
+        return premise
+    tags = sorted(k.removeprefix(SEARCH_PREFIX) for k in rec
+                  if k.startswith(SEARCH_PREFIX) and rec[k] is not None)
+    verdicts = {tag: _c2(rec, SEARCH_PREFIX + tag, f"iae_speed_search_{tag}") for tag in tags}
+    if not verdicts or any(v is None for v in verdicts.values()):
+        return Verdict("C2w", None, reason="no weighting search in the record")
+    best = min(verdicts, key=lambda t: verdicts[t].numbers["torque_ratio"])
+    numbers = {"weightings": len(verdicts), "best": best, **verdicts[best].numbers}
+    holds = [v.holds for v in verdicts.values()]
+    if any(h is True for h in holds):
+        return Verdict("C2w", True, numbers)
+    return _verdict("C2w", False if all(h is False for h in holds) else None, numbers)
 
 
 def claim_C3(rec: Mapping) -> Verdict:
@@ -229,15 +261,16 @@ def _both(claim: str, a: bool | None, b: bool | None, numbers: dict) -> Verdict:
     return _verdict(claim, holds, numbers)
 
 
-#: the claims in order, as the sweep's columns ``claim_C1`` … ``claim_C7`` use them
+#: the claims in order, as the sweep's columns ``claim_C1`` … ``claim_C7`` (and ``claim_C2w``)
+#: use them
 CLAIMS: dict[str, Callable[[Mapping], Verdict]] = {
-    "C1": claim_C1, "C2": claim_C2, "C3": claim_C3, "C4": claim_C4, "C5": claim_C5,
-    "C6": claim_C6, "C7": claim_C7,
+    "C1": claim_C1, "C2": claim_C2, "C2w": claim_C2w, "C3": claim_C3, "C4": claim_C4,
+    "C5": claim_C5, "C6": claim_C6, "C7": claim_C7,
 }
 
 
 #: claims judged from simulated runs: not testable where the engine stalled in a run
-RUN_CLAIMS = ("C2", "C3", "C4", "C5")
+RUN_CLAIMS = ("C2", "C2w", "C3", "C4", "C5")
 
 
 def judge(rec: Mapping) -> dict[str, Verdict]:

@@ -102,7 +102,9 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         ``overshoot_<output>_<run>``, ``deviation_<output>_<run>`` (against the
         unconstrained run), ``diverged_<run>``, ``saturation_s_<actuator>_<run>`` for the
         saturated runs (``saturation_s_<actuator>`` without a suffix: no AW); ``windup``,
-        the premise of C2–C4 (``aw.study.windup.windup_present``). For the runs with (31):
+        the premise of C2–C4 (``aw.study.windup.windup_present``); where it holds,
+        ``iae_<output>_search_<Qc>_<r_pedal>_<r_dyno>`` for every weighting of
+        ``Study.weighting_search`` (claim C2w). For the runs with (31):
         ``oscillating_act_<run>``, ``tail_p2p_act_<run>`` and, for the saturated ones,
         ``switches_act_<run>`` (saturation switches in the detector's tail).
     """
@@ -178,6 +180,11 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         rec["saturation_s_pedal"], rec["saturation_s_dyno"] = (
             float(v) for v in measures["no_AW"].saturation_s)
         rec["windup"] = windup_present(measures["no_AW"], measures["unconstrained"])
+        if rec["windup"]:  # C2w: is it the rule's weighting that fails, or every weighting?
+            for trial in study.weighting_search:
+                tag = "_".join([trial.Qc, *(f"{r:g}" for r in trial.Rc)])
+                for k, channel in enumerate(OUTPUTS):
+                    rec[f"iae_{channel}_search_{tag}"] = float(trial.iae[k])
         y_range = bench.parameters.y_range
         act_runs = {name: study.simulate(designs[name].L, profile=study.actuator_profile,
                                          actuator=True)

@@ -15,7 +15,8 @@ from typing import Any
 
 from aw.errors import AWInputError
 from aw.study.record import failed_record, study_record
-from aw.study.sweep.space import ParameterSpace, bench_for, profile_for
+from aw.study.sweep.scenarios import profile_for
+from aw.study.sweep.space import ParameterSpace, bench_for
 
 __all__ = ["study_point"]
 
@@ -31,7 +32,8 @@ def study_point(index: int, seed: int) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``index``, ``seed``, ``p_<name>`` for every sampled value, the record of
+        ``index``, ``seed``, ``scenario_family``, ``p_<name>`` for every sampled value
+        (``p_scenario.<family>.<parameter>`` for the point's family only), the record of
         ``aw.study.record.study_record`` (``ok``, ``error``, ``claim_C1`` … ``claim_C7``, …) and
         ``seconds`` (the point's wall time).
     """
@@ -39,6 +41,7 @@ def study_point(index: int, seed: int) -> dict[str, Any]:
     space = ParameterSpace.from_file()
     point = space.sample(index, seed)
     row: dict[str, Any] = {"index": int(index), "seed": int(seed)}
+    row["scenario_family"] = point["family"]
     row.update({f"p_{k}": float(v) for k, v in point["values"].items()})
     try:
         bench = bench_for(point)
