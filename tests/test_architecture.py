@@ -151,7 +151,7 @@ def test_the_top_of_the_package_is_its_face():
 
 
 #: modules over the limit, not split yet: the list may only shrink
-LONG = {"study/sweep/space.py"}
+LONG: set[str] = set()
 
 
 def test_no_module_over_700_lines():

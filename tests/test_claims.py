@@ -25,6 +25,9 @@ def base() -> dict:
                uio_iae_ratio=1.0, gamma_AW=1.8, gamma_AW_QcRc=1.6, gamma_AW_QcRc_DeltaAct=2.2,
                delta_norm=1.655, known_certified_AW_QcRc=False,
                known_certified_AW_QcRc_DeltaAct=True)
+    # C2's weighting search: one weighting (rule, Rc 100:1) helps, the others do not
+    for tag, torque in (("identity_1_1", 1.0), ("rule_1_1", 0.99), ("rule_100_1", 0.5)):
+        rec[f"iae_torque_search_{tag}"], rec[f"iae_speed_search_{tag}"] = torque, 1.0
     return rec
 
 
@@ -50,6 +53,13 @@ def test_the_papers_story_satisfies_every_claim():
     ({"windup": False}, "C3", None),
     ({"windup": False}, "C4", None),
     ({"windup": None}, "C2", None),
+    ({"windup": False}, "C2w", None),
+    # C2w: no weighting of the grid helps once the one that did is no better than AW
+    ({"iae_torque_search_rule_100_1": 1.0 - C2_TORQUE_GAIN / 2}, "C2w", False),
+    # ... or once it costs the speed
+    ({"iae_speed_search_rule_100_1": 1.0 + 2 * C2_SPEED_BAND}, "C2w", False),
+    ({"iae_torque_search_rule_100_1": None, "iae_torque_search_rule_1_1": None,
+      "iae_torque_search_identity_1_1": None}, "C2w", None),             # no search
     ({"uio_iae_ratio": 1.0 + 2 * C5_BAND}, "C5", False),
     ({"gamma_AW": 2.5}, "C6", False),
     ({"known_certified_AW_QcRc": True}, "C7", False),                  # both certified
@@ -60,6 +70,12 @@ def test_the_papers_story_satisfies_every_claim():
 def test_each_claim_fails_or_is_untestable_when_its_condition_does(change, claim, expected):
     rec = {**base(), **change}
     assert CLAIMS[claim](rec).holds is expected
+
+
+def test_c2w_reports_the_best_weighting():
+    v = CLAIMS["C2w"](base())
+    assert v.holds is True and v.numbers["best"] == "rule_100_1"
+    assert v.numbers["weightings"] == 3 and v.numbers["torque_ratio"] == 0.5
 
 
 def test_c7_under_the_papers_description():
@@ -75,7 +91,7 @@ def test_c7_under_the_papers_description():
 
 def test_a_stall_makes_the_run_claims_untestable():
     verdicts = judge({**base(), "stalled": True})
-    assert all(verdicts[c].holds is None for c in ("C2", "C3", "C4", "C5"))
+    assert all(verdicts[c].holds is None for c in ("C2", "C2w", "C3", "C4", "C5"))
     assert verdicts["C1"].holds is True and verdicts["C6"].holds is True
 
 

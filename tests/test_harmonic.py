@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from aw.core.harmonic import confirm, dead_zone_harmonics, harmonic_balance
+from aw.core.harmonic import (
+    balance_residual,
+    confirm,
+    dead_zone_harmonics,
+    harmonic_balance,
+    lowpass_actuator,
+    worst_actuator,
+)
 from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
@@ -87,3 +94,41 @@ def test_bad_limits_are_refused():
     lp = _lure(control.ss(control.tf([-4.0], [1.0, 3.0, 3.0, 1.0])))
     with pytest.raises(AWInputError, match="contain 0"):
         harmonic_balance(lp, np.array([0.5]), np.array([1.0]))
+
+
+def test_balance_residual_is_zero_at_a_solution_and_the_distance_otherwise():
+    """At −16/(s+1)³ the loop balances: residual 0. At −4/(s+1)³ it cannot; with b = 0 the
+    residual is |1 − N1 G(jω)|, so the smallest one is min over ω and N1 ∈ (0, 1) of that
+    distance, computed here on a grid."""
+    lo, hi = np.array([-1.0]), np.array([1.0])
+    assert balance_residual(_lure(control.ss(control.tf([-16.0], [1.0, 3.0, 3.0, 1.0]))),
+                            lo, hi) < 1e-9
+    G = control.tf([-4.0], [1.0, 3.0, 3.0, 1.0])
+    w = np.logspace(-2, 2, 4001)
+    g = np.asarray(G(1j * w)).ravel()
+    n = np.linspace(0.0, 1.0, 2001)[:, None]
+    distance = np.abs(1.0 - n * g[None, :]).min()
+    got = balance_residual(_lure(control.ss(G)), lo, hi)
+    assert got == pytest.approx(distance, abs=1e-4)  # the grid's resolution
+
+
+def test_worst_actuator_of_a_one_point_family_is_that_actuator():
+    """A box with low = high holds one actuator: the search returns it, and its residual is
+    balance_residual of the loop with that actuator (the servo loop of aw.examples)."""
+    from aw.examples import servo_loop
+
+    loop = servo_loop()
+    box = ((40.0, 40.0, 0.2, 0.2), (60.0, 60.0, 0.5, 0.5))
+    got = worst_actuator(loop, None, box, max_evaluations=4, omegas=8)
+    assert got["wn"] == pytest.approx([40.0, 60.0]) and got["zeta"] == pytest.approx([0.2, 0.5])
+    lp = loop.with_actuator(None, lowpass_actuator((40.0, 60.0), (0.2, 0.5)))
+    mags = np.abs(np.linalg.eigvals(np.asarray(lp.A, dtype=float)))
+    grid = np.logspace(np.log10(mags.min() / 3), np.log10(mags.max() * 3), 8)
+    sat = loop.saturation
+    # the same minimisation twice: equal to Newton's convergence (near 0 here, where round-off
+    # in the eigenvectors moves the last iterate)
+    assert got["residual"] == pytest.approx(
+        balance_residual(lp, sat.lower, sat.upper, omegas=grid), abs=1e-6)
+    assert got["status"] in ("no prediction", "predicted, refuted", "confirmed")
+    with pytest.raises(AWInputError, match="box"):
+        worst_actuator(loop, None, ((40.0, 20.0, 0.2, 0.2), (60.0, 60.0, 0.5, 0.5)))

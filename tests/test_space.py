@@ -16,14 +16,14 @@ from aw.bench import Bench
 from aw.bench.parameters import PARAMETERS_FILE, package_data, read_parameters
 from aw.errors import AWInputError, UnstablePlantError
 from aw.study import Study
-from aw.study.sweep.space import (
-    SCENARIO_PARAMETERS,
-    ParameterSpace,
-    bench_for,
+from aw.study.sweep.scenarios import (
+    FAMILIES,
+    ScenarioBasis,
     family_profile,
     profile_for,
-    with_paths,
+    scenario_profile,
 )
+from aw.study.sweep.space import ParameterSpace, bench_for, with_paths
 
 #: The fixed windup profile proposed for ``references.profiles`` (issue 13, item 1).
 WINDUP = {
@@ -116,8 +116,12 @@ def test_dimensions(space):
     assert len(names) == len(set(names)) == len(space) == space.bounds.shape[0]
     assert set(space.scales) <= {"linear", "log"}
     assert np.all(space.bounds[:, 0] < space.bounds[:, 1])
-    scenario = {d.key for d in space.dimensions if d.group == "scenario"}
-    assert scenario | set(space.scenario_fixed) == set(SCENARIO_PARAMETERS)
+    assert space.families == tuple(FAMILIES)
+    for family, parameters in FAMILIES.items():
+        ranged = {d.key[1] for d in space.dimensions
+                  if d.group == "scenario" and d.key[0] == family}
+        fixed = set(space.scenario_fixed(family))
+        assert not ranged & fixed and ranged | fixed == set(parameters), family
 
 
 def test_shipped_bench_is_a_member_of_the_family(space, params):
@@ -142,10 +146,11 @@ def test_figure_profiles_are_members_of_the_family(space, base, name):
     assert got == base.raw["references"]["profiles"][name]["value"]
     load_fraction = T_target / base.torque_map_rule.full_load_torque(2000.0 + s["delta_n"])
     for dim in space.dimensions:
-        if dim.group == "scenario":
-            v = load_fraction if dim.key == "load_fraction" else s[dim.key]
+        if dim.group == "scenario" and dim.key[0] == "step_during_ramp":
+            key = dim.key[1]
+            v = load_fraction if key == "load_fraction" else s[key]
             assert dim.low <= v <= dim.high, f"{name}: {dim.name} = {v} outside range"
-    assert s["settle"] == space.scenario_fixed["settle"]
+    assert s["settle"] == space.scenario_fixed("step_during_ramp")["settle"]
 
 
 def test_malformed_entries_are_reported_one_line_each(space):
@@ -156,7 +161,8 @@ def test_malformed_entries_are_reported_one_line_each(space):
     bad["parameters"][2]["scale"] = "cubic"                        # unknown scale
     bad["parameters"][3]["range"] = [0.0, 6.0]                     # log with low = 0
     del bad["fixed"][0]["reason"]                                  # fixed without reason
-    bad["scenario"]["parameters"] = bad["scenario"]["parameters"][1:]  # load_fraction gone
+    tip_in = bad["scenarios"]["families"][0]
+    tip_in["parameters"] = tip_in["parameters"][1:]                # load_fraction gone
     with pytest.raises(AWInputError) as info:
         ParameterSpace.from_dict(bad)
     lines = str(info.value).splitlines()
@@ -201,7 +207,14 @@ def test_values_respect_bounds_and_scales(space):
     units = np.array([space.unit_point(i, 5) for i in range(m)])
     points = [space.from_unit(u) for u in units]
     for k, dim in enumerate(space.dimensions):
-        values = np.array([p["values"][dim.name] for p in points])
+        if dim.group == "family":
+            continue
+        values = np.array([dim.value(u) for u in units[:, k]])
+        for p, v in zip(points, values, strict=True):
+            used = dim.group == "bench" or dim.key[0] == p["family"]
+            assert (dim.name in p["values"]) == used, dim.name
+            if used:
+                assert p["values"][dim.name] == v
         assert np.all((values >= dim.low) & (values <= dim.high)), dim.name
         back = np.array([dim.unit_coordinate(v) for v in values])
         np.testing.assert_allclose(back, units[:, k], atol=1e-12, err_msg=dim.name)
@@ -212,6 +225,9 @@ def test_values_respect_bounds_and_scales(space):
         assert np.sum(values < middle) == m // 2, dim.name
     log_dim = next(d for d in space.dimensions if d.scale == "log")
     assert log_dim.value(0.5) == pytest.approx(np.sqrt(log_dim.low * log_dim.high))
+    # the family coordinate: one point per 1/64 strip, so each family gets an equal share
+    shares = {f: sum(p["family"] == f for p in points) for f in space.families}
+    assert set(shares.values()) == {m // len(space.families)}, shares
 
 
 def test_scale_dimension_multiplies_the_curve(space, params):
@@ -259,8 +275,75 @@ def test_family_profile_timing_edges():
         family_profile(100.0, 2000.0, 200.0, 0.0, 1.0, 0.0, 0.5, 1.0, 5.0)
 
 
+#: a member of each family near the middle of its ranges (the shipped fixed values)
+MEMBERS = {
+    "step_during_ramp": {"load_fraction": 1.05, "delta_n": 600.0, "ramp_time": 1.0,
+                         "step_phase": 0.5, "t_start": 1.0, "hold": 4.5, "settle": 5.0},
+    "tip_out": {"friction_fraction": 1.25, "delta_n": 0.0, "ramp_time": 1.0,
+                "step_phase": 0.5, "t_start": 1.0, "hold": 4.5, "settle": 5.0},
+    "deceleration": {"load_fraction": 0.9, "headroom_multiple": 2.0, "drop_fraction": 0.5,
+                     "lead": 1.0, "t_start": 1.0, "hold": 3.0, "settle": 5.0,
+                     "speed_floor": 800.0, "rate_max": 7000.0},
+    "speed_ramp": {"load_fraction": 0.9, "headroom_multiple": 2.0, "rise_fraction": 0.5,
+                   "lead": 1.0, "t_start": 1.0, "hold": 3.0, "settle": 5.0,
+                   "speed_ceiling": 4000.0, "rate_max": 7000.0},
+}
+
+
+def test_tip_out_asks_beyond_the_motoring_torque(base):
+    value, _ = scenario_profile("tip_out", MEMBERS["tip_out"], ScenarioBasis.from_raw(base.raw))
+    f0, f1, f2 = base.raw["engine"]["friction_coefficients"]["value"]
+    x = 2.0  # 2000 rpm / 1000, no speed change
+    assert min(value["T_S"]) == pytest.approx(-1.25 * (f0 + f1 * x + f2 * x * x), rel=1e-12)
+    assert value["T_S"][0] == value["T_S"][-1] == 100.0
+
+
+@pytest.mark.parametrize("family, inertia, limit, sign", [
+    ("deceleration", ("mechanics", "theta_D"), 295.0, -1.0),    # dyno: T_S + theta_D |w'|
+    ("speed_ramp", ("mechanics", "theta_E"), 280.0, 1.0),       # engine: T_S + theta_E w'
+])
+def test_rate_families_ask_their_multiple_of_the_headroom(base, family, inertia, limit, sign):
+    """Shipped bench: n0 2000 rpm on the 280 Nm plateau, T_D,max 295 Nm (eq. 30)."""
+    s = MEMBERS[family]
+    value, summary = scenario_profile(family, s, ScenarioBasis.from_raw(base.raw))
+    t, n, T = (np.array(value[k]) for k in ("t", "n", "T_S"))
+    T_high = 0.9 * 280.0
+    assert T.max() == pytest.approx(T_high)
+    moving = np.flatnonzero(np.diff(n) * sign > 0)[0]  # the first ramp
+    assert n[moving] == 2000.0 and t[moving] == pytest.approx(s["t_start"] + s["lead"])
+    rate = (n[moving + 1] - n[moving]) / (t[moving + 1] - t[moving]) * np.pi / 30.0
+    theta = base.raw[inertia[0]][inertia[1]]["value"]
+    # the actuator is asked its headroom (limit - T_S) times the multiple
+    assert (abs(rate) * theta) / (limit - T_high) == pytest.approx(2.0, rel=1e-9)
+    end = 800.0 if family == "deceleration" else 4000.0
+    assert n[moving + 1] == pytest.approx(2000.0 + 0.5 * (end - 2000.0))
+    assert "headroom" in summary
+    with pytest.raises(AWInputError, match="rate_max"):
+        scenario_profile(family, {**s, "rate_max": 100.0}, ScenarioBasis.from_raw(base.raw))
+    with pytest.raises(AWInputError, match="lacks"):
+        scenario_profile(family, {k: v for k, v in s.items() if k != "lead"},
+                         ScenarioBasis.from_raw(base.raw))
+    with pytest.raises(AWInputError, match="unknown scenario family"):
+        scenario_profile("part_load", s, ScenarioBasis.from_raw(base.raw))
+
+
+@pytest.mark.parametrize("family, actuator", [("step_during_ramp", 0), ("tip_out", 0),
+                                              ("deceleration", 1), ("speed_ramp", 0)])
+def test_each_family_drives_its_actuator_into_the_limit(base, family, actuator):
+    """Without AW on the shipped bench, the family's member saturates the actuator it is
+    written against (pedal 0, dyno 1)."""
+    from aw.study.windup import saturation_seconds
+    value, _ = scenario_profile(family, MEMBERS[family], ScenarioBasis.from_raw(base.raw))
+    raw = copy.deepcopy(base.raw)
+    raw["references"]["profiles"]["member"] = {"value": value, "unit": "s, Nm, rpm"}
+    bench = Bench.from_dict(raw, torque_map=base.torque_map)
+    seconds = saturation_seconds(Study(bench).simulate(None, profile="member"))
+    assert seconds[actuator] > 0.1, seconds
+
+
 def test_profile_for_starts_at_the_operating_point(space, base):
-    point = space.sample(3, seed=1)
+    point = next(p for p in (space.sample(i, seed=1) for i in range(16))
+                 if p["family"] == "step_during_ramp")
     entry = profile_for(point, base)
     assert set(entry) == {"value", "unit", "assumption", "reason"}
     bench = bench_for(point, base, profile_name="scenario")

@@ -535,3 +535,32 @@ def test_cli_against_a_scheduler_and_a_worker_in_separate_processes(scratch, tmp
         if worker is not None:
             _stop(worker)
         _stop(scheduler)
+
+
+def test_the_watchdog_cancels_pending_points_when_no_worker_is_left():
+    """A cluster with no worker (the nannies did not restart a crash) would leave
+    ``as_completed`` waiting forever: after the grace the pending futures are cancelled."""
+    import threading
+
+    from aw.study.sweep.runner import _no_worker_watchdog
+
+    class Cluster:
+        def __init__(self, workers):
+            self.workers, self.cancelled = workers, []
+
+        def scheduler_info(self, n_workers=-1):
+            return {"workers": dict.fromkeys(range(self.workers))}
+
+        def cancel(self, futures):
+            self.cancelled += futures
+
+    empty, busy = Cluster(0), Cluster(2)
+    for cluster, expected in ((empty, ["f1", "f2"]), (busy, [])):
+        stop = threading.Event()
+        t = threading.Thread(target=_no_worker_watchdog,
+                             args=(cluster, {"a": "f1", "b": "f2"}, 0.2, stop))
+        t.start()
+        t.join(timeout=1.5)
+        stop.set()
+        t.join()
+        assert cluster.cancelled == expected

@@ -7,7 +7,13 @@ families (``uncertainty`` section of the parameter file: ω_n from ω_min to 2 �
 the slow and lightly damped low-passes of chapter 5's falsification (ω_n 15–150 rad/s,
 ζ 0.05–0.3). Every prediction is confirmed or refuted by simulating the Lur'e loop.
 
-    python tools/limit_cycles.py --out data/limit_cycles.json     # about 2 min
+Then, per design, the worst actuator of the families (``aw.core.harmonic.worst_actuator``):
+the harmonic-balance residual minimised over ω_n in [ω_min, 4 ω_min] and ζ in
+[ζ_min, ζ_max] per channel, independently, by a bounded search; harmonic balance at the
+actuator found, and that actuator on the nonlinear bench (Fig. 8's manoeuvre, saturated and
+unconstrained runs, C3's criterion, ``aw.study.record.actuator_runs``).
+
+    python tools/limit_cycles.py --out data/limit_cycles.json     # about 10 min
 """
 
 from __future__ import annotations
@@ -16,9 +22,11 @@ import argparse
 import time
 
 from aw.bench import Bench
-from aw.core.harmonic import limit_cycle_search, lowpass_actuator
+from aw.core.harmonic import limit_cycle_search, lowpass_actuator, worst_actuator
 from aw.io import write_json
 from aw.study import Study
+from aw.study.oscillation import MIN_CROSSINGS
+from aw.study.record import actuator_runs
 from aw.study.sweep.store import code_version
 from aw.study.weights import bench_families
 
@@ -55,6 +63,20 @@ def main() -> None:
         for r in rows:
             r["region"] = grid[r["actuator"]][0]
         out["designs"][name] = rows
+    fam = bench_families(bench.raw)
+    box = tuple((c.wn_min, 4.0 * c.wn_min, c.zeta_min, c.zeta_max) for c in fam)
+    out["worst_box"] = [list(b) for b in box]
+    out["worst"] = {}
+    for name, d in study.designs.items():
+        worst = worst_actuator(study.loop, d.L, box)
+        ev = actuator_runs(study, {name: d.L},
+                           actuator=lowpass_actuator(tuple(worst["wn"]), tuple(worst["zeta"])))
+        worst["bench"] = ev
+        worst["bench_limit_cycle"] = bool(
+            ev[name]["oscillating"] and ev[name]["switches"] >= MIN_CROSSINGS
+            and not ev["unconstrained"]["oscillating"])
+        out["worst"][name] = worst
+        print(name, worst["residual"], worst["status"], worst["bench_limit_cycle"], flush=True)
     out["seconds"] = time.perf_counter() - t0
     write_json(args.out, out)
     print(f"wrote {args.out} in {out['seconds']:.0f} s")

@@ -35,7 +35,8 @@ import scipy.optimize
 from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
-__all__ = ["HarmonicSolution", "confirm", "dead_zone_harmonics", "harmonic_balance"]
+__all__ = ["HarmonicSolution", "balance_residual", "confirm", "dead_zone_harmonics",
+           "harmonic_balance", "limit_cycle_search", "lowpass_actuator", "worst_actuator"]
 
 
 def _upper_part(a: float, b: float, c: float) -> tuple[float, float]:
@@ -173,6 +174,46 @@ def harmonic_balance(lp: LureLoop, lower: np.ndarray, upper: np.ndarray, *,
     """
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     _check(lp, lower, upper)
+    found: list[HarmonicSolution] = []
+    for res, w, a, b, phi, sat in _balance_points(lp, lower, upper, omegas, amplitudes):
+        if res >= tol:
+            continue
+        if any(abs(s.omega - w) <= 1e-6 * w and np.allclose(s.amplitude, a, rtol=1e-6)
+               for s in found):
+            continue
+        found.append(HarmonicSolution(w, a, b, phi, res, sat))
+    return sorted(found, key=lambda s: s.omega)
+
+
+def balance_residual(lp: LureLoop, lower: np.ndarray, upper: np.ndarray, *,
+                     omegas: np.ndarray | None = None,
+                     amplitudes: tuple[float, ...] = (1.5, 6.0)) -> float:
+    """How close the loop comes to a harmonic balance through the saturation: the smallest
+    relative residual of the equations that Newton's method reaches, over the starts of
+    ``harmonic_balance``, among the points that saturate some channel.
+
+    0 is a predicted limit cycle; without saturation the residual is 1 (the first-harmonic
+    gain N1 is 0), so the value reads as a distance in [0, 1] the actuator search minimises.
+
+    Parameters
+    ----------
+    lp, lower, upper, omegas, amplitudes : as for ``harmonic_balance``.
+
+    Returns
+    -------
+    float
+        The smallest residual (1.0 if no start ends saturating).
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    _check(lp, lower, upper)
+    return min((p[0] for p in _balance_points(lp, lower, upper, omegas, amplitudes)),
+               default=1.0)
+
+
+def _balance_points(lp: LureLoop, lower: np.ndarray, upper: np.ndarray,
+                    omegas: np.ndarray | None, amplitudes: tuple[float, ...]):
+    """Newton's method (least squares) from every start: yields ``(residual, ω, a, b, φ,
+    saturating)`` of each finite end point that saturates some channel."""
     A, B, C = (np.asarray(M, dtype=float) for M in (lp.A, lp.B2, lp.C2))
     m = C.shape[0]
     G = _response(A, B, C)
@@ -195,7 +236,6 @@ def harmonic_balance(lp: LureLoop, lower: np.ndarray, upper: np.ndarray, *,
         r0 = (b - G0 @ n0) / a.max()
         return np.concatenate([r1.real, r1.imag, r0])
 
-    found: list[HarmonicSolution] = []
     for w0 in omegas:
         for k in amplitudes:
             for phi0 in ([0.0] if m == 1 else [0.0, math.pi]):
@@ -206,19 +246,13 @@ def harmonic_balance(lp: LureLoop, lower: np.ndarray, upper: np.ndarray, *,
                                                        gtol=1e-14, max_nfev=80)
                 except (ValueError, np.linalg.LinAlgError, OverflowError):
                     continue
-                res = float(np.linalg.norm(sol.fun))
-                if not (np.all(np.isfinite(sol.x)) and res < tol):
+                if not np.all(np.isfinite(sol.x)):
                     continue
                 w, a, b, phi = unpack(sol.x)
                 sat = (b + a > upper) | (b - a < lower)
-                if not sat.any():
-                    continue
-                phi = np.angle(np.exp(1j * phi))
-                if any(abs(s.omega - w) <= 1e-6 * w and np.allclose(s.amplitude, a, rtol=1e-6)
-                       for s in found):
-                    continue
-                found.append(HarmonicSolution(w, a, b, phi, res, sat))
-    return sorted(found, key=lambda s: s.omega)
+                if sat.any():
+                    yield (float(np.linalg.norm(sol.fun)), w, a, b,
+                           np.angle(np.exp(1j * phi)), sat)
 
 
 def confirm(lp: LureLoop, lower: np.ndarray, upper: np.ndarray, sol: HarmonicSolution, *,
@@ -331,3 +365,87 @@ def limit_cycle_search(loop, L: np.ndarray | None, actuators: dict) -> list[dict
                   if any(p["persists"] for p in preds) else "predicted, refuted")
         rows.append({"actuator": name, "status": status, "predictions": preds})
     return rows
+
+
+#: the unsaturated loop with the actuator is unstable: not a limit cycle through the
+#: saturation, so such an actuator is not what the search is after (its objective value)
+UNSTABLE_RESIDUAL = 2.0
+
+
+def worst_actuator(loop, L: np.ndarray | None,
+                   box: tuple[tuple[float, float, float, float], ...], *,
+                   max_evaluations: int = 80, omegas: int = 12) -> dict:
+    """The actuator of a family that brings the loop of Fig. 4 closest to a limit cycle
+    through the saturation: ``balance_residual`` minimised over the family by a bounded
+    Powell search, then harmonic balance and ``confirm`` at the best actuator found.
+
+    The family is one second-order low-pass per channel (``lowpass_actuator``) with
+    ``ω_n`` in ``[wn_low, wn_high]`` (searched in its logarithm) and ``ζ`` in
+    ``[zeta_low, zeta_high]``. The search starts from the box's centre and from the corner
+    of the slowest, least damped actuators.
+
+    Parameters
+    ----------
+    loop : aw.core.loop.AWLoop
+        The loop of eq. (9) with its saturation.
+    L : numpy.ndarray or None
+        The AW gain.
+    box : tuple
+        Per channel ``(wn_low, wn_high, zeta_low, zeta_high)``, ``0 < low <= high``.
+    max_evaluations : int
+        Evaluations of the residual per start.
+    omegas : int
+        Starting frequencies of each residual (log-spaced over the span of the loop's
+        poles).
+
+    Returns
+    -------
+    dict
+        ``wn``, ``zeta`` (per channel), ``residual`` (the smallest found), ``evaluations``,
+        ``status`` (as ``limit_cycle_search``) and ``predictions`` at that actuator.
+    """
+    from aw.errors import UnstablePlantError
+
+    box = tuple(tuple(float(v) for v in b) for b in box)
+    if len(box) != loop.m or any(len(b) != 4 or not (0 < b[0] <= b[1] and 0 < b[2] <= b[3])
+                                 for b in box):
+        raise AWInputError(f"worst_actuator: box needs one (wn_low, wn_high, zeta_low, "
+                           f"zeta_high) with 0 < low <= high per channel ({loop.m})")
+    sat = loop.saturation
+
+    def actuator(u):
+        u = np.clip(u, 0.0, 1.0)
+        wn = tuple(math.exp(math.log(b[0]) + ui * math.log(b[1] / b[0]))
+                   for b, ui in zip(box, u[:loop.m], strict=True))
+        zeta = tuple(b[2] + ui * (b[3] - b[2]) for b, ui in zip(box, u[loop.m:], strict=True))
+        return wn, zeta
+
+    count = 0
+
+    def objective(u):
+        nonlocal count
+        count += 1
+        wn, zeta = actuator(u)
+        try:
+            lp = loop.with_actuator(L, lowpass_actuator(wn, zeta))
+        except UnstablePlantError:
+            return UNSTABLE_RESIDUAL
+        mags = np.abs(np.linalg.eigvals(np.asarray(lp.A, dtype=float)))
+        grid = np.logspace(np.log10(max(mags.min(), 1e-6) / 3), np.log10(mags.max() * 3),
+                           omegas)
+        with np.errstate(all="ignore"):
+            return balance_residual(lp, sat.lower, sat.upper, omegas=grid)
+
+    best_u, best = None, math.inf
+    for u0 in (np.full(2 * loop.m, 0.5), np.zeros(2 * loop.m)):
+        res = scipy.optimize.minimize(objective, u0, method="Powell",
+                                      bounds=[(0.0, 1.0)] * (2 * loop.m),
+                                      options={"maxfev": max_evaluations, "xtol": 1e-3,
+                                               "ftol": 1e-6})
+        if res.fun < best:
+            best_u, best = np.clip(res.x, 0.0, 1.0), float(res.fun)
+    assert best_u is not None
+    wn, zeta = actuator(best_u)
+    row = limit_cycle_search(loop, L, {"worst": lowpass_actuator(wn, zeta)})[0]
+    return {"wn": list(wn), "zeta": list(zeta), "residual": best, "evaluations": count,
+            "status": row["status"], "predictions": row["predictions"]}

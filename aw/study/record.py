@@ -39,8 +39,8 @@ from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, negative, within
 from aw.study.windup import measure, saturation_switches, windup_present
 
-__all__ = ["SCENARIO", "STALL_RPM", "compare_records", "failed_record", "probe_rows",
-           "study_record"]
+__all__ = ["SCENARIO", "STALL_RPM", "actuator_runs", "compare_records", "failed_record",
+           "probe_rows", "study_record"]
 
 #: entries of a record that describe the run, not the bench: never compared
 RUN_ENTRIES = frozenset({"seconds", "pid", "worker", "code_version"})
@@ -76,6 +76,44 @@ def failed_record(stage: str, exc: BaseException) -> dict:
     for name, verdict in judge(rec).items():
         rec[f"claim_{name}"] = verdict.holds
     return rec
+
+
+def actuator_runs(study: Study, gains: Mapping[str, np.ndarray | None],
+                  actuator: bool | Any = True) -> dict[str, dict]:
+    """The evidence of claim C3 for an actuator: each gain's run with it on the nonlinear
+    bench (the study's actuator profile), and the unconstrained run with the same actuator
+    (no limit anywhere on the input path: an oscillation there is the linear loop's).
+
+    Parameters
+    ----------
+    study : Study
+    gains : Mapping
+        Name → AW gain (``None``: no AW); ``"unconstrained"`` is reserved.
+    actuator : bool or control.StateSpace
+        As ``Study.simulate``: ``True`` the actuator (31), or an m × m actuator.
+
+    Returns
+    -------
+    dict
+        Name → ``{"oscillating", "tail_p2p_Nm", "switches"}``: the oscillation criterion
+        (``aw.study.oscillation.sustained_oscillation``) on the shaft torque ("a limit cycle
+        at the shaft torque tracking", Section VII.C), the tail's peak-to-peak [Nm] and, for
+        the saturated runs, the saturation switches in the criterion's tail.
+    """
+    y_range = study.bench.parameters.y_range
+    runs = {name: study.simulate(L, profile=study.actuator_profile, actuator=actuator)
+            for name, L in gains.items()}
+    runs["unconstrained"] = study.simulate(None, profile=study.actuator_profile,
+                                           actuator=actuator, saturated=False)
+    out = {}
+    for name, run in runs.items():
+        verdict = sustained_oscillation(run, output=0, inputs=False)
+        ev: dict[str, Any] = {"oscillating": bool(verdict.detected),
+                              "tail_p2p_Nm": float(verdict.tail_p2p("y")[0] * y_range[0])}
+        if name != "unconstrained":
+            ev["switches"] = saturation_switches(run, 2 * DEFAULT_WINDOW)
+        out[name] = ev
+    return out
 
 
 def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
@@ -185,20 +223,13 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                 tag = "_".join([trial.Qc, *(f"{r:g}" for r in trial.Rc)])
                 for k, channel in enumerate(OUTPUTS):
                     rec[f"iae_{channel}_search_{tag}"] = float(trial.iae[k])
-        y_range = bench.parameters.y_range
-        act_runs = {name: study.simulate(designs[name].L, profile=study.actuator_profile,
-                                         actuator=True)
-                    for name in ("AW_QcRc", "AW_QcRc_DeltaAct")}
-        # the same actuator without any limit: an oscillation there is the linear loop's
-        act_runs["unconstrained"] = study.simulate(None, profile=study.actuator_profile,
-                                                   actuator=True, saturated=False)
-        for name, run in act_runs.items():
-            # "a limit cycle at the shaft torque tracking" (Section VII.C): output 0
-            verdict = sustained_oscillation(run, output=0, inputs=False)
-            rec[f"oscillating_act_{name}"] = bool(verdict.detected)
-            rec[f"tail_p2p_act_{name}"] = float(verdict.tail_p2p("y")[0] * y_range[0])
-            if name != "unconstrained":
-                rec[f"switches_act_{name}"] = saturation_switches(run, 2 * DEFAULT_WINDOW)
+        evidence = actuator_runs(study, {name: designs[name].L
+                                         for name in ("AW_QcRc", "AW_QcRc_DeltaAct")})
+        for name, ev in evidence.items():
+            rec[f"oscillating_act_{name}"] = ev["oscillating"]
+            rec[f"tail_p2p_act_{name}"] = ev["tail_p2p_Nm"]
+            if "switches" in ev:
+                rec[f"switches_act_{name}"] = ev["switches"]
         stage = "UIO"
         rec["uio_input_noise"] = study.uio.uio.input_noise
         rec["uio_circle_holds"] = bool(study.uio.circle_certified)

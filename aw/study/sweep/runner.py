@@ -385,7 +385,7 @@ def run_sweep(point_fn: PointFunction, indices: Iterable[int], *, out: str | os.
               fields: Mapping[str, Any] | None = None, retry_failed: bool = False,
               worker_env: Mapping[str, str] | None = None, retries: int = 1,
               on_row: Callable[[dict[str, Any]], None] | None = None,
-              connect_timeout: float = 30.0) -> SweepSummary:
+              connect_timeout: float = 30.0, no_worker_grace: float = 120.0) -> SweepSummary:
     """Run ``point_fn(index, seed)`` over the indices on Dask and store each row in ``out``.
 
     Parameters
@@ -427,6 +427,10 @@ def run_sweep(point_fn: PointFunction, indices: Iterable[int], *, out: str | os.
     connect_timeout : float
         Seconds to wait for a remote scheduler and its first worker.
 
+    no_worker_grace : float
+        Seconds the cluster may have no worker at all while points are pending (a crash
+        that the nannies did not restart); after that the pending points are cancelled and
+        counted as lost, so the sweep ends (and can be resumed) instead of waiting forever.
     Returns
     -------
     SweepSummary
@@ -470,6 +474,10 @@ def run_sweep(point_fn: PointFunction, indices: Iterable[int], *, out: str | os.
                 index_of = {f.key: i for f, i in zip(futures, pending, strict=True)}
                 remaining = {f.key: f for f in futures}
                 bar = _progress_bar(len(indices), skipped, progress)
+                stop = threading.Event()
+                watchdog = threading.Thread(target=_no_worker_watchdog, daemon=True,
+                                            args=(client, remaining, no_worker_grace, stop))
+                watchdog.start()
                 try:
                     from distributed import as_completed
 
@@ -494,6 +502,7 @@ def run_sweep(point_fn: PointFunction, indices: Iterable[int], *, out: str | os.
                     with contextlib.suppress(Exception):
                         client.cancel(list(remaining.values()))
                 finally:
+                    stop.set()
                     bar.close()
         finally:
             with _sigint_deferred() as pressed:
@@ -508,6 +517,28 @@ def run_sweep(point_fn: PointFunction, indices: Iterable[int], *, out: str | os.
     return SweepSummary(out=str(out), requested=len(indices), skipped=skipped,
                         computed=computed, failed=failed, lost=lost, interrupted=interrupted,
                         rows=rows, seconds=time.perf_counter() - t0, workers=n_workers)
+
+
+def _no_worker_watchdog(client: Any, remaining: dict, grace: float,
+                        stop: threading.Event) -> None:
+    """Cancel the pending futures once the cluster has had no worker for ``grace`` seconds
+    (``as_completed`` then yields them as cancelled: lost rows, not a hang)."""
+    since = None
+    while not stop.wait(min(5.0, max(grace / 4, 0.1))):
+        try:
+            n = len(client.scheduler_info(n_workers=-1)["workers"])
+        except Exception:  # the scheduler itself is gone: nothing will finish
+            n = 0
+        if n:
+            since = None
+            continue
+        since = time.monotonic() if since is None else since
+        if time.monotonic() - since >= grace and remaining:
+            logging.getLogger(__name__).warning(
+                "no worker for %.0f s: cancelling %d pending points", grace, len(remaining))
+            with contextlib.suppress(Exception):
+                client.cancel(list(remaining.values()))
+            return
 
 
 def _row_of(future: Any, index: int, seed: int) -> dict[str, Any] | None:
