@@ -34,6 +34,9 @@ sphinx:
     bibtex_default_style: authoryear
     bibtex_reference_style: label
     nb_merge_streams: true
+    # a numbered table (aw.io.tables.Table with a name) is a text/markdown output holding a
+    # MyST list-table directive: parse such outputs as MyST
+    nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_copyright: false
     myst_heading_anchors: 3

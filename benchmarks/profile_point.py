@@ -2,9 +2,9 @@
 solver time), every simulation, and the rest.
 
 It wraps, for the duration of one run and without changing any result, the calls that cost:
-``cvxpy.Problem.solve`` (the canonicalisation cvxpy does before the solver, and the solver's
-own time from ``solver_stats``), ``aw.core.lmi.problem.LMIProblem._solve_once`` (which problem
-each solve belongs to) and ``aw.sim.api.simulate_system``. Usage::
+``aw.core.lmi.problem._run_solver`` (the canonicalisation cvxpy does before the solver, and
+the solver's own time from ``solver_stats``), ``aw.core.lmi.problem.LMIProblem._solve_once``
+(which problem each solve belongs to) and ``aw.sim.api.simulate_system``. Usage::
 
     python benchmarks/profile_point.py [--index I] [--seed S] [--default-study]
 
@@ -28,8 +28,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
-import cvxpy as cp  # noqa: E402
-
 import aw.core.lmi.problem as lmi_problem  # noqa: E402
 import aw.sim.api as sim_api  # noqa: E402
 
@@ -46,11 +44,12 @@ class Recorder:
         self._orig = {}
 
     def install(self) -> None:
-        self._orig = {"solve": cp.Problem.solve, "once": lmi_problem.LMIProblem._solve_once,
+        self._orig = {"solve": lmi_problem._run_solver,
+                      "once": lmi_problem.LMIProblem._solve_once,
                       "sim": sim_api.simulate_system}
         rec = self
 
-        def solve(prob, *args, **kwargs):
+        def solve(prob, *args, **kwargs):  # aw.core.lmi.problem._run_solver: every SDP
             t0 = time.perf_counter()
             status = "error"
             try:
@@ -81,12 +80,12 @@ class Recorder:
             finally:
                 rec.sims.append(time.perf_counter() - t0)
 
-        cp.Problem.solve = solve
+        lmi_problem._run_solver = solve
         lmi_problem.LMIProblem._solve_once = once
         sim_api.simulate_system = sim
 
     def remove(self) -> None:
-        cp.Problem.solve = self._orig["solve"]
+        lmi_problem._run_solver = self._orig["solve"]
         lmi_problem.LMIProblem._solve_once = self._orig["once"]
         sim_api.simulate_system = self._orig["sim"]
 

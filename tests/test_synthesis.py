@@ -287,6 +287,10 @@ def test_paper_h2_form_agrees_with_gramian_form():
     assert "H2 Gramian LMI of (14)" in names and "H2 input LMI of (14)" in names
     with pytest.raises(AWInputError, match="h2_form"):
         nominal_design(loop, h2_form="kalman")
+    # also where no SDP would be solved: an unknown form is refused, not answered with ∞
+    from aw.core.analysis import h2_bound
+    with pytest.raises(AWInputError, match="h2_form"):
+        h2_bound(loop, g.L, h2_form="kalman", solve=False)
 
 
 def test_bad_weight_rejected_before_solving():

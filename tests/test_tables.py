@@ -58,3 +58,20 @@ def test_default_number_format_and_caption():
 def test_bad_shape_or_format_raises(kwargs):
     with pytest.raises(AWInputError):
         Table(["x", "y"], **kwargs)
+
+
+def test_a_named_table_is_a_numbered_myst_list_table():
+    t = Table(["design", "γ (20)"], [[Markup("AW<sub>Qc</sub>"), 0.53172], ["a_b *c* $x$", None]],
+              formats={"γ (20)": "{:.3f}"}, caption="Table I, ours.", name="tab-one")
+    assert t._repr_html_() is None  # only the markdown bundle: myst-nb parses it as MyST
+    lines = t._repr_markdown_().splitlines()
+    assert lines[:4] == ["````{list-table} Table I, ours.", ":name: tab-one",
+                         ":header-rows: 1", ":class: aw-table"]
+    assert "  - γ \\(20\\)" in lines and "* - AW<sub>Qc</sub>" in lines
+    assert "  - 0\\.532" in lines and "  - —" in lines
+    # punctuation escaped: no emphasis, math or role by accident
+    assert "* - a\\_b \\*c\\* \\$x\\$" in lines and lines[-1] == "````"
+    assert Table(["a"], [[1]])._repr_markdown_() is None
+    for bad in ({"name": "tab-x"}, {"name": "Tab one", "caption": "c"}):
+        with pytest.raises(AWInputError, match="named table"):
+            Table(["a"], [[1]], **bad)

@@ -47,7 +47,7 @@ from aw.core.frequency import (
 )
 from aw.core.linalg import unit_scale, weight_matrix
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
-from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, h2_gramian_bound
+from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, check_h2_form, h2_gramian_bound
 from aw.core.loop import AWLoop, LureLoop, mismatch_system, solve_on
 from aw.core.scaling import time_scaled_system
 from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
@@ -380,6 +380,7 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     LMIInfeasibleError
         The SDP is infeasible, the solver fails, or its certificate fails the re-check.
     """
+    check_h2_form(h2_form)
     Lv = loop.gain(L)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")

@@ -118,7 +118,7 @@ def as_vector(value: ArrayLike, name: str, length: int) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise AWInputError(f"{name} is not a numeric vector: {exc}") from None
     if arr.size != length:
-        raise DimensionError(f"{name} has {arr.size} entries; the plant has {length} inputs")
+        raise DimensionError(f"{name} has {arr.size} entries; {length} are needed")
     if np.any(np.isnan(arr)):
         raise NonFiniteError(f"{name} contains NaN")
     return arr

@@ -40,7 +40,7 @@ from aw.core.frequency import (
 )
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
-from aw.core.lmi.h2 import H2_FORMS
+from aw.core.lmi.h2 import check_h2_form
 from aw.core.loop import AWLoop, LureLoop
 from aw.core.scaling import time_scaled_system
 from aw.core.synthesis import Design, nominal_design, robust_design
@@ -463,8 +463,7 @@ def structured_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike |
     """
     if not (isinstance(iterations, int) and iterations >= 0):
         raise AWInputError(f"iterations must be a non-negative integer, got {iterations!r}")
-    if h2_form not in H2_FORMS:
-        raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {h2_form!r}")
+    check_h2_form(h2_form)
     kw = dict(alpha=alpha, options=options, h2_form=h2_form, weight=weight)
     d, S_used = _first_design(loop, Qc, Rc, kw, options)
     a1, a2 = d.alpha

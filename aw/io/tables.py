@@ -1,8 +1,10 @@
-"""HTML tables for the book's chapters: a header, rows of cells, formats per column.
+"""Tables for the book's chapters: a header, rows of cells, formats per column.
 
 The chapters show every table (the paper's Table I beside ours, parameters, IAEs, designs)
-as an HTML table rather than a printed dump; ``Table`` renders one in a notebook (its
-``_repr_html_``), and ``myst_nb.glue`` can paste it into another page.
+as a table rather than a printed dump. A ``Table`` with a ``name`` is a numbered table with
+its caption: it renders as a MyST ``list-table`` directive (its ``_repr_markdown_``, parsed
+as MyST by myst-nb with ``nb_render_markdown_format: myst``), so ``{numref}`name``` refers to
+it as "Table 5.1". Without a name it renders as a plain HTML table (``_repr_html_``).
 
 Examples
 --------
@@ -14,11 +16,15 @@ True
 True
 >>> "<sub>" in Table(["a"], [[Markup("x<sub>1</sub>")]]).to_html()   # ... unless marked up
 True
+>>> md = Table(["a"], [[1.5]], caption="One cell.", name="tab-one")._repr_markdown_()
+>>> md.splitlines()[0], md.splitlines()[1]
+('````{list-table} One cell.', ':name: tab-one')
 """
 
 from __future__ import annotations
 
 import html
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from numbers import Integral, Real
@@ -31,18 +37,35 @@ class Markup(str):
     """A cell's text that is already HTML (symbols such as AW<sub>Qc,Rc</sub>): not escaped."""
 
 
-def _cell(value: Any, fmt: str | None) -> str:
-    if isinstance(value, Markup):
-        return str(value)
+def _text(value: Any, fmt: str | None) -> str:
+    """A cell's text before any escaping."""
     if value is None:
         return "—"
     if isinstance(value, bool):
         return "yes" if value else "no"
     if fmt is not None and isinstance(value, Real):
-        return html.escape(fmt.format(value))
+        return fmt.format(value)
     if isinstance(value, Real) and not isinstance(value, Integral):
-        return html.escape(f"{value:.4g}")
-    return html.escape(str(value))
+        return f"{value:.4g}"
+    return str(value)
+
+
+def _cell(value: Any, fmt: str | None) -> str:
+    if isinstance(value, Markup):
+        return str(value)
+    return html.escape(_text(value, fmt))
+
+
+#: ASCII punctuation, which CommonMark lets a backslash make literal
+_PUNCTUATION = re.compile(r"([!-/:-@\[-`{-~])")
+
+
+def _md_cell(value: Any, fmt: str | None) -> str:
+    """A cell as MyST inline text: HTML of a ``Markup`` passes as inline HTML, other text
+    has every punctuation character escaped (no emphasis, math or role by accident)."""
+    text = str(value) if isinstance(value, Markup) else _PUNCTUATION.sub(
+        r"\\\1", _text(value, fmt))
+    return " ".join(text.split()) or "\\ "
 
 
 @dataclass(frozen=True)
@@ -56,15 +79,23 @@ class Table:
         by ``formats`` (by column title) or with 4 significant digits, ``None`` shows "—",
         booleans show "yes"/"no", other values ``str()``.
     formats : format strings by column title, e.g. ``{"γ": "{:.3f}"}``.
-    caption : optional caption above the table (plain text).
+    caption : optional caption above the table (plain text; MyST inline markup with
+        ``name``).
+    name : optional label: the table is numbered and captioned (``caption`` required), and
+        ``{numref}`name``` refers to it.
     """
 
     header: Sequence[str]
     rows: Sequence[Sequence[Any]]
     formats: Mapping[str, str] = field(default_factory=dict)
     caption: str | None = None
+    name: str | None = None
 
     def __post_init__(self) -> None:
+        if self.name is not None and not (self.caption and re.fullmatch(r"[a-z0-9-]+",
+                                                                       self.name)):
+            raise AWInputError("a named table needs a caption and a name of lower-case "
+                               f"letters, digits and hyphens, got {self.name!r}")
         width = len(self.header)
         for i, row in enumerate(self.rows):
             if len(row) != width:
@@ -88,5 +119,24 @@ class Table:
         return (f'<table class="table aw-table">{caption}<thead><tr>{head}</tr></thead>'
                 f"<tbody>{''.join(body)}</tbody></table>")
 
-    def _repr_html_(self) -> str:
-        return self.to_html()
+    def to_myst(self) -> str:
+        """The table as a MyST ``list-table`` directive with its caption and name."""
+        lines = [f"````{{list-table}} {' '.join(str(self.caption).split())}"]
+        if self.name:
+            lines.append(f":name: {self.name}")
+        lines += [":header-rows: 1", ":class: aw-table", ""]
+        rows = [[_md_cell(h, None) for h in self.header]]
+        rows += [[_md_cell(v, self.formats.get(t)) for t, v in zip(self.header, row,
+                                                                  strict=True)]
+                 for row in self.rows]
+        for cells in rows:
+            lines.append(f"* - {cells[0]}")
+            lines += [f"  - {c}" for c in cells[1:]]
+        lines.append("````")
+        return "\n".join(lines) + "\n"
+
+    def _repr_html_(self) -> str | None:
+        return None if self.name else self.to_html()
+
+    def _repr_markdown_(self) -> str | None:
+        return self.to_myst() if self.name else None

@@ -16,9 +16,15 @@ from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
-__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "h2_gramian_bound"]
+__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "check_h2_form", "h2_gramian_bound"]
 
 H2_FORMS = ("gramian", "paper")
+
+
+def check_h2_form(form: str) -> None:
+    """Refuse an ``h2_form`` that is not one of ``H2_FORMS`` (``AWInputError``, one line)."""
+    if form not in H2_FORMS:
+        raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {form!r}")
 
 
 def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop],
@@ -61,8 +67,7 @@ def add_h2_bound(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLoop
     AWInputError
         ``form`` is not one of ``H2_FORMS``.
     """
-    if form not in H2_FORMS:
-        raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {form!r}")
+    check_h2_form(form)
     lp0 = lure_of(prob.variables)  # sizes only
     if form == "paper":
         prob.symmetric("Y", lp0.n)
