@@ -25,7 +25,8 @@ OUT = "<div class='cell'><div class='cell_output docutils container'><pre>{}</pr
 INP = "<div class='cell'><div class='cell_input docutils container'><pre>{}</pre></div></div>"
 HIDDEN = ("<div class='cell tag_hide-input'><div class='cell_input docutils container'>"
           "<pre>{}</pre></div></div>")
-TABLE = "<table><tr><td>1</td></tr></table>"
+TABLE = ("<table><caption><span class='caption-number'>Table 1.1 </span>"
+         "<span class='caption-text'>One.</span></caption><tr><td>1</td></tr></table>")
 
 # rule: (bad page, good page); both are written as book/01_x.html (a chapter page)
 CASES = {
@@ -47,6 +48,7 @@ CASES = {
                     _page("<a class='download' href='../_downloads/present.csv'>data</a>")),
     "no-table": (_page("<p>The table below lists the designs.</p><pre>a  b</pre>"),
                  _page(f"<p>The table below lists the designs.</p>{TABLE}")),
+    "unnumbered-table": (_page("<table><tr><th>design</th></tr></table>"), _page(TABLE)),
     "pre-table": (_page(OUT.format("design  gamma  IAE\nAW  1.82  0.3\nAWQ  1.58  0.2")),
                   _page(OUT.format("Clarabel solved the LMI in 12 iterations\nstatus: optimal\n"
                                    "certificate re-checked in numpy"))),

@@ -15,7 +15,10 @@ Walks every ``*.html`` page under the given folder and reports, one line each,
 - ``broken-link``    a local link (``href``/``src``, e.g. a download) whose file is missing;
 - ``no-table``       a chapter page that speaks of a table ("the table below", "Table 5.1")
                      but contains no HTML ``<table>``;
-- ``pre-table``      a cell output ``<pre>`` laid out in columns (a printed table or array).
+- ``pre-table``      a cell output ``<pre>`` laid out in columns (a printed table or array);
+- ``unnumbered-table`` a table on a chapter page without a numbered caption ("Table 5.1"):
+                     every table is captioned and can be referred to (``aw.io.tables.Table``
+                     with ``name``); the landing page's glued copies are exempt.
 
 Exit status 0 when clean, 1 when any rule fires, 2 on bad usage. Independent of ``aw``.
 """
@@ -43,6 +46,7 @@ TABLE_WORD_RE = re.compile(
 COLUMN_GAP_RE = re.compile(r"\S {2,}\S")
 IMAGE_PATH_RE = re.compile(r"^\S*[/\\]\S*$|^\S+\.(?:png|jpe?g|svg|gif|webp|pdf)$", re.IGNORECASE)
 CHAPTER_RE = re.compile(r"^\d\d_.*\.html$|^index\.html$")
+NUMBERED_RE = re.compile(r"^\d\d_.*\.html$")
 SKIP_DIRS = {"_static", "_sources", "_images", "_downloads", "_sphinx_design_static"}
 
 
@@ -156,6 +160,14 @@ def check_page(page: Path, root: Path) -> list[Finding]:
         lines = [ln for ln in pre.get_text().splitlines() if ln.strip()]
         if len(lines) >= 3 and sum(len(COLUMN_GAP_RE.findall(ln)) >= 2 for ln in lines) >= 3:
             add("pre-table", _short(lines[0]))
+
+    if NUMBERED_RE.match(page.name):
+        for table in main.find_all("table"):
+            caption = table.find("caption")
+            if caption is None or caption.find(class_="caption-number") is None:
+                first = table.find(["th", "td"])
+                add("unnumbered-table", "a table without a numbered caption, starting "
+                    + repr(_short(first.get_text(), 40) if first else ""))
 
     if CHAPTER_RE.match(page.name) and main.find("table") is None:
         m = TABLE_WORD_RE.search(prose)
