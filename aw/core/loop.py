@@ -523,7 +523,8 @@ def _statespace_matrices(sys: control.StateSpace | Sequence[ArrayLike], name: st
 def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
                   controller: control.StateSpace | Sequence[ArrayLike], *,
                   sector: ArrayLike | None = None,
-                  saturation: tuple[ArrayLike, ArrayLike] | None = None) -> AWLoop:
+                  saturation: tuple[ArrayLike, ArrayLike] | None = None,
+                  stable_plant: bool = True) -> AWLoop:
     """Validate plant and controller and build the closed loop of eq. (9).
 
     Parameters
@@ -538,6 +539,10 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
         K_κ of eq. (10), m × m diagonal with entries in (0, 1]; default I.
     saturation : tuple of (array_like, array_like), optional
         ``(lower, upper)`` limit vectors of the m inputs (``Saturation.from_limits``).
+    stable_plant : bool, optional
+        Require a Hurwitz plant (default): the global results (14), (22) assume one. With
+        ``False`` an unstable plant is accepted for the regional results
+        (``aw.core.regional``); the unsaturated closed loop must still be stable.
 
     Returns
     -------
@@ -546,8 +551,8 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
     Raises
     ------
     UnstablePlantError
-        The plant is not Hurwitz (naming the eigenvalues), or the controller does not
-        stabilise the unsaturated loop.
+        The plant is not Hurwitz (naming the eigenvalues; only with ``stable_plant``), or
+        the controller does not stabilise the unsaturated loop.
     DimensionError, NonFiniteError, AWInputError
         Malformed data: wrong shapes, non-finite entries, a transfer function or a
         discrete-time system, a plant with ``Dp ≠ 0``, a static controller, a bad sector or
@@ -573,8 +578,9 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
                              "(the controller acts on e = r − y)")
     if Cc.shape[0] != m:
         raise DimensionError(f"controller has {Cc.shape[0]} outputs but the plant has {m} inputs")
-    check_hurwitz(Ap, "plant A (the paper assumes a stable plant, Section II)",
-                  UnstablePlantError)
+    if stable_plant:
+        check_hurwitz(Ap, "plant A (the paper assumes a stable plant, Section II)",
+                      UnstablePlantError)
     n_c = Ac.shape[0]
     if n_c == 0:
         raise AWInputError("the controller has no states: the AW gain L of eq. (2) enters the "

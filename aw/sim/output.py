@@ -32,8 +32,8 @@ def traces(model: LoopModel, Z: np.ndarray, R: np.ndarray, t: np.ndarray,
     Returns
     -------
     SimulationResult
-        t, r, y, u_c, u_p (the saturation's output, before any dead time), x_c, and u_act
-        (with an actuator) and u_hat (with an estimator), else ``None``.
+        t, r, y, u_c, u_p (the saturation's output, before any dead time), x_c, x_p, and
+        u_act (with an actuator) and u_hat (with an estimator), else ``None``.
     """
     n_p, n_c, n_a = model.n_p, model.n_c, model.n_a
     Xp = Z[:, :n_p]
@@ -61,7 +61,7 @@ def traces(model: LoopModel, Z: np.ndarray, R: np.ndarray, t: np.ndarray,
     else:
         u_hat = None
     return SimulationResult(t=t, r=R.copy(), y=y, u_c=u_c, u_p=u_p, x_c=Xc.copy(),
-                            u_act=u_act, u_hat=u_hat, labels=labels)
+                            u_act=u_act, u_hat=u_hat, labels=labels, x_p=Xp.copy())
 
 
 def _feedthrough_signals(model: LoopModel, Z: np.ndarray, R: np.ndarray, y: np.ndarray,

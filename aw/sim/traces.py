@@ -27,6 +27,8 @@ class SimulationResult:
         saturation's input, or ``None`` without actuator dynamics.
     u_hat : (N, m) estimate û_p used in the AW term in place of u_p (UIO, eq. 26), or ``None``.
     labels : names of the channels: keys ``"y"`` (p names) and ``"u"`` (m names).
+    x_p : (N, n_p) plant states (of the linear plant, or of the nonlinear plant's model), or
+        ``None`` where a result is built without them.
     """
 
     t: np.ndarray
@@ -38,3 +40,4 @@ class SimulationResult:
     u_act: np.ndarray | None = None
     u_hat: np.ndarray | None = None
     labels: dict[str, list[str]] = field(default_factory=dict)
+    x_p: np.ndarray | None = None

@@ -22,7 +22,18 @@ H2_FORMS = ("gramian", "paper")
 
 
 def check_h2_form(form: str) -> None:
-    """Refuse an ``h2_form`` that is not one of ``H2_FORMS`` (``AWInputError``, one line)."""
+    """Refuse an ``h2_form`` that is not one of ``H2_FORMS``.
+
+    Parameters
+    ----------
+    form : str
+        The form asked for.
+
+    Raises
+    ------
+    AWInputError
+        ``form`` is not one of ``H2_FORMS`` (one line naming them).
+    """
     if form not in H2_FORMS:
         raise AWInputError(f"h2_form must be one of {', '.join(H2_FORMS)}, got {form!r}")
 

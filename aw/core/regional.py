@@ -1,0 +1,292 @@
+"""Regional anti-windup: a certified region of attraction of the saturated loop, for plants
+that need not be stable, by the generalised sector condition.
+
+The global results (14), (22) need a stable plant: with an exponentially unstable mode no
+static AW gain makes the saturated loop globally stable. A region can still be certified
+(Gomes da Silva & Tarbouriech, IEEE TAC 2005; Tarbouriech, Garcia, Gomes da Silva & Queinnec,
+*Stability and Stabilization of Linear Systems with Saturating Actuators*, 2011). In the
+loop (9), ``ξ̇ = A ξ + B(L) w``, ``v = C ξ`` (the controller output, r = 0) and
+``w = dz(v) = v − sat(v)``:
+
+* **generalised sector condition** — for limits ``±u0`` and any G (m × n): where
+  ``|(C_i − G_i) ξ| ≤ u0_i`` for every channel, ``wᵀ T (w − G ξ) ≤ 0`` for every diagonal
+  T ≻ 0;
+* **decrease** — with ``V = ξᵀ P ξ`` and the S-procedure, ``V̇ < 0`` on that set when::
+
+      [[A W + W Aᵀ,  B(L) S + Yᵀ],
+       [     *     ,    −2 S    ]] ≺ 0,      W = P⁻¹, S = T⁻¹, Y = G W;
+
+* **inclusion** — the ellipsoid ``E(P) = {ξ : ξᵀ P ξ ≤ 1}`` lies where the condition
+  holds::
+
+      [[W, (C_i W − Y_i)ᵀ], [*, u0_i²]] ⪰ 0      for each channel i.
+
+Then E(P) is invariant and every trajectory from it converges to 0: a certified region of
+attraction. For a given L (L = 0: no AW) the conditions are linear in (W, S, Y); for the
+design, ``B(L) S = B_w S + B_L N`` with ``N = L S`` is linear in (W, S, Y, N), and
+``L = N S⁻¹``.
+
+**Asymmetric limits.** The limits around the operating point, ``lower < 0 < upper``, are
+replaced by the symmetric ``u0 = min(−lower, upper)`` per channel: the region certified for
+the tighter side (a smaller saturation set contains the true one's linear zone, and the
+sector condition of the symmetric dead-zone then bounds the true one's only inside it, so
+the symmetric limits are the conservative choice that keeps the lemma exact).
+
+**Objective.** The size of E(P) is measured in given points of the state space: the
+largest β with β ξ0 ∈ E(P) for every point ξ0 (``ξ0ᵀ W⁻¹ ξ0 ≤ 1/β²``, the LMI
+``[[η, ξ0ᵀ], [ξ0, W]] ⪰ 0``, η = 1/β² minimised). ``"box"``: the vertices of the plant-state
+unit box with controller state 0 (2^n_p points; refused beyond 2^10); ``"axes"``: the plant
+states' unit vectors (n_p points, the same box's inscribed cross); ``"directions"``: given
+points. ``"trace"`` maximises trace(W) instead (no β).
+
+The LMIs are solved on the balanced loop (``AWLoop.balanced``: ``ξ = T ξ̃``; the points and
+the region are mapped back), and every inequality is re-checked in numpy at the returned
+variables (``aw.core.lmi``); the region reported is the re-checked one, in the coordinates
+of the loop as given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.lmi import Certificate, LMIProblem, SolverOptions
+from aw.core.loop import AWLoop, solve_on
+from aw.errors import AWInputError
+
+__all__ = ["OBJECTIVES", "Region", "regional_analysis", "regional_design"]
+
+#: the measures of a region's size (module docstring)
+OBJECTIVES = ("box", "axes", "directions", "trace")
+#: most vertices of the plant-state box the "box" objective imposes (one LMI each)
+MAX_BOX_VERTICES = 1024
+#: η = 1/β² is kept above this (β ≤ 10⁴ in the points' units): where the loop is certified
+#: globally the region is unbounded, and the reported β is then this cap (``Region.capped``).
+#: The strictness δ of the point LMIs caps η the same way (η ≥ δ): either cap counts.
+ETA_FLOOR = 1e-8
+#: trace(W) of the balanced loop is kept below this for the "trace" objective (same reason)
+TRACE_CAP = 1e8
+
+
+@dataclass(frozen=True)
+class Region:
+    """A certified region of attraction ``E(P) = {ξ : ξᵀ P ξ ≤ 1}`` of the saturated loop.
+
+    Attributes
+    ----------
+    P : numpy.ndarray
+        (n, n) in the loop's coordinates ξ = [x_plant; x_controller].
+    beta : float or None
+        The largest β with β ξ0 ∈ E(P) for the objective's points (``None`` for "trace").
+    objective : str
+        One of ``OBJECTIVES``.
+    L : numpy.ndarray
+        The AW gain the region is certified for.
+    G : numpy.ndarray
+        (m, n) the generalised sector condition's matrix.
+    u0 : numpy.ndarray
+        (m,) the symmetric limits used (``min(−lower, upper)``).
+    certificate : Certificate
+        The numpy re-check of every LMI.
+    capped : bool
+        The size reached its cap (``ETA_FLOOR``, ``TRACE_CAP``): the loop is certified on a
+        region at least that large, possibly globally.
+    """
+
+    P: np.ndarray
+    beta: float | None
+    objective: str
+    L: np.ndarray
+    G: np.ndarray
+    u0: np.ndarray
+    certificate: Certificate
+    capped: bool = False
+
+    def level(self, xi: ArrayLike) -> float:
+        """``ξᵀ P ξ`` (≤ 1 inside the region).
+
+        Parameters
+        ----------
+        xi : array_like
+            (n,) a state of the loop.
+
+        Returns
+        -------
+        float
+        """
+        x = np.asarray(xi, dtype=float).reshape(-1)
+        return float(x @ self.P @ x)
+
+    def as_dict(self) -> dict:
+        """The region in the JSON shape of ``DESIGN.json``'s ``"region"``.
+
+        Returns
+        -------
+        dict
+            ``P``, ``beta``, ``objective``, ``G``, ``u0``, ``coordinates``, ``capped``,
+            ``verified`` (lists and plain numbers: strict JSON).
+        """
+        return {"P": self.P.tolist(), "beta": self.beta, "objective": self.objective,
+                "G": self.G.tolist(), "u0": self.u0.tolist(),
+                "coordinates": "plant state, controller state", "capped": self.capped,
+                "verified": bool(self.certificate.verified)}
+
+
+def _points(loop: AWLoop, objective: str, directions: ArrayLike | None) -> np.ndarray | None:
+    """The objective's points ξ0 as columns (n × k), or None for "trace"."""
+    if objective not in OBJECTIVES:
+        raise AWInputError(f"region objective must be one of {', '.join(OBJECTIVES)}, got "
+                           f"{objective!r}")
+    n, n_p = loop.n, loop.n_plant
+    if objective == "trace":
+        return None
+    if objective == "directions":
+        if directions is None:
+            raise AWInputError("the 'directions' objective needs directions (k × n points)")
+        d = np.atleast_2d(np.asarray(directions, dtype=float))
+        if d.ndim != 2 or d.shape[1] != n or not np.all(np.isfinite(d)) or not np.any(d):
+            raise AWInputError(f"directions must be finite points of {n} entries each (plant "
+                               f"state, controller state), not all zero; got shape {d.shape}")
+        return d.T
+    if directions is not None:
+        raise AWInputError(f"directions are only read by the 'directions' objective, not "
+                           f"{objective!r}")
+    if objective == "axes":
+        return np.vstack([np.eye(n_p), np.zeros((n - n_p, n_p))])
+    if 2 ** n_p > MAX_BOX_VERTICES:
+        raise AWInputError(f"the plant-state box has 2^{n_p} vertices (at most "
+                           f"{MAX_BOX_VERTICES} are imposed): use the objective 'axes' or "
+                           "'directions'")
+    signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * n_p), indexing="ij")).reshape(n_p, -1)
+    signs = signs[:, signs[0] > 0]  # ±ξ0 give the same LMI: half the vertices suffice
+    return np.vstack([signs, np.zeros((n - n_p, signs.shape[1]))])
+
+
+def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
+            directions: ArrayLike | None, options: SolverOptions | None) -> Region:
+    if loop.saturation is None:
+        raise AWInputError("a region needs the saturation's limits (the loop has none)")
+    points = _points(loop, objective, directions)
+    u0 = np.minimum(-loop.saturation.lower, loop.saturation.upper)
+    bal = loop.balanced
+    work = bal.scaled  # ξ = T ξ̃, time τ = ω t: the same W up to the change of coordinates
+    Ti = np.linalg.inv(bal.T)
+    n, m, n_c = work.n, work.m, work.n_controller
+    ls = bal.gain_scale
+    prob = LMIProblem("regional AW design" if design else "regional analysis")
+    prob.symmetric("W", n)
+    prob.vector("s", m)
+    prob.matrix("Y", (m, n))
+    if design:
+        prob.matrix("N", (n_c, m))
+        Lfix = None
+    else:
+        Lfix = loop.gain(L)
+
+    def BS(v, o):  # B(L) S, linear in the variables
+        S = o.diag(v.s)
+        if design:
+            return work.Bw @ S + ls * (work.BL @ v.N)
+        return work.B(Lfix) @ S
+
+    prob.add("decrease (generalised sector condition)",
+             lambda v, o: o.bmat([[work.A @ v.W + v.W @ work.A.T, BS(v, o) + v.Y.T],
+                                  [(BS(v, o) + v.Y.T).T, -2.0 * o.diag(v.s)]]))
+    for i in range(m):
+        prob.add(f"E(P) inside the sector's set, channel {i + 1}",
+                 lambda v, o, i=i: o.bmat([[v.W, (work.C[i:i + 1] @ v.W - v.Y[i:i + 1]).T],
+                                           [work.C[i:i + 1] @ v.W - v.Y[i:i + 1],
+                                            np.array([[u0[i] ** 2]])]]),
+                 ">0", strict=False)
+    prob.add("S > 0", lambda v, o: o.diag(v.s), ">0")
+    if points is None:
+        prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
+        prob.bound(lambda v, d: [cp.trace(v.W) <= TRACE_CAP])
+        prob.minimise(lambda v: -cp.trace(v.W))
+    else:
+        tilde = Ti @ points
+        prob.scalar("eta")
+        for k in range(tilde.shape[1]):
+            x0 = tilde[:, k:k + 1]
+            prob.add(f"point {k + 1} in beta E(P)",
+                     lambda v, o, x0=x0: o.bmat([[np.reshape(v.eta, (1, 1)), x0.T],
+                                                 [x0, v.W]]), ">0", strict=False)
+        prob.bound(lambda v, d: [v.eta >= ETA_FLOOR])
+        prob.minimise(lambda v: v.eta)
+    sol = solve_on(loop, prob, options)
+    vals = sol.values
+    W = bal.T @ np.asarray(vals.W, dtype=float) @ bal.T.T
+    W = (W + W.T) / 2
+    S = np.diag(np.asarray(vals.s, dtype=float))
+    G = np.asarray(vals.Y, dtype=float) @ np.linalg.inv(np.asarray(vals.W, dtype=float)) @ Ti
+    Lv = ls * np.asarray(vals.N, dtype=float) @ np.linalg.inv(S) if design else Lfix
+    if points is None:
+        beta, capped = None, bool(np.trace(np.asarray(vals.W, dtype=float)) > 0.99 * TRACE_CAP)
+    else:
+        floor = max(ETA_FLOOR, sol.certificate.strictness)
+        beta, capped = float(1.0 / np.sqrt(float(vals.eta))), float(vals.eta) < 1.01 * floor
+    return Region(P=np.linalg.inv(W), beta=beta, objective=objective, L=Lv, G=G, u0=u0,
+                  certificate=sol.certificate, capped=capped)
+
+
+def regional_analysis(loop: AWLoop, L: ArrayLike | None = None, *, objective: str = "box",
+                      directions: ArrayLike | None = None,
+                      options: SolverOptions | None = None) -> Region:
+    """The largest certified region of attraction of the saturated loop for a given AW gain.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) with its saturation; the plant need not be stable
+        (``assemble_loop(..., stable_plant=False)``), the unsaturated loop must be.
+    L : array_like or None
+        The AW gain (n_c × m); ``None``: no AW.
+    objective : str
+        One of ``OBJECTIVES`` (module docstring); default ``"box"``.
+    directions : array_like, optional
+        (k, n) points for the ``"directions"`` objective.
+    options : SolverOptions, optional
+        Solver settings.
+
+    Returns
+    -------
+    Region
+
+    Raises
+    ------
+    AWInputError
+        No saturation, an unknown objective, bad directions, too many box vertices.
+    LMIInfeasibleError
+        The SDP is infeasible (not a proof: ``InfeasibleStatusError``) or its certificate
+        fails the re-check.
+    """
+    return _region(loop, L, False, objective, directions, options)
+
+
+def regional_design(loop: AWLoop, *, objective: str = "box",
+                    directions: ArrayLike | None = None,
+                    options: SolverOptions | None = None) -> Region:
+    """The static AW gain L with the largest certified region of attraction (L and G free).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        As for ``regional_analysis``.
+    objective, directions, options :
+        As for ``regional_analysis``.
+
+    Returns
+    -------
+    Region
+        With the designed ``L``; L = 0 is feasible whenever the analysis of L = 0 is, so the
+        region is at least the no-AW one (up to the solver's accuracy).
+
+    Raises
+    ------
+    AWInputError, LMIInfeasibleError
+        As for ``regional_analysis``.
+    """
+    return _region(loop, None, True, objective, directions, options)

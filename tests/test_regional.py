@@ -1,0 +1,90 @@
+"""Regional anti-windup (aw.core.regional): certified regions of attraction by the
+generalised sector condition, checked against what a plant with a bounded input can reach at
+all, and by simulating the saturated loop from the region's boundary."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aw.core.loop import assemble_loop
+from aw.core.regional import regional_analysis, regional_design
+from aw.errors import AWInputError, UnstablePlantError
+from aw.sim import simulate
+
+
+def _unstable_loop(lower: float = -1.0, upper: float = 1.0):
+    """ẋ = x + u, y = x, PI controller u = 3 e + 2 ∫e, |u| ≤ 1. With |u| ≤ 1 no controller
+    brings back |x| ≥ 1 (ẋ ≥ x − 1 ≥ 0 there): the basin in the plant state is |x| < 1."""
+    return assemble_loop(([[1.0]], [[1.0]], [[1.0]], [[0.0]]),
+                         ([[0.0]], [[1.0]], [[2.0]], [[3.0]]), saturation=([lower], [upper]),
+                         stable_plant=False)
+
+
+def test_the_global_loop_refuses_an_unstable_plant_unless_asked():
+    with pytest.raises(UnstablePlantError, match="plant"):
+        assemble_loop(([[1.0]], [[1.0]], [[1.0]], [[0.0]]),
+                      ([[0.0]], [[1.0]], [[2.0]], [[3.0]]), saturation=([-1.0], [1.0]))
+
+
+@pytest.mark.parametrize("objective", ["box", "axes"])
+def test_the_designed_region_reaches_what_any_controller_can(objective):
+    loop = _unstable_loop()
+    none = regional_analysis(loop, None, objective=objective)
+    aw = regional_design(loop, objective=objective)
+    assert none.certificate.verified and aw.certificate.verified
+    assert not none.capped and not aw.capped
+    # no region reaches |x| = 1 (null controllability); the designed one comes close
+    assert aw.beta <= 1.0 + 1e-6
+    assert aw.beta >= 0.95
+    # L = 0 is feasible for the design: its region is at least the no-AW one
+    assert none.beta <= aw.beta * (1 + 1e-6)
+    assert none.beta < 0.9 * aw.beta  # here the AW gain buys a larger region
+
+
+def test_trajectories_from_the_boundary_stay_inside_and_converge():
+    loop = _unstable_loop()
+    for region in (regional_analysis(loop, None), regional_design(loop)):
+        L = None if not np.any(region.L) else region.L
+        x0 = 0.999 * region.beta  # on the boundary of E(P) along the objective's point
+        run = simulate(loop, L, reference=np.array([0.0]), duration=20.0, x0_plant=[x0])
+        xi = np.hstack([run.x_p, run.x_c])
+        V = np.einsum("ij,jk,ik->i", xi, region.P, xi)
+        assert 0.99 < V[0] <= 1.0
+        assert np.max(np.diff(V)) <= 1e-9  # invariant: V never increases
+        assert V[-1] < 1e-6  # and converges
+        assert np.mean(np.abs(run.u_c - run.u_p) > 1e-9) > 0.01  # through the saturation
+
+
+def test_outside_what_the_input_can_reach_the_loop_diverges():
+    loop = _unstable_loop()
+    region = regional_design(loop)
+    run = simulate(loop, region.L, reference=np.array([0.0]), duration=20.0, x0_plant=[1.05])
+    assert abs(run.x_p[-1, 0]) > 100.0
+    assert region.level([1.05, 0.0]) > 1.0
+
+
+def test_asymmetric_limits_use_the_tighter_side():
+    region = regional_design(_unstable_loop(-0.5, 2.0))
+    assert region.u0.tolist() == [0.5]
+    # the basin towards the tighter limit is |x| < 0.5; the region is symmetric, so β < 0.5
+    assert 0.45 <= region.beta <= 0.5 + 1e-6
+
+
+def test_a_globally_certified_loop_gets_the_capped_region():
+    loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+                         ([[0.0]], [[1.0]], [[2.0]], [[1.0]]), saturation=([-1.0], [1.0]))
+    region = regional_design(loop)
+    assert region.certificate.verified and region.capped
+
+
+def test_bad_objectives_and_directions_are_refused():
+    loop = _unstable_loop()
+    with pytest.raises(AWInputError, match="objective must be one of"):
+        regional_analysis(loop, None, objective="volume-ish")
+    with pytest.raises(AWInputError, match="directions must be"):
+        regional_analysis(loop, None, objective="directions", directions=[[1.0, 2.0, 3.0]])
+    with pytest.raises(AWInputError, match="only read by"):
+        regional_analysis(loop, None, objective="box", directions=[[1.0, 0.0]])
+    region = regional_analysis(loop, None, objective="directions", directions=[[0.5, 0.0]])
+    assert region.beta == pytest.approx(2 * regional_analysis(loop, None).beta, rel=1e-4)
