@@ -44,6 +44,7 @@ from aw.errors import (
     NotCertifiedError,
     NumericalTroubleError,
     SimulationDivergedError,
+    UnstablePlantError,
 )
 from aw.io import (
     check_output,
@@ -149,7 +150,27 @@ def _cmd_design_feedthrough(args: argparse.Namespace) -> int:
     return 0
 
 
+def _regional_hint(fn):
+    """The global commands on a plant that is unstable at its operating point: the one line
+    says what to use instead."""
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return fn(args)
+        except UnstablePlantError as exc:
+            if str(exc).startswith("plant A"):
+                raise UnstablePlantError(f"{exc}; --regional certifies a region of attraction "
+                                         "for such a plant") from None
+            raise
+    return run
+
+
+@_regional_hint
 def _cmd_design(args: argparse.Namespace) -> int:
+    if args.regional:
+        from aw.cli import regional
+
+        return regional.design(args)
+    _no_regional_options(args)
     if getattr(args, "feedthrough", None) is not None:
         return _cmd_design_feedthrough(args)
     if args.weight is not None and not args.robust:
@@ -182,7 +203,13 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+@_regional_hint
 def _cmd_margin(args: argparse.Namespace) -> int:
+    if args.regional:
+        from aw.cli import regional
+
+        return regional.margin(args)
+    _no_regional_options(args)
     loop = read_system(args.system)
     L, data = read_design_gain(args.gain, loop)
     Qc = _numbers(args.qc, "--qc", loop.n_controller)
@@ -249,9 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="design (L, L̃) jointly, with the direct feedthrough L̃ of the "
                    "controller's output equation (default structure offdiagonal: a "
                    "diagonal L̃ only re-scales L); DESIGN.json then holds \"L_tilde\"")
+    _regional_arguments(d, "design L for the largest certified region of attraction "
+                        "(the plant may be unstable at its operating point); DESIGN.json then "
+                        "holds \"region\"")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
-    d.set_defaults(func=_cmd_design, inputs=("system", "weight"), outputs=("out",))
+    d.set_defaults(func=_cmd_design, inputs=("system", "weight", "directions"),
+                   outputs=("out",))
     m = sub.add_parser("margin", help="analyse a given L: circle certificate, allowable "
                        "uncertainty (Table I), H2 bound; prints JSON")
     m.add_argument("system", help="SYSTEM.json")
@@ -265,10 +296,29 @@ def build_parser() -> argparse.ArgumentParser:
                    "between controller and saturation (Fig. 4)")
     m.add_argument("--weight", help="WEIGHT.json: also the largest certified k of "
                    "Δ_act = I + δ W, ‖δ‖∞ < k")
+    _regional_arguments(m, "the largest certified region of attraction for the design's L")
     m.add_argument("--solver", choices=SOLVERS, default="clarabel")
-    m.set_defaults(func=_cmd_margin, inputs=("system", "gain", "actuator", "weight"))
+    m.set_defaults(func=_cmd_margin, inputs=("system", "gain", "actuator", "weight",
+                                             "directions"))
     _add_more_commands(sub)
     return parser
+
+
+def _no_regional_options(args: argparse.Namespace) -> None:
+    given = [f"--{k}" for k in ("objective", "directions") if getattr(args, k) is not None]
+    if given:
+        raise AWInputError(f"{', '.join(given)} needs --regional")
+
+
+def _regional_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    from aw.core.regional import OBJECTIVES
+
+    p.add_argument("--regional", action="store_true", help=what)
+    p.add_argument("--objective", choices=OBJECTIVES,
+                   help="with --regional: how the region's size is measured (default box: "
+                   "the plant-state unit box with controller state 0)")
+    p.add_argument("--directions", help="with --regional --objective directions: "
+                   "POINTS.json, a list of points [x_plant, x_controller]")
 
 
 def _add_more_commands(sub: argparse._SubParsersAction) -> None:

@@ -132,8 +132,9 @@ def _statespace(sec: dict, name: str) -> tuple[np.ndarray, ...]:
     return tuple(_matrix(sec[k], f"{name} {k}") for k in ("A", "B", "C", "D"))
 
 
-def read_system(path: str | Path) -> AWLoop:
-    """Read and validate SYSTEM.json into the closed loop of eq. (9)."""
+def read_system(path: str | Path, stable_plant: bool = True) -> AWLoop:
+    """Read and validate SYSTEM.json into the closed loop of eq. (9); ``stable_plant=False``
+    accepts a plant that is unstable at its operating point (``aw.core.regional``)."""
     data = load_json(path, "SYSTEM")
     where = f"SYSTEM file '{path}'"
     if not isinstance(data, dict):
@@ -151,7 +152,8 @@ def read_system(path: str | Path) -> AWLoop:
             raise AWInputError(f"saturation {k} must be a list of numbers")
         if any(isinstance(x, float) and not math.isfinite(x) for x in v):
             raise AWInputError(f"saturation {k} contains a non-finite number")
-    return assemble_loop(plant, ctrl, saturation=(sat["lower"], sat["upper"]))
+    return assemble_loop(plant, ctrl, saturation=(sat["lower"], sat["upper"]),
+                         stable_plant=stable_plant)
 
 
 def system_dict(plant: control.StateSpace, controller: control.StateSpace,
