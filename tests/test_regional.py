@@ -88,3 +88,37 @@ def test_bad_objectives_and_directions_are_refused():
         regional_analysis(loop, None, objective="box", directions=[[1.0, 0.0]])
     region = regional_analysis(loop, None, objective="directions", directions=[[0.5, 0.0]])
     assert region.beta == pytest.approx(2 * regional_analysis(loop, None).beta, rel=1e-4)
+
+
+def test_the_region_rechecks_in_the_loops_own_coordinates():
+    """The LMIs were solved on the balanced loop in its own unit of time; mapped back, the
+    conditions hold in the coordinates and time of the loop as given."""
+    from aw.core.regional import region_margins
+
+    loop = _unstable_loop()
+    for region in (regional_analysis(loop, None), regional_design(loop),
+                   regional_design(_unstable_loop(-0.5, 2.0))):
+        lp = loop if region.u0[0] == 1.0 else _unstable_loop(-0.5, 2.0)
+        m = region_margins(lp, region.P, region.L, region.G, region.T, region.u0)
+        assert m["decrease"] < 0 and m["inclusion"] >= -1e-9 and m["positive"] > 0, m
+        # a wrong multiplier or a region twice as large fails the re-check
+        bad = region_margins(lp, region.P / 4, region.L, region.G, region.T, region.u0)
+        assert bad["inclusion"] < 0
+
+
+def test_a_bench_unstable_at_trim_builds_only_when_asked():
+    """At 1400 rpm the full-load curve still rises (∂T_E,Stat/∂ω_E > 0): the linearisation
+    has a pole in the right half-plane, and the bench's loop exists only for the regional
+    results; the H∞ controller still stabilises the unsaturated loop."""
+    import pickle
+
+    from aw.bench import Bench
+
+    bench = Bench.default().with_values({("operating_point", "speed"): 1400.0})
+    with pytest.raises(UnstablePlantError, match="linearised bench"):
+        _ = bench.loop
+    unstable = bench.allowing_unstable_plant()
+    assert np.max(np.linalg.eigvals(unstable.linear.A).real) > 0
+    assert np.max(np.linalg.eigvals(unstable.loop.A).real) < 0
+    assert pickle.loads(pickle.dumps(unstable)).stable_plant is False
+    assert unstable.with_values({("mechanics", "c"): 4000.0}).stable_plant is False

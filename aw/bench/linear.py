@@ -83,7 +83,7 @@ def pade_realisation(delay: float, order: int) -> tuple[np.ndarray, ...]:
     return (np.asarray(bal.A), np.asarray(bal.B), np.asarray(bal.C), np.asarray(sys.D))
 
 
-def linearise(plant: ScaledBench) -> LinearBench:
+def linearise(plant: ScaledBench, stable_plant: bool = True) -> LinearBench:
     """The design model: Jacobians of ``plant`` at x0 in series with the Padé pedal delay.
 
     The delay and the Padé order are the plant's (``plant.p``).
@@ -92,6 +92,8 @@ def linearise(plant: ScaledBench) -> LinearBench:
     ----------
     plant : ScaledBench
         The scaled nonlinear bench.
+    stable_plant : bool, optional
+        Require the model to be Hurwitz (default); ``False`` for the regional results.
 
     Returns
     -------
@@ -100,9 +102,9 @@ def linearise(plant: ScaledBench) -> LinearBench:
     Raises
     ------
     UnstablePlantError
-        The linearisation is not Hurwitz (the message names the eigenvalues) — the paper's
-        standing assumption (Section II); here it rests on ∂T_E,Stat/∂ω_E < 0 (book appendix,
-        :ref:`app-plant-stability`).
+        The linearisation is not Hurwitz (the message names the eigenvalues; only with
+        ``stable_plant``) — the paper's standing assumption (Section II); here it rests on
+        ∂T_E,Stat/∂ω_E < 0 (book appendix, :ref:`app-plant-stability`).
     """
     p = plant.p
     A8, B8, C8 = plant.jacobians()
@@ -117,8 +119,12 @@ def linearise(plant: ScaledBench) -> LinearBench:
     B[8:, [0]] = Bd
     B[:8, 1] = B8[:, 1]
     C = np.hstack([C8, np.zeros((2, nd))])
-    poles = check_hurwitz(A, "the linearised bench (the paper assumes a stable plant; see the "
-                             "book appendix, section app-plant-stability)", UnstablePlantError)
+    if stable_plant:
+        poles = check_hurwitz(A, "the linearised bench (the paper assumes a stable plant; see "
+                                 "the book appendix, section app-plant-stability)",
+                              UnstablePlantError)
+    else:
+        poles = np.linalg.eigvals(A)
     poles = poles[np.argsort(-poles.real)]
     return LinearBench(A=A, B=B, C=C, A8=A8, B8=B8, C8=C8, pade_order=p.pade_order,
                        poles=poles, slowest_pole=complex(poles[0]))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -61,6 +61,10 @@ class Bench:
         The static engine map T_E,Stat(n, α).
     source : str
         Where the parameters came from (for ``repr``).
+    stable_plant : bool
+        Require the linearisation at the operating point to be Hurwitz (default), as the
+        paper's global results do; ``False`` (``allowing_unstable_plant``) accepts a plant
+        that is unstable at trim, for the regional results (``aw.core.regional``).
 
     Raises
     ------
@@ -71,6 +75,7 @@ class Bench:
     raw: dict = field(repr=False)
     torque_map: TorqueMap = field(repr=False)
     source: str = "<dict>"
+    stable_plant: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.raw, dict):
@@ -182,7 +187,17 @@ class Bench:
             raw[section][key]["value"] = copy.deepcopy(value)
         engine_changed = any(section == "engine" for section, _ in changes)
         tmap = None if engine_changed else self.torque_map
-        return Bench.from_dict(raw, torque_map=tmap, source=f"{self.source} (modified)")
+        out = Bench.from_dict(raw, torque_map=tmap, source=f"{self.source} (modified)")
+        return out if self.stable_plant else out.allowing_unstable_plant()
+
+    def allowing_unstable_plant(self) -> Bench:
+        """The same bench, with a plant that is unstable at trim accepted (``stable_plant``).
+
+        Returns
+        -------
+        Bench
+        """
+        return replace(self, stable_plant=False)
 
     # ------------------------------------------------------------------ pickling
 
@@ -225,7 +240,7 @@ class Bench:
     @cached_property
     def linear(self) -> LinearBench:
         """The linear design model (Jacobians + Padé pedal delay), checked Hurwitz."""
-        return linearise(self.scaled)
+        return linearise(self.scaled, stable_plant=self.stable_plant)
 
     # ------------------------------------------------------------------ controller
 
@@ -276,7 +291,7 @@ class Bench:
         lb, K, sat = self.linear, self.controller.K, self.scaled.saturation
         return assemble_loop((lb.A, lb.B, lb.C, lb.D),
                              tuple(np.asarray(M) for M in (K.A, K.B, K.C, K.D)),
-                             saturation=(sat.lower, sat.upper))
+                             saturation=(sat.lower, sat.upper), stable_plant=self.stable_plant)
 
     @cached_property
     def _report(self) -> dict:

@@ -26,11 +26,10 @@ attraction. For a given L (L = 0: no AW) the conditions are linear in (W, S, Y);
 design, ``B(L) S = B_w S + B_L N`` with ``N = L S`` is linear in (W, S, Y, N), and
 ``L = N S⁻¹``.
 
-**Asymmetric limits.** The limits around the operating point, ``lower < 0 < upper``, are
-replaced by the symmetric ``u0 = min(−lower, upper)`` per channel: the region certified for
-the tighter side (a smaller saturation set contains the true one's linear zone, and the
-sector condition of the symmetric dead-zone then bounds the true one's only inside it, so
-the symmetric limits are the conservative choice that keeps the lemma exact).
+**Asymmetric limits.** With limits ``lower < 0 < upper`` around the operating point the
+lemma holds for the true dead-zone with ``u0 = min(−lower, upper)`` per channel (its proof
+needs only ``u0 ≤ upper`` and ``u0 ≤ −lower``; book appendix, :ref:`app-regional`): the
+region certified is the one for the tighter side.
 
 **Objective.** The size of E(P) is measured in given points of the state space: the
 largest β with β ξ0 ∈ E(P) for every point ξ0 (``ξ0ᵀ W⁻¹ ξ0 ≤ 1/β²``, the LMI
@@ -57,7 +56,7 @@ from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.loop import AWLoop, solve_on
 from aw.errors import AWInputError
 
-__all__ = ["OBJECTIVES", "Region", "regional_analysis", "regional_design"]
+__all__ = ["OBJECTIVES", "Region", "region_margins", "regional_analysis", "regional_design"]
 
 #: the measures of a region's size (module docstring)
 OBJECTIVES = ("box", "axes", "directions", "trace")
@@ -87,6 +86,8 @@ class Region:
         The AW gain the region is certified for.
     G : numpy.ndarray
         (m, n) the generalised sector condition's matrix.
+    T : numpy.ndarray
+        (m,) the diagonal multiplier of the S-procedure, in the loop's own unit of time.
     u0 : numpy.ndarray
         (m,) the symmetric limits used (``min(−lower, upper)``).
     certificate : Certificate
@@ -101,6 +102,7 @@ class Region:
     objective: str
     L: np.ndarray
     G: np.ndarray
+    T: np.ndarray
     u0: np.ndarray
     certificate: Certificate
     capped: bool = False
@@ -126,11 +128,11 @@ class Region:
         Returns
         -------
         dict
-            ``P``, ``beta``, ``objective``, ``G``, ``u0``, ``coordinates``, ``capped``,
+            ``P``, ``beta``, ``objective``, ``G``, ``T``, ``u0``, ``coordinates``, ``capped``,
             ``verified`` (lists and plain numbers: strict JSON).
         """
         return {"P": self.P.tolist(), "beta": self.beta, "objective": self.objective,
-                "G": self.G.tolist(), "u0": self.u0.tolist(),
+                "G": self.G.tolist(), "T": self.T.tolist(), "u0": self.u0.tolist(),
                 "coordinates": "plant state, controller state", "capped": self.capped,
                 "verified": bool(self.certificate.verified)}
 
@@ -228,8 +230,46 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     else:
         floor = max(ETA_FLOOR, sol.certificate.strictness)
         beta, capped = float(1.0 / np.sqrt(float(vals.eta))), float(vals.eta) < 1.01 * floor
-    return Region(P=np.linalg.inv(W), beta=beta, objective=objective, L=Lv, G=G, u0=u0,
+    # in scaled time the LMI holds with S' = ω S: the multiplier of the loop's own time is
+    T = bal.omega / np.asarray(vals.s, dtype=float)
+    return Region(P=np.linalg.inv(W), beta=beta, objective=objective, L=Lv, G=G, T=T, u0=u0,
                   certificate=sol.certificate, capped=capped)
+
+
+def region_margins(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, G: ArrayLike,
+                   T: ArrayLike, u0: ArrayLike) -> dict[str, float]:
+    """The conditions of a region, evaluated in numpy in the loop's own coordinates: an
+    independent re-check of a stored or returned region (no solver, no balancing).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop the region is for.
+    P, L, G, T, u0 : array_like
+        As in ``Region`` (``L`` None: no AW).
+
+    Returns
+    -------
+    dict
+        ``decrease``: the largest eigenvalue of
+        ``[[Aᵀ P + P A, P B(L) + Gᵀ T], [*, −2 T]]`` over its norm (< 0: V decreases on
+        the sector's set); ``inclusion``: the smallest ``1 − (C_i − G_i) P⁻¹ (C_i − G_i)ᵀ /
+        u0_i²`` (≥ 0: E(P) lies in that set); ``positive``: the smallest eigenvalue of P over
+        its norm (> 0).
+    """
+    P = np.asarray(P, dtype=float)
+    G = np.asarray(G, dtype=float)
+    T = np.diag(np.asarray(T, dtype=float).reshape(-1))
+    u0 = np.asarray(u0, dtype=float).reshape(-1)
+    B = loop.B(loop.gain(L))
+    M = np.block([[loop.A.T @ P + P @ loop.A, P @ B + G.T @ T], [(P @ B + G.T @ T).T, -2 * T]])
+    M = (M + M.T) / 2
+    W = np.linalg.inv(P)
+    D = loop.C - G
+    incl = 1.0 - np.einsum("ij,jk,ik->i", D, W, D) / u0 ** 2
+    eP = np.linalg.eigvalsh((P + P.T) / 2)
+    return {"decrease": float(np.linalg.eigvalsh(M).max() / np.linalg.norm(M, 2)),
+            "inclusion": float(incl.min()), "positive": float(eP.min() / eP.max())}
 
 
 def regional_analysis(loop: AWLoop, L: ArrayLike | None = None, *, objective: str = "box",
