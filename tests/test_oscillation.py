@@ -168,3 +168,21 @@ def test_bench_numbers_of_the_docstring():
     assert v.t_change == pytest.approx(7.0)
     speed = v.channels[1]
     assert speed.ratio == pytest.approx(math.exp(BENCH_SLOWEST_POLE * DEFAULT_WINDOW), rel=0.05)
+
+
+def test_a_diverged_run_is_evidence_without_a_tail():
+    """``aw.study.record.actuator_runs`` on a run that diverges: oscillating (a divergence is
+    a detection), no tail peak-to-peak, no crash (a sweep point once failed here)."""
+    from types import SimpleNamespace
+
+    from aw.study.record import actuator_runs
+
+    y = np.sin(T)
+    y[5000:] = np.nan
+    run = trace(np.column_stack([y, y]), u=np.zeros((T.size, 2)))
+    study = SimpleNamespace(bench=SimpleNamespace(parameters=SimpleNamespace(
+        y_range=(100.0, 1000.0))), actuator_profile="fig8",
+        simulate=lambda *a, **k: run)
+    ev = actuator_runs(study, {"AW": None})
+    assert ev["AW"]["oscillating"] and ev["AW"]["tail_p2p_Nm"] is None
+    assert ev["unconstrained"]["tail_p2p_Nm"] is None and "switches" in ev["AW"]

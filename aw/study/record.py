@@ -97,8 +97,9 @@ def actuator_runs(study: Study, gains: Mapping[str, np.ndarray | None],
     dict
         Name → ``{"oscillating", "tail_p2p_Nm", "switches"}``: the oscillation criterion
         (``aw.study.oscillation.sustained_oscillation``) on the shaft torque ("a limit cycle
-        at the shaft torque tracking", Section VII.C), the tail's peak-to-peak [Nm] and, for
-        the saturated runs, the saturation switches in the criterion's tail.
+        at the shaft torque tracking", Section VII.C; a divergence counts), the tail's
+        peak-to-peak [Nm] (``None`` for a run that diverged) and, for the saturated runs,
+        the saturation switches in the criterion's tail.
     """
     y_range = study.bench.parameters.y_range
     runs = {name: study.simulate(L, profile=study.actuator_profile, actuator=actuator)
@@ -108,8 +109,9 @@ def actuator_runs(study: Study, gains: Mapping[str, np.ndarray | None],
     out = {}
     for name, run in runs.items():
         verdict = sustained_oscillation(run, output=0, inputs=False)
+        tail = verdict.tail_p2p("y")  # empty for a run that diverged (no finite tail)
         ev: dict[str, Any] = {"oscillating": bool(verdict.detected),
-                              "tail_p2p_Nm": float(verdict.tail_p2p("y")[0] * y_range[0])}
+                              "tail_p2p_Nm": float(tail[0] * y_range[0]) if tail else None}
         if name != "unconstrained":
             ev["switches"] = saturation_switches(run, 2 * DEFAULT_WINDOW)
         out[name] = ev
