@@ -111,3 +111,18 @@ def test_a_point_with_an_unstable_linearisation_is_a_record_not_an_exception():
     assert all(row[f"claim_{c}"] is None for c in CLAIMS)
     assert row == {**study_point(2, 1), "seconds": row["seconds"]}  # deterministic
     assert any(k.startswith("p_") for k in row)
+
+
+def test_wilson_interval_closed_forms():
+    """k = 0: the interval is [0, z²/(n + z²)]; k = n its mirror; n = 0 undefined."""
+    import math
+
+    from aw.study.claims import wilson_interval
+
+    z, n = 1.96, 80
+    assert wilson_interval(0, n) == pytest.approx((0.0, z * z / (n + z * z)), abs=1e-12)
+    lo, hi = wilson_interval(n, n)
+    assert (lo, hi) == pytest.approx((n / (n + z * z), 1.0), abs=1e-12)
+    lo, hi = wilson_interval(40, n)
+    assert lo < 0.5 < hi and 0.5 - lo == pytest.approx(hi - 0.5)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))

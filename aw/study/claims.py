@@ -59,7 +59,7 @@ from aw.study.oscillation import MIN_CROSSINGS
 from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, exceeds, negative
 
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
-           "rejudge",
+           "rejudge", "wilson_interval",
            "claim_C1", "claim_C2", "claim_C2w", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
            "claim_C7"]
 
@@ -283,6 +283,30 @@ def judge(rec: Mapping) -> dict[str, Verdict]:
         else:
             out[name] = fn(rec)
     return out
+
+
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a proportion ``k/n`` (95 % for ``z = 1.96``): how often a
+    claim holds over the points of a sweep where it is testable.
+
+    Parameters
+    ----------
+    k, n : int
+        Points where the claim holds, points where it is testable (``0 <= k <= n``).
+    z : float
+        The normal quantile of the confidence level.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        Within [0, 1]; ``(nan, nan)`` for ``n = 0``.
+    """
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def rejudge(row: Mapping) -> dict:
