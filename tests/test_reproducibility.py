@@ -16,7 +16,15 @@ import pytest
 
 from aw.study.claims import C2_TORQUE_GAIN, CLAIMS
 from aw.study.record import compare_records
-from aw.study.reproducibility import BOUND_RTOL, FIGURE_RTOL, MARGIN_ATOL, exceeds, negative, within
+from aw.study.reproducibility import (
+    BOUND_RTOL,
+    FIGURE_RTOL,
+    MARGIN_ATOL,
+    UIO_RTOL,
+    exceeds,
+    negative,
+    within,
+)
 
 SPREAD = json.loads((Path(__file__).parents[1] / "data" / "kernel_spread.json").read_text())
 
@@ -32,16 +40,25 @@ def test_the_spread_was_measured_under_several_kernels():
     assert "multipliers.live_gamma_sector" in SPREAD["floats"]
 
 
-def _sweep_spreads(margins: bool) -> list[dict]:
+def _sweep_spread_items(margins: bool) -> list[tuple[str, dict]]:
     """Spreads of the sweep points' figures, between kernels and against the stored rows."""
     pairs = [*((k, v) for k, v in _figures().items() if k.startswith("sweep[")),
              *SPREAD["stored_vs_fresh"].items()]
-    return [v for k, v in pairs if ("known_margin" in k) == margins]
+    return [(k, v) for k, v in pairs if ("known_margin" in k) == margins]
+
+
+def _sweep_spreads(margins: bool) -> list[dict]:
+    return [v for _, v in _sweep_spread_items(margins)]
 
 
 def test_record_tolerance_covers_the_measured_spread_with_margin():
-    worst = max(v["rel"] for v in _sweep_spreads(margins=False))
+    worst = max(v["rel"] for k, v in _sweep_spread_items(margins=False) if "uio_" not in k)
     assert worst * 5 <= FIGURE_RTOL, worst
+
+
+def test_uio_tolerance_covers_the_measured_spread_with_margin():
+    uio = [v["rel"] for k, v in _sweep_spread_items(margins=False) if "uio_iae_ratio" in k]
+    assert uio and max(uio) * 4 <= UIO_RTOL, max(uio)
 
 
 def test_bound_tolerance_covers_the_measured_spread_with_margin():

@@ -44,7 +44,8 @@ saturates for 0.5 s).
 
 A verdict that turns on a comparison within the reproducibility tolerance of the numbers it
 compares (``aw.study.reproducibility``: what another BLAS kernel may move a recomputed figure by) is
-``None`` with the reason "undecided": a ratio within ``FIGURE_RTOL`` of its threshold, a
+``None`` with the reason "undecided": a ratio within ``FIGURE_RTOL`` of its threshold (the
+UIO's ratio of C5 within ``UIO_RTOL``), a
 frequency margin of the known actuator within ``MARGIN_ATOL`` of zero. Another machine could
 decide it either way, so the record does not.
 """
@@ -56,7 +57,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from aw.study.oscillation import MIN_CROSSINGS
-from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, exceeds, negative
+from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, exceeds, negative
 
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
            "rejudge", "wilson_interval",
@@ -195,7 +196,7 @@ def claim_C5(rec: Mapping) -> Verdict:
     vals = _get(rec, "uio_iae_ratio")
     if vals is None:
         return Verdict("C5", None, reason="no UIO run")
-    holds = exceeds(1.0 + C5_BAND, vals[0], 2 * FIGURE_RTOL)
+    holds = exceeds(1.0 + C5_BAND, vals[0], UIO_RTOL)  # the ratio's own reproducibility
     return _verdict("C5", holds, {"iae_ratio": vals[0]})
 
 

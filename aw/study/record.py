@@ -36,7 +36,7 @@ from aw.errors import AWInputError, LMIInfeasibleError
 from aw.study.bench_study import DESIGNS, Study
 from aw.study.claims import judge
 from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
-from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, negative, within
+from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, negative, within
 from aw.study.windup import measure, saturation_switches, windup_present
 
 __all__ = ["SCENARIO", "STALL_RPM", "actuator_runs", "compare_records", "failed_record",
@@ -252,8 +252,9 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     """A recomputed record against its stored version, at the tolerances of
     ``aw.study.reproducibility``.
 
-    Floats agree within ``FIGURE_RTOL`` (relative; ``MARGIN_ATOL`` absolute for the
-    known-actuator margins, which are differences near zero); strings, integers and flags
+    Floats agree within ``FIGURE_RTOL`` (relative; ``UIO_RTOL`` for the UIO's ratio;
+    ``MARGIN_ATOL`` absolute for the known-actuator margins, which are differences near
+    zero); strings, integers and flags
     exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
     whose margin lies within ``MARGIN_ATOL`` of zero on either side, and a claim's verdict
     where either side is undecided (``None``; the stored verdicts are judged again from the
@@ -290,7 +291,7 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
             if key.startswith("known_margin_"):
                 ok = within(new, old, FIGURE_RTOL, MARGIN_ATOL)
             else:
-                ok = within(new, old)
+                ok = within(new, old, UIO_RTOL if key == "uio_iae_ratio" else FIGURE_RTOL)
                 scale = max(abs(new), abs(old))
                 if scale > 0 and np.isfinite(scale):
                     worst = max(worst, abs(new - old) / scale)

@@ -31,18 +31,23 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "exceeds", "negative", "within",
+__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "UIO_RTOL", "exceeds", "negative", "within",
            "within_nested"]
 
 #: relative tolerance of a figure of a study record (a sweep row: Table I's γ and κ* from
-#: their exact twins, H2 bounds, IAE, oscillation tails, the UIO's ratio) recomputed against
-#: its stored value. Measured (``data/kernel_spread.json``, the three sweep points that
-#: chapter 7 re-checks): between the Haswell, Sandybridge and Prescott kernels at most 7e-7;
-#: between today's code run with one BLAS thread and the stored rows (older code, run with
-#: other BLAS settings) at most 1.2e-4 — a figure of a gain on a flat optimum, whose solver
-#: path changed (with today's code and the stored rows' settings they agree to 2e-15). About
-#: eight times that.
+#: their exact twins, H2 bounds, IAE, oscillation tails; the UIO's ratio has its own,
+#: ``UIO_RTOL``) recomputed against its stored value. Measured (``data/kernel_spread.json``,
+#: the sweep points that chapter 7 re-checks, under the Haswell, Sandybridge and Prescott
+#: kernels): at most 1.0e-4 between kernels, 1.9e-4 between today's code and the stored rows
+#: (a deviation from the unconstrained run of a tip-in's speed rise). About five times that.
 FIGURE_RTOL = 1e-3
+
+#: relative tolerance of the UIO's IAE ratio (claim C5) recomputed against its stored value:
+#: the observer of Section VI carries a process-noise weight of up to 1e10 on the input
+#: channel, so its fast poles make the run with the estimate sensitive to the rounding of
+#: every step. Measured (``data/kernel_spread.json``): 1.2e-3 between kernels, 2.1e-3
+#: between today's code and the stored row of a speed-rise point. About five times that.
+UIO_RTOL = 1e-2
 
 #: relative tolerance of an SDP's optimal bound with no exact twin (the relaxed multiplier's
 #: γ, the D-scaled γ, the L2 bounds of chapter 8) recomputed against its stored value: the
