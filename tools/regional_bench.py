@@ -6,7 +6,8 @@ full-load curve (1250–1750 rpm), where ∂T_E,Stat/∂ω_E > 0 makes the linea
 the global designs do not apply (book appendix, section app-plant-stability). For the
 saturated loop (9) of that bench, ``aw.core.regional`` certifies the largest region of
 attraction along the plant-state axes (objective "axes"): without anti-windup (L = 0) and
-with L designed for the region. Each region is stored with what re-checks it
+with L designed for the region. Each region is stored with the loop it is certified for (the
+bench's SYSTEM.json: P is in its plant and controller coordinates) and with its re-check
 (``aw.core.regional.region_margins``).
 
     python tools/regional_bench.py --out data/regional_bench.json     # about 2 min
@@ -38,7 +39,10 @@ def main() -> None:
         {("operating_point", "speed"): SPEED_RPM}).allowing_unstable_plant()
     loop = bench.loop
     poles = np.linalg.eigvals(bench.linear.A)
+    # the loop itself: the H∞ controller's state coordinates of an unstable plant are not
+    # unique to the last bit (they differ between BLAS kernels), and P is in them
     out = {"code_version": code_version(), "speed_rpm": SPEED_RPM, "objective": OBJECTIVE,
+           "system": bench.system,
            "plant_unstable_poles": [[float(p.real), float(p.imag)] for p in poles
                                     if p.real >= 0],
            "regions": {}}
