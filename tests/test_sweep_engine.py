@@ -420,10 +420,13 @@ def test_cli_ctrl_c_keeps_the_finished_rows(scratch, tmp_path):
     """Ctrl-C as a terminal sends it: SIGINT to the whole process group (the command and its
     worker processes), once the first row is stored."""
     out = tmp_path / "sigint.parquet"
+    # as from a terminal: SIGINT at its default (a test process may have it ignored, e.g. an
+    # xdist worker after a local cluster was started in it, and a child inherits that)
     proc = subprocess.Popen(_sweep_cmd("--points", "60", "--seed", "3", "--out", str(out),
                                        "--point-function", "sweep_points:slow_point"),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=tmp_path, env=_cli_env(scratch), start_new_session=True)
+                            cwd=tmp_path, env=_cli_env(scratch), start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while not list(journal_dir(out).glob("*.parquet")):
