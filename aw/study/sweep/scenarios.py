@@ -129,33 +129,31 @@ def read_scenarios(d: Any, errors: list[str]) -> tuple[list[Dimension],
             errors.append(f"scenarios.families[{j}] ({name}): needs a 'description'")
         fixed[name] = {}
         seen: list[str] = []
-        for i, e in enumerate(fam.get("parameters", [])):
-            key = e.get("name") if isinstance(e, Mapping) else None
-            where = f"scenarios.{name}.parameters[{i}] ({key})"
-            if key not in FAMILIES[name]:
-                errors.append(f"{where}: 'name' must be one of {FAMILIES[name]}")
-                continue
-            msg = range_error(e)
-            if msg is not None:
-                errors.append(f"{where}: {msg}")
-                continue
-            seen.append(key)
-            ranged.append(Dimension(name=f"scenario.{name}.{key}", group="scenario",
-                                    key=(name, key), low=float(e["range"][0]),
-                                    high=float(e["range"][1]), scale=e["scale"],
-                                    unit=e["unit"], reason=e["reason"]))
-        for i, e in enumerate(fam.get("fixed", [])):
-            key = e.get("name") if isinstance(e, Mapping) else None
-            where = f"scenarios.{name}.fixed[{i}] ({key})"
-            if key not in FAMILIES[name]:
-                errors.append(f"{where}: 'name' must be one of {FAMILIES[name]}")
-                continue
-            if not finite(e.get("value")) or text(e, "reason") is None:
-                errors.append(f"{where}: needs a finite 'value' and a non-empty 'reason'")
-                continue
-            seen.append(key)
-            fixed[name][key] = FixedEntry(key=(name, key), reason=e["reason"],
-                                          value=float(e["value"]))
+        for kind in ("parameters", "fixed"):
+            for i, e in enumerate(fam.get(kind, [])):
+                key = e.get("name") if isinstance(e, Mapping) else None
+                where = f"scenarios.{name}.{kind}[{i}] ({key})"
+                if key not in FAMILIES[name]:
+                    errors.append(f"{where}: 'name' must be one of {FAMILIES[name]}")
+                    continue
+                if kind == "parameters":
+                    msg = range_error(e)
+                elif not finite(e.get("value")) or text(e, "reason") is None:
+                    msg = "needs a finite 'value' and a non-empty 'reason'"
+                else:
+                    msg = None
+                if msg is not None:
+                    errors.append(f"{where}: {msg}")
+                    continue
+                seen.append(key)
+                if kind == "parameters":
+                    ranged.append(Dimension(name=f"scenario.{name}.{key}", group="scenario",
+                                            key=(name, key), low=float(e["range"][0]),
+                                            high=float(e["range"][1]), scale=e["scale"],
+                                            unit=e["unit"], reason=e["reason"]))
+                else:
+                    fixed[name][key] = FixedEntry(key=(name, key), reason=e["reason"],
+                                                  value=float(e["value"]))
         for key in FAMILIES[name]:
             if (n := seen.count(key)) != 1:
                 errors.append(f"scenario {name} parameter '{key}': ranged or fixed {n} times "
