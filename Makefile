@@ -5,7 +5,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # uv installs the pinned set (pip itself included, pinned in the lock) in seconds; pip
-# takes about 50 s for the same files.
+# takes about 50 s for the same files. --compile-bytecode writes every module's .pyc at
+# install: where PYTHONDONTWRITEBYTECODE is set (as on the project's machines) Python would
+# otherwise compile scipy, python-control and cvxpy from source in every process, 3 s more
+# per process start (measured: `import aw.cli` 4.9 s without, 1.7 s with).
 UV_PIN := uv==0.9.5
 UV := $(BIN)/python -m uv pip
 
@@ -19,8 +22,9 @@ env: $(STAMP)
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV_PIN)
-	$(UV) install -q --python $(BIN)/python -r requirements.lock
+	$(UV) install -q --compile-bytecode --python $(BIN)/python -r requirements.lock
 	$(UV) install -q --python $(BIN)/python --no-deps --no-build-isolation -e .
+	$(BIN)/python -m compileall -q aw >/dev/null
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	$(BIN)/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
