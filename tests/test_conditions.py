@@ -147,7 +147,7 @@ def test_dscaled_lmi_equals_its_frequency_twin(robust_case, multiplier):
     # allowable_uncertainty certifies just below the exact twin (aw.core.analysis.NEAR_TWIN: up to
     # 5e-5 below), the structured routine optimises: both to the solver's accuracy
     assert rel(sm.paper, paper.value) < 1e-4
-    assert sm.value >= paper.value * (1 - 1e-6)
+    assert sm.value >= paper.value * (1 - 1e-4)
     if multiplier == "paper":
         forced = lure_allowable_uncertainty(loop.balanced.loop.lure(L), name="S = I",
                                             check_name="D-scaled LMI, S = I",

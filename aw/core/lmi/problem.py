@@ -66,6 +66,12 @@ _SCS_SETTINGS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200_000}
 #: not discarded by a re-check that a more accurate solve would pass
 _SCS_TIGHT = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 400_000}
 
+#: Clarabel's KKT systems, whose PSD cones make them dense, factorised by its supernodal
+#: ``faer`` solver instead of the default ``qdldl``: the same iterates to the solver's
+#: accuracy, the solve about twice as fast on the bench's designs (26 states: 0.47 s against
+#: 0.94 s for (22)); one thread, so that a result does not depend on the thread schedule
+_CLARABEL_SETTINGS = {"direct_solve_method": "faer", "max_threads": 1}
+
 #: what to try when the solver cannot decide
 _TRY = "try the other solver (--solver) or a better scaled model"
 
@@ -346,7 +352,7 @@ class LMIProblem:
                     f"{self.name}: the problem's data are not finite ({exc}); rescale the "
                     "model or the weights") from None
             kwargs = ((_SCS_TIGHT if tight else _SCS_SETTINGS) if options.solver == "scs"
-                      else {})
+                      else _CLARABEL_SETTINGS)
             t0 = time.perf_counter()
             try:
                 _run_solver(prob, options, kwargs)
