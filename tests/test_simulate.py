@@ -268,6 +268,25 @@ def test_estimator_without_actuator_matches_solve_ivp():
     assert max(err.values()) < TOL, err
 
 
+def test_a_vectorized_reference_is_sampled_at_the_same_times():
+    """A reference that declares ``vectorized`` is evaluated on the whole step grid at once;
+    the run is the same, bit for bit, as with the same function called step by step."""
+    def r(t):
+        t = np.asarray(t, dtype=float)
+        # arithmetic only (no sin: numpy may take another SIMD path for arrays)
+        out = np.stack([1.0 * (t < 3.0) - 0.5 * (t >= 3.0) + 0.2 * t * (6.0 - t) / 9.0,
+                        -0.8 * (t < 3.0) + 0.8 * (t >= 3.0)], axis=-1)
+        return out
+
+    r.vectorized = True
+    kw = dict(duration=6.0, L=L_AW, actuator=actuator31(), output_dt=1e-3)
+    fast = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=r, **kw)
+    slow = simulate_system(plant(), pi_controller(), (LOWER, UPPER),
+                           reference=lambda t: r(t), **kw)
+    assert_saturates(fast, fast.u_act)
+    assert np.array_equal(fast.y, slow.y) and np.array_equal(fast.u_act, slow.u_act)
+
+
 @pytest.mark.parametrize("tau", [[0.0373, 0.0], [0.0373, 0.011]])
 def test_delay_matches_method_of_steps(tau):
     tau = np.array(tau)

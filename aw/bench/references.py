@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -48,6 +49,8 @@ class ReferenceProfile:
     y0: tuple[float, float]
     y_range: tuple[float, float]
     description: str = ""
+    #: the simulator may call the profile on an array of times (``aw.sim.integrator``)
+    vectorized: ClassVar[bool] = True
 
     def _at(self, t: float) -> tuple[float, float]:
         times = self.times

@@ -299,6 +299,15 @@ def integrate(
     R_out = np.empty((n_out, p))
     R_all = np.zeros((2 * n_steps + 1, p)) if not const_r else np.empty((0, p))
     eps = 1e-7 * h
+    if not const_r and getattr(ref, "vectorized", False):
+        # a reference that evaluates arrays of times (``vectorized = True``, e.g. the bench's
+        # ReferenceProfile): every value the steps need, at the same times, taken at once
+        t_next = np.arange(1, n_steps + 1) * h
+        R_all[1::2] = np.asarray(ref(t_next - eps), dtype=float).reshape(n_steps, p)
+        R_all[2::2] = np.asarray(ref(t_next), dtype=float).reshape(n_steps, p)
+        sampled = True
+    else:
+        sampled = False
     zeros_pm = np.zeros(p + m)
     zeros_d = np.zeros(m_d)
     zeros_rest = np.zeros(p + model.n_p) if nl is not None else None  # [δy; ν_x] of w
@@ -334,11 +343,14 @@ def integrate(
             else:
                 # left limit r(t_{n+1}^-) closes this step's first-order hold, r(t_{n+1})
                 # opens the next one: a jump of r on the grid is taken exactly
-                t1 = (k + 1) * h
-                r_end = np.asarray(ref(t1 - eps), dtype=float)
-                r_1 = np.asarray(ref(t1), dtype=float)
-                R_all[2 * k + 1] = r_end
-                R_all[2 * k + 2] = r_1
+                if sampled:
+                    r_end, r_1 = R_all[2 * k + 1], R_all[2 * k + 2]
+                else:
+                    t1 = (k + 1) * h
+                    r_end = np.asarray(ref(t1 - eps), dtype=float)
+                    r_1 = np.asarray(ref(t1), dtype=float)
+                    R_all[2 * k + 1] = r_end
+                    R_all[2 * k + 2] = r_1
             # w_n and the known change dw of w over the step (r, the feedthrough D_v r of
             # the free channels, the delayed inputs); dw = 0 for a step reference, no delay
             if const_r:
