@@ -112,6 +112,28 @@ def test_balance_residual_is_zero_at_a_solution_and_the_distance_otherwise():
     assert got == pytest.approx(distance, abs=1e-4)  # the grid's resolution
 
 
+def test_worst_actuator_searches_the_free_parameter_only():
+    """One parameter free (the first channel's ω_n): the search moves only that one and
+    returns no more than the residual at either of its starts, the range's geometric centre
+    and its low end."""
+    from aw.examples import servo_loop
+
+    loop = servo_loop()
+    box = ((40.0, 160.0, 0.2, 0.2), (60.0, 60.0, 0.5, 0.5))
+    got = worst_actuator(loop, None, box, max_evaluations=3, omegas=4)
+    assert 40.0 <= got["wn"][0] <= 160.0 and got["wn"][1] == pytest.approx(60.0)
+    assert got["zeta"] == pytest.approx([0.2, 0.5])
+    sat = loop.saturation
+
+    def residual(wn0):
+        lp = loop.with_actuator(None, lowpass_actuator((wn0, 60.0), (0.2, 0.5)))
+        mags = np.abs(np.linalg.eigvals(np.asarray(lp.A, dtype=float)))
+        grid = np.logspace(np.log10(mags.min() / 3), np.log10(mags.max() * 3), 4)
+        return balance_residual(lp, sat.lower, sat.upper, omegas=grid)
+
+    assert got["residual"] <= min(residual(80.0), residual(40.0)) + 1e-6
+
+
 def test_worst_actuator_of_a_one_point_family_is_that_actuator():
     """A box with low = high holds one actuator: the search returns it, and its residual is
     balance_residual of the loop with that actuator (the servo loop of aw.examples)."""
@@ -121,6 +143,7 @@ def test_worst_actuator_of_a_one_point_family_is_that_actuator():
     box = ((40.0, 40.0, 0.2, 0.2), (60.0, 60.0, 0.5, 0.5))
     got = worst_actuator(loop, None, box, max_evaluations=4, omegas=8)
     assert got["wn"] == pytest.approx([40.0, 60.0]) and got["zeta"] == pytest.approx([0.2, 0.5])
+    assert got["evaluations"] == 1  # nothing to search
     lp = loop.with_actuator(None, lowpass_actuator((40.0, 60.0), (0.2, 0.5)))
     mags = np.abs(np.linalg.eigvals(np.asarray(lp.A, dtype=float)))
     grid = np.logspace(np.log10(mags.min() / 3), np.log10(mags.max() * 3), 8)

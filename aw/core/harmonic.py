@@ -382,7 +382,8 @@ def worst_actuator(loop, L: np.ndarray | None,
     The family is one second-order low-pass per channel (``lowpass_actuator``) with
     ``ω_n`` in ``[wn_low, wn_high]`` (searched in its logarithm) and ``ζ`` in
     ``[zeta_low, zeta_high]``. The search starts from the box's centre and from the corner
-    of the slowest, least damped actuators.
+    of the slowest, least damped actuators; a parameter whose range is one value is not
+    searched (a box of one actuator is evaluated once).
 
     Parameters
     ----------
@@ -413,8 +414,14 @@ def worst_actuator(loop, L: np.ndarray | None,
                            f"zeta_high) with 0 < low <= high per channel ({loop.m})")
     sat = loop.saturation
 
-    def actuator(u):
-        u = np.clip(u, 0.0, 1.0)
+    # only the coordinates whose range is not a point are searched (u in [0, 1] each)
+    lows = [b[0] for b in box] + [b[2] for b in box]
+    highs = [b[1] for b in box] + [b[3] for b in box]
+    free = np.array([lo < hi for lo, hi in zip(lows, highs, strict=True)])
+
+    def actuator(v):
+        u = np.zeros(2 * loop.m)
+        u[free] = np.clip(v, 0.0, 1.0)
         wn = tuple(math.exp(math.log(b[0]) + ui * math.log(b[1] / b[0]))
                    for b, ui in zip(box, u[:loop.m], strict=True))
         zeta = tuple(b[2] + ui * (b[3] - b[2]) for b, ui in zip(box, u[loop.m:], strict=True))
@@ -436,15 +443,17 @@ def worst_actuator(loop, L: np.ndarray | None,
         with np.errstate(all="ignore"):
             return balance_residual(lp, sat.lower, sat.upper, omegas=grid)
 
-    best_u, best = None, math.inf
-    for u0 in (np.full(2 * loop.m, 0.5), np.zeros(2 * loop.m)):
+    k = int(free.sum())
+    best_u, best = np.zeros(k), math.inf
+    if k == 0:  # the family is one actuator
+        best = float(objective(best_u))
+    for u0 in (np.full(k, 0.5), np.zeros(k)) if k else ():
         res = scipy.optimize.minimize(objective, u0, method="Powell",
-                                      bounds=[(0.0, 1.0)] * (2 * loop.m),
+                                      bounds=[(0.0, 1.0)] * k,
                                       options={"maxfev": max_evaluations, "xtol": 1e-3,
                                                "ftol": 1e-6})
         if res.fun < best:
             best_u, best = np.clip(res.x, 0.0, 1.0), float(res.fun)
-    assert best_u is not None
     wn, zeta = actuator(best_u)
     row = limit_cycle_search(loop, L, {"worst": lowpass_actuator(wn, zeta)})[0]
     return {"wn": list(wn), "zeta": list(zeta), "residual": best, "evaluations": count,
