@@ -31,6 +31,13 @@ def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)
 
 
+def run_here(capsys, *args: str) -> tuple[int, str]:
+    """``main`` in this process: its exit code and stderr. The process-level parts (no
+    traceback from the interpreter, no warning lines) are checked by the ``run`` tests."""
+    code = main(list(args))
+    return code, capsys.readouterr().err
+
+
 def one_line(stderr: str) -> str:
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, stderr
@@ -54,28 +61,29 @@ def siso(tmp_path: Path) -> Path:
     ("deep nesting", "[" * 100_000 + "]" * 100_000, "nested"),
     ("NaN literal", SISO_TEXT.replace('[[-1.0]], "B"', '[[NaN]], "B"'), "non-finite"),
 ])
-def test_malformed_numbers_are_bad_input(tmp_path, name, text, expect):
+def test_malformed_numbers_are_bad_input(tmp_path, capsys, name, text, expect):
     path = tmp_path / "bad.json"
     path.write_text(text)
-    r = run("design", str(path), "--out", str(tmp_path / "o.json"), cwd=tmp_path)
-    assert r.returncode == 2, (name, r.stderr)
-    assert expect in one_line(r.stderr)
+    code, err = run_here(capsys, "design", str(path), "--out", str(tmp_path / "o.json"))
+    assert code == 2, (name, err)
+    assert expect in one_line(err)
     assert not (tmp_path / "o.json").exists()
 
 
 def test_non_utf8_file_is_bad_input(tmp_path):
+    """In a process of its own: the bytes reach the interpreter's own decoding too."""
     path = tmp_path / "bad.json"
     path.write_bytes(b'{"plant": "\xff\xfe"}')
     r = run("margin", str(path), "--gain", str(path), cwd=tmp_path)
     assert r.returncode == 2 and "UTF-8" in one_line(r.stderr)
 
 
-def test_static_controller_is_rejected_clearly(tmp_path):
+def test_static_controller_is_rejected_clearly(tmp_path, capsys):
     obj = dict(SISO, controller={"A": [], "B": [], "C": [], "D": [[1.0]]})
     path = tmp_path / "static.json"
     path.write_text(json.dumps(obj))
-    r = run("design", str(path), "--out", str(tmp_path / "o.json"), cwd=tmp_path)
-    assert r.returncode == 2 and "no states" in one_line(r.stderr)
+    code, err = run_here(capsys, "design", str(path), "--out", str(tmp_path / "o.json"))
+    assert code == 2 and "no states" in one_line(err)
 
 
 @pytest.mark.parametrize("alpha", ["", "1", "1,2,3", "0,1", "-1,1", "1,inf", "a,b"])
@@ -182,10 +190,10 @@ def test_stale_out_is_removed_on_failure(siso, tmp_path, capsys):
     assert not list(tmp_path.glob(".o.json*"))  # no temporary file either
 
 
-def test_unwritable_recording_is_bad_input(siso, tmp_path):
-    r = run("simulate", str(siso), "--step", "1", "--duration", "1", "--rrd",
-            "/proc/x.rrd", cwd=tmp_path)
-    assert r.returncode == 2 and "cannot write" in one_line(r.stderr)
+def test_unwritable_recording_is_bad_input(siso, tmp_path, capsys):
+    code, err = run_here(capsys, "simulate", str(siso), "--step", "1", "--duration", "1",
+                         "--rrd", "/proc/x.rrd")
+    assert code == 2 and "cannot write" in one_line(err)
 
 
 def test_diverging_simulation_is_an_error_not_nan(tmp_path, capsys):
