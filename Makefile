@@ -5,14 +5,18 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # uv installs the pinned set (pip itself included, pinned in the lock) in seconds; pip
-# takes about 50 s for the same files. --compile-bytecode writes every module's .pyc at
-# install: where PYTHONDONTWRITEBYTECODE is set (as on the project's machines) Python would
-# otherwise compile scipy, python-control and cvxpy from source in every process, 3 s more
-# per process start (measured: `import aw.cli` 4.9 s without, 1.7 s with).
+# takes about 50 s for the same files.
 UV_PIN := uv==0.9.5
 UV := $(BIN)/python -m uv pip
 
 export RERUN_ANALYTICS := false
+# Python writes each module's .pyc on its first import and reads it afterwards. Where
+# PYTHONDONTWRITEBYTECODE is set (as on the project's machines) every process would compile
+# scipy, python-control and cvxpy from source again: 3 s more per process start, and a test
+# run starts about 50 (measured: `import aw.cli` 4.9 s without .pyc, 1.7 s with). Empty is
+# unset for Python; the .pyc go to .venv and to aw/__pycache__ (ignored by git). Compiling
+# the whole environment at install instead (uv --compile-bytecode) costs 14 s.
+export PYTHONDONTWRITEBYTECODE :=
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: book test unit nbval lint bench clean env
@@ -22,9 +26,8 @@ env: $(STAMP)
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV_PIN)
-	$(UV) install -q --compile-bytecode --python $(BIN)/python -r requirements.lock
+	$(UV) install -q --python $(BIN)/python -r requirements.lock
 	$(UV) install -q --python $(BIN)/python --no-deps --no-build-isolation -e .
-	$(BIN)/python -m compileall -q aw >/dev/null
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	$(BIN)/rerun analytics disable >/dev/null 2>&1 || true
 	touch $(STAMP)
