@@ -31,7 +31,20 @@ def _step(text: str, p: int) -> np.ndarray:
 
 
 def summary(result: SimulationResult) -> dict:
-    """IAE per output, final values, and saturation activity of a simulation."""
+    """IAE per output, final values, and saturation activity of a simulation.
+
+    Parameters
+    ----------
+    result : aw.sim.traces.SimulationResult
+        The run.
+
+    Returns
+    -------
+    dict
+        ``samples``; ``iae`` (per output, trapezoidal, of |r − y|); ``y_final``,
+        ``u_p_final``; ``saturated`` (per channel: whether u_c and u_p ever differ by more
+        than 1e-12).
+    """
     e = np.abs(result.r - result.y)
     iae = np.trapezoid(e, result.t, axis=0)
     saturated = np.any(np.abs(result.u_c - result.u_p) > 1e-12, axis=0)
@@ -90,7 +103,18 @@ def _cmd_table1(args: argparse.Namespace) -> int:
 
 def format_table1(tab: dict) -> str:
     """Table I as text: ours beside the paper's, then the sharper descriptions of the
-    actuator (relaxed and D-scaled multipliers, the weighted class, the actuator (31))."""
+    actuator (relaxed and D-scaled multipliers, the weighted class, the actuator (31)).
+
+    Parameters
+    ----------
+    tab : dict
+        ``aw.study.Study.table1()``.
+
+    Returns
+    -------
+    str
+        The lines of ``python -m aw table1``.
+    """
     lines = ["Table I: allowable actuator uncertainty (gamma: ||Delta~||_inf bound, multiplier "
              "(20); k: weighted class I + delta W)",
              f"{'design':<18} {'ours':>8} {'paper':>6} {'relaxed':>8} {'D-scaled':>8} "
@@ -112,7 +136,14 @@ def format_table1(tab: dict) -> str:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the commands of this module to the ``python -m aw`` parser."""
+    """Add the commands of this module (``simulate``, ``table1``) to the ``python -m aw``
+    parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of ``python -m aw`` (``build_parser``).
+    """
     s = sub.add_parser("simulate", help="simulate the linear loop of a SYSTEM.json for a "
                        "step reference")
     s.add_argument("system", help="SYSTEM.json")

@@ -99,7 +99,24 @@ def _alpha(text: str | None) -> np.ndarray:
 
 
 def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
-    """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate."""
+    """DESIGN.json: the gain, its H2 bound, its Table-I margin and every certificate.
+
+    Parameters
+    ----------
+    loop : aw.core.loop.AWLoop
+        The loop the design is for.
+    design : aw.core.synthesis.Design
+        The design.
+    options : aw.core.lmi.SolverOptions
+        Solver settings of the analysis (``analyse``).
+
+    Returns
+    -------
+    dict
+        The JSON object of DESIGN.json: ``L``, the design's bounds, the analysis of L (κ*,
+        Table I's γ, the H2 bound, their frequency-domain twins), every certificate, and
+        ``verified`` (the design's and the analysis's certificates all re-checked).
+    """
     # the design's own certificates prove its H2 bound (and, robust, its γ) for this L: they
     # are reused where they agree with the exact twins, so the analysis adds few solves
     own = Margin(design.h2_bound, design.h2_certificate or design.certificate,
@@ -256,6 +273,13 @@ def _cmd_margin(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m aw``: every command's module registers its subcommands.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A parser whose errors are one line and exit 2 (bad input).
+    """
     parser = _Parser(prog="python -m aw", description="Robust observer-based anti-windup "
                      "(IQC/LMI design, analysis and simulation). Exit codes: 0 success, "
                      "1 infeasible (a re-checked Farkas certificate), 2 bad input, 3 numerical "
@@ -336,6 +360,26 @@ def _paths(args: argparse.Namespace, key: str) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``python -m aw`` with ``argv``; print one line on stderr on failure.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``); ``--debug`` anywhere prints the
+        traceback of an internal error and the captured warnings.
+
+    Returns
+    -------
+    int
+        The exit code: 0 success, 1 infeasible (a re-checked Farkas certificate), 2 bad
+        input, 3 numerical trouble (or a diverging simulation), 4 internal error. A failed
+        run removes the output files it had checked.
+
+    Examples
+    --------
+    >>> main(["design", "no-such-file.json", "--out", "d.json"])
+    2
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]

@@ -160,7 +160,13 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``study`` command to the ``python -m aw`` parser."""
+    """Add the ``study`` command to the ``python -m aw`` parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of ``python -m aw`` (``build_parser``).
+    """
     s = sub.add_parser("study", help="the bench study of one scenario: every baseline and "
                        "the windup measures")
     s.add_argument("--scenario", default="fig7",

@@ -43,6 +43,16 @@ def load_point_function(spec: str) -> Callable:
     """The function named by ``module:function`` (``module`` importable here and by the
     workers).
 
+    Parameters
+    ----------
+    spec : str
+        ``module:function``, e.g. ``aw.study.sweep.point:study_point``.
+
+    Returns
+    -------
+    callable
+        The point function ``(index, seed) -> dict``.
+
     Raises
     ------
     AWInputError
@@ -134,7 +144,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``sweep`` to the ``python -m aw`` parser."""
+    """Add ``sweep`` to the ``python -m aw`` parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of ``python -m aw`` (``build_parser``).
+    """
     s = sub.add_parser("sweep", help="sweep the study over sampled benches and scenarios on "
                        "Dask; resumable Parquet output")
     s.add_argument("--points", type=int, required=True, help="number of points N (indices "

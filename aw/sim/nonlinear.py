@@ -29,9 +29,33 @@ class NonlinearPlant(Protocol):
         ...
 
     def derivative(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """f(x, u): (n_states,) state derivative."""
+        """f(x, u), the state derivative.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_states,) state.
+        u : numpy.ndarray
+            (n_inputs,) plant input u_p.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_states,) ẋ.
+        """
         ...
 
     def output(self, x: np.ndarray) -> np.ndarray:
-        """h(x): (n_outputs,) plant output."""
+        """h(x), the measured output.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_states,) state.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_outputs,) y.
+        """
         ...
