@@ -1,4 +1,4 @@
-"""Cost of one study point and the sweep's throughput (issue 13, item 4).
+"""Cost of one study point and the sweep's throughput.
 
 * one point: ``aw.study.sweep.point.study_point(index, seed)`` in this process, for complete studies
   (points whose bench has a stable linearisation), wall time per point — target < 10 s;

@@ -1,5 +1,5 @@
-"""Tests of the conditions of issue 9: D-scaled (structured) robust LMI, known actuator (Fig. 4),
-frequency-weighted uncertainty, and the weighted robust design — each against a reason of
+"""Tests of the sharper actuator descriptions: D-scaled (structured) robust LMI, known actuator
+(Fig. 4), frequency-weighted uncertainty, and the weighted robust design — each against a reason of
 its own, not against the code that states it.
 
 Independent references written here:

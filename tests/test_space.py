@@ -25,7 +25,7 @@ from aw.study.sweep.scenarios import (
 )
 from aw.study.sweep.space import ParameterSpace, bench_for, with_paths
 
-#: The fixed windup profile proposed for ``references.profiles`` (issue 13, item 1).
+#: The fixed windup profile proposed for ``references.profiles``.
 WINDUP = {
     "t": [0.0, 1.0, 1.5, 1.5, 2.0, 6.0, 6.0, 7.0, 12.0],
     "T_S": [100.0, 100.0, 100.0, 275.0, 275.0, 275.0, 100.0, 100.0, 100.0],

@@ -140,8 +140,8 @@ def test_simulate_cli_csv_header(tmp_path, study):
 
 
 def test_table1_actuator_descriptions(table, study):
-    """The rows of issue 9: each description's figure in its JSON shape, and the cover of
-    (31) by the weight re-derived on a dense grid from the printed coefficients."""
+    """The actuator descriptions' rows: each description's figure in its JSON shape, and the
+    cover of (31) by the weight re-derived on a dense grid from the printed coefficients."""
     w = np.logspace(-1, 6, 200_001)
     s = 1j * w
     ratios = []
