@@ -122,3 +122,43 @@ def test_a_bench_unstable_at_trim_builds_only_when_asked():
     assert np.max(np.linalg.eigvals(unstable.loop.A).real) < 0
     assert pickle.loads(pickle.dumps(unstable)).stable_plant is False
     assert unstable.with_values({("mechanics", "c"): 4000.0}).stable_plant is False
+
+
+def _two_state_loop():
+    """ẋ1 = x1 + u, ẋ2 = −2 x2 + u, y = x1, the PI controller of ``_unstable_loop``,
+    |u| ≤ 1: whatever x2, no input brings back |x1| ≥ 1."""
+    return assemble_loop(([[1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]], [[1.0, 0.0]], [[0.0]]),
+                         ([[0.0]], [[1.0]], [[2.0]], [[3.0]]), saturation=([-1.0], [1.0]),
+                         stable_plant=False)
+
+
+def test_the_simulated_basin_contains_the_region_and_ends_where_the_input_cannot_reach():
+    from aw.study.regional import basin_slice, slice_ellipse
+
+    loop = _two_state_loop()
+    region = regional_design(loop, objective="axes")
+    assert region.certificate.verified
+    a = np.linspace(-1.5, 1.5, 13)  # x1
+    b = np.linspace(-3.0, 3.0, 7)   # x2
+    grid = basin_slice(loop, region.L, (0, 1), a, b, duration=20.0)
+    assert grid.shape == (b.size, a.size)
+    Ps = slice_ellipse(region.P, (0, 1))
+    A, B = np.meshgrid(a, b)
+    inside = np.einsum("...i,ij,...j->...", np.stack([A, B], -1), Ps, np.stack([A, B], -1)) < 1
+    assert inside.sum() >= 3 and np.all(grid[inside] == 1)  # the certificate holds
+    assert np.all(grid[np.abs(A) >= 1.05] == -1)  # beyond null controllability
+
+
+def test_boundary_runs_decrease_V_and_pass_through_the_saturation():
+    from aw.study.regional import boundary_runs
+
+    loop = _two_state_loop()
+    region = regional_design(loop, objective="axes")
+    runs = boundary_runs(loop, region.L, region.P, (0, 1), count=6)
+    assert len(runs) == 6
+    for run in runs:
+        assert 0.99 < run.V0 <= 1.0 and run.V_end < 1e-6 and run.converged
+        assert run.max_increase <= 1e-9
+    assert any(run.saturated_s > 0.1 for run in runs)
+    with pytest.raises(AWInputError, match="axes"):
+        boundary_runs(loop, region.L, region.P, (0, 0))
