@@ -20,6 +20,11 @@ Walks every ``*.html`` page under the given folder and reports, one line each,
                      every table is captioned and can be referred to (``aw.io.tables.Table``
                      with ``name``); the landing page's glued copies are exempt.
 
+Then every page is opened in headless Chromium at 1280 px after MathJax has run
+(``tools/browser_check.py``: ``wide-equation``, ``wide-block``, ``error-output``,
+``raw-latex``, ``blank-glue``, ``broken-image``); without Chromium the check fails with
+``no-browser`` and the line that installs it. ``--no-browser`` skips this part.
+
 Exit status 0 when clean, 1 when any rule fires, 2 on bad usage. Independent of ``aw``.
 """
 
@@ -32,6 +37,9 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 from bs4 import BeautifulSoup
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import browser_check  # noqa: E402  (tools/ is not a package)
 
 MAX_PRE_LINE = 100
 # the capitalised word, spelt in two pieces so that this file does not contain it
@@ -177,21 +185,36 @@ def check_page(page: Path, root: Path) -> list[Finding]:
     return found
 
 
-def check_build(root: Path) -> list[Finding]:
-    """Findings on every page under ``root`` (the HTML build folder)."""
+def check_build(root: Path, browser: bool = True) -> list[Finding]:
+    """Findings on every page under ``root`` (the HTML build folder): the text rules, then
+    (``browser``) the rules of ``browser_check`` on each page as headless Chromium renders
+    it; no Chromium is one ``no-browser`` finding that says how to install it."""
     pages = sorted(p for p in root.rglob("*.html")
                    if not SKIP_DIRS.intersection(p.relative_to(root).parts)
-                   and p.name not in {"genindex.html", "search.html"})
-    return [f for p in pages for f in check_page(p, root)]
+                   and p.name not in {"genindex.html", "search.html"}
+                   and not p.name.startswith("."))
+    found = [f for p in pages for f in check_page(p, root)]
+    if not browser:
+        return found
+    try:
+        rendered = browser_check.check_pages(pages)
+    except FileNotFoundError as exc:
+        return [*found, Finding(str(root), "no-browser", str(exc))]
+    for page, hits in rendered.items():
+        found += [Finding(str(page.relative_to(root)), rule, _short(detail, 110))
+                  for rule, detail in hits]
+    return found
 
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    browser = "--no-browser" not in args
+    args = [a for a in args if a != "--no-browser"]
     if len(args) != 1 or not Path(args[0]).is_dir():
-        print("usage: check_book.py HTML_FOLDER", file=sys.stderr)
+        print("usage: check_book.py [--no-browser] HTML_FOLDER", file=sys.stderr)
         return 2
     root = Path(args[0])
-    findings = check_build(root)
+    findings = check_build(root, browser=browser)
     for f in findings:
         print(f)
     n_pages = sum(1 for _ in root.rglob("*.html"))
