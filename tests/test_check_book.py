@@ -69,17 +69,19 @@ def _write(tmp_path: Path, html: str) -> Path:
 @pytest.mark.parametrize("rule", sorted(CASES))
 def test_rule_fires_on_bad_page_only(tmp_path, rule):
     bad, good = CASES[rule]
-    bad_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "bad", bad))}
-    good_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "good", good))}
+    bad_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "bad", bad),
+                                                        browser=False)}
+    good_rules = {f.rule for f in check_book.check_build(_write(tmp_path / "good", good),
+                                                         browser=False)}
     assert rule in bad_rules
     assert good_rules == set(), good_rules
 
 
 def test_good_pages_pass_and_exit_codes(tmp_path, capsys):
     root = _write(tmp_path, _page(f"<p>Table 5.1 reports the designs.</p>{TABLE}"))
-    assert check_book.main([str(root)]) == 0
+    assert check_book.main(["--no-browser", str(root)]) == 0
     bad = _write(tmp_path / "b", CASES["wide-pre"][0])
-    assert check_book.main([str(bad)]) == 1
+    assert check_book.main(["--no-browser", str(bad)]) == 1
     assert "wide-pre" in capsys.readouterr().out
     assert check_book.main([str(tmp_path / "no_such_dir")]) == 2
 
@@ -87,4 +89,37 @@ def test_good_pages_pass_and_exit_codes(tmp_path, capsys):
 def test_table_rule_only_on_chapter_pages(tmp_path):
     root = _write(tmp_path, "")
     (root / "book" / "appendix.html").write_text(CASES["no-table"][0], encoding="utf-8")
-    assert not [f for f in check_book.check_build(root) if f.rule == "no-table"]
+    assert not [f for f in check_book.check_build(root, browser=False) if f.rule == "no-table"]
+
+
+BROWSER_BAD = _page(
+    "<div class='math notranslate nohighlight' id='equation-wide'><span class='eqno'>(1.1)"
+    "</span><mjx-container display='true' style='display:block'><mjx-math "
+    "style='display:inline-block; width:1500px'>x</mjx-math></mjx-container></div>"
+    "<div class='highlight'><pre>" + "y" * 400 + "</pre></div>"
+    "<div class='cell_output'><div class='output traceback'>Traceback (most recent call last)"
+    "</div></div>"
+    "<p>the dissipation inequality \\frac{d}{dt} V is negative</p>"
+    "<p>the gain is <span class='pasted-text'></span> here</p>"
+    "<img alt='a plot of nothing' src='../_images/missing.png'/>")
+BROWSER_GOOD = _page(
+    "<div class='math notranslate nohighlight' id='equation-fine'><span class='eqno' "
+    "style='float:right'>(1.1)</span><mjx-container display='true' style='display:block; "
+    "text-align:center'><mjx-math style='display:inline-block; width:200px'>x</mjx-math>"
+    "</mjx-container></div><div class='highlight'><pre>y = 1</pre></div>"
+    "<p>the gain is <span class='pasted-text'>0.532</span> here</p>")
+
+
+def test_the_browser_rules_fire_on_a_bad_page_only(tmp_path):
+    """Rendered in headless Chromium: a display equation wider than the column and under
+    its number, a wide code block, a traceback, raw LaTeX, an empty glued value and a broken
+    image are found; the matching good page is clean."""
+    if check_book.browser_check.chromium() is None:
+        pytest.skip("no chromium (apt-get install chromium)")
+    style = "<style>article.bd-article { width: 700px; }</style>"
+    bad = _write(tmp_path / "bad", BROWSER_BAD.replace("<head>", "<head>" + style))
+    good = _write(tmp_path / "good", BROWSER_GOOD.replace("<head>", "<head>" + style))
+    found = {f.rule for f in check_book.check_build(bad)}
+    assert {"wide-equation", "wide-block", "error-output", "raw-latex", "blank-glue",
+            "broken-image"} <= found, found
+    assert check_book.check_build(good) == []
