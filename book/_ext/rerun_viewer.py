@@ -44,7 +44,8 @@ if (location.protocol === "file:") {
 } else {
   const { default: widget } = await import("./widget.js");
   // the widget's model, as a notebook front end would hold it (anywidget's interface)
-  const state = { _url: new URL(url, location.href).href, _width: "100%", _height: "100%",
+  const state = { _url: new URL(url, location.href).href, _width: window.innerWidth,
+                  _height: window.innerHeight,
                   _panel_states: null, _fallback_token: null, _theme: null };
   const model = { get: (k) => state[k], set: (k, v) => { state[k] = v; },
                   save_changes() {}, on() {}, off() {}, send() {} };
