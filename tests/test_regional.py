@@ -132,11 +132,18 @@ def _two_state_loop():
                          stable_plant=False)
 
 
-def test_the_simulated_basin_contains_the_region_and_ends_where_the_input_cannot_reach():
+@pytest.fixture(scope="module")
+def two_state():
+    """The loop of ``_two_state_loop`` and its designed region (objective "axes")."""
+    loop = _two_state_loop()
+    return loop, regional_design(loop, objective="axes")
+
+
+def test_the_simulated_basin_contains_the_region_and_ends_where_the_input_cannot_reach(
+        two_state):
     from aw.study.regional import basin_slice, slice_ellipse
 
-    loop = _two_state_loop()
-    region = regional_design(loop, objective="axes")
+    loop, region = two_state
     assert region.certificate.verified
     a = np.linspace(-1.5, 1.5, 13)  # x1
     b = np.linspace(-3.0, 3.0, 7)   # x2
@@ -149,11 +156,10 @@ def test_the_simulated_basin_contains_the_region_and_ends_where_the_input_cannot
     assert np.all(grid[np.abs(A) >= 1.05] == -1)  # beyond null controllability
 
 
-def test_boundary_runs_decrease_V_and_pass_through_the_saturation():
+def test_boundary_runs_decrease_V_and_pass_through_the_saturation(two_state):
     from aw.study.regional import boundary_runs
 
-    loop = _two_state_loop()
-    region = regional_design(loop, objective="axes")
+    loop, region = two_state
     runs = boundary_runs(loop, region.L, region.P, (0, 1), count=6)
     assert len(runs) == 6
     for run in runs:

@@ -23,8 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aw.core.loop import assemble_loop
-from aw.io import write_json
+from aw.io import loop_from_system, write_json
 from aw.study.regional import basin_slice, slice_ellipse
 from aw.study.sweep.store import code_version
 
@@ -37,22 +36,13 @@ SPAN = (1.5, 3.0)
 DURATION = 20.0
 
 
-def stored_loop(reg: dict):
-    """The loop a stored region is certified for (data/regional_bench.json's ``system``)."""
-    sysd = reg["system"]
-    return assemble_loop(tuple(sysd["plant"][k] for k in "ABCD"),
-                         tuple(sysd["controller"][k] for k in "ABCD"),
-                         saturation=(sysd["saturation"]["lower"], sysd["saturation"]["upper"]),
-                         stable_plant=False)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     t0 = time.perf_counter()
     reg = json.loads((ROOT / "data" / "regional_bench.json").read_text())
-    loop = stored_loop(reg)
+    loop = loop_from_system(reg["system"], "data/regional_bench.json", stable_plant=False)
     reach = np.max([1.0 / np.sqrt(np.diag(slice_ellipse(r["P"], AXES)))
                     for r in reg["regions"].values()], axis=0)
     a = np.linspace(-SPAN[0] * reach[0], SPAN[0] * reach[0], POINTS)

@@ -7,6 +7,7 @@ from aw.io.files import (
     atomic_write,
     check_output,
     load_json,
+    loop_from_system,
     read_channels,
     read_design_feedthrough,
     read_design_gain,
@@ -17,6 +18,6 @@ from aw.io.files import (
     write_json,
 )
 
-__all__ = ["atomic_write", "check_output", "load_json", "read_channels",
+__all__ = ["atomic_write", "check_output", "load_json", "loop_from_system", "read_channels",
            "read_design_feedthrough", "read_design_gain", "read_lure", "read_system",
            "system_dict", "write_csv", "write_json"]

@@ -39,7 +39,7 @@ from aw.errors import AWInputError, DimensionError
 from aw.iqc.lure import LureSystem, lure_from_dict
 from aw.sim.traces import SimulationResult
 
-__all__ = ["atomic_write", "check_output", "load_json", "read_channels",
+__all__ = ["atomic_write", "check_output", "load_json", "loop_from_system", "read_channels",
            "read_design_feedthrough", "read_design_gain", "read_lure", "read_system",
            "system_dict", "write_csv", "write_json"]
 
@@ -135,8 +135,33 @@ def _statespace(sec: dict, name: str) -> tuple[np.ndarray, ...]:
 def read_system(path: str | Path, stable_plant: bool = True) -> AWLoop:
     """Read and validate SYSTEM.json into the closed loop of eq. (9); ``stable_plant=False``
     accepts a plant that is unstable at its operating point (``aw.core.regional``)."""
-    data = load_json(path, "SYSTEM")
-    where = f"SYSTEM file '{path}'"
+    return loop_from_system(load_json(path, "SYSTEM"), f"SYSTEM file '{path}'", stable_plant)
+
+
+def loop_from_system(data: object, where: str = "SYSTEM.json",
+                     stable_plant: bool = True) -> AWLoop:
+    """The closed loop of eq. (9) from a SYSTEM.json object, validated as ``read_system``
+    validates the file.
+
+    Parameters
+    ----------
+    data : object
+        The parsed JSON: ``{"plant": {A, B, C, D}, "controller": {A, B, C, D},
+        "saturation": {lower, upper}}`` (e.g. ``aw.bench.Bench.system``, or a stored one).
+    where : str, optional
+        How messages name the object.
+    stable_plant : bool, optional
+        ``False`` accepts a plant unstable at its operating point.
+
+    Returns
+    -------
+    aw.core.loop.AWLoop
+
+    Raises
+    ------
+    AWInputError
+        A missing or unknown key, a malformed matrix or limit.
+    """
     if not isinstance(data, dict):
         raise AWInputError(f"{where} must hold a JSON object")
     extra = sorted(set(data) - {"plant", "controller", "saturation"})

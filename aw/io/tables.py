@@ -65,7 +65,7 @@ def _md_cell(value: Any, fmt: str | None) -> str:
     has every punctuation character escaped (no emphasis, math or role by accident)."""
     text = str(value) if isinstance(value, Markup) else _PUNCTUATION.sub(
         r"\\\1", _text(value, fmt))
-    return " ".join(text.split()) or "\\ "
+    return " ".join(text.split()) or "&nbsp;"  # an empty cell (a bare "\\ " shows)
 
 
 @dataclass(frozen=True)
