@@ -101,19 +101,25 @@ BROWSER_BAD = _page(
     "</div></div>"
     "<p>the dissipation inequality \\frac{d}{dt} V is negative</p>"
     "<p>the gain is <span class='pasted-text'></span> here</p>"
-    "<img alt='a plot of nothing' src='../_images/missing.png'/>")
+    "<img alt='a plot of nothing' src='../_images/missing.png'/>"
+    "<table><tr><td style='width:60px; max-width:60px; overflow-wrap:anywhere'>"
+    "unconstrainedovershoot</td></tr></table>")
 BROWSER_GOOD = _page(
     "<div class='math notranslate nohighlight' id='equation-fine'><span class='eqno' "
     "style='float:right'>(1.1)</span><mjx-container display='true' style='display:block; "
     "text-align:center'><mjx-math style='display:inline-block; width:200px'>x</mjx-math>"
     "</mjx-container></div><div class='highlight'><pre>y = 1</pre></div>"
-    "<p>the gain is <span class='pasted-text'>0.532</span> here</p>")
+    "<p>the gain is <span class='pasted-text'>0.532</span> here</p>"
+    "<table><caption><span class='caption-number'>Table 1.1 </span>Designs</caption>"
+    "<tr><td style='width:60px; max-width:60px'>AW_<wbr>QcRc_<wbr>DeltaAct "
+    "well-posed</td></tr></table>")
 
 
 def test_the_browser_rules_fire_on_a_bad_page_only(tmp_path):
     """Rendered in headless Chromium: a display equation wider than the column and under
-    its number, a wide code block, a traceback, raw LaTeX, an empty glued value and a broken
-    image are found; the matching good page is clean."""
+    its number, a wide code block, a traceback, raw LaTeX, an empty glued value, a broken
+    image and a word of a table cell broken inside are found (a break after "_" is not);
+    the matching good page is clean."""
     if check_book.browser_check.chromium() is None:
         pytest.skip("no chromium (apt-get install chromium)")
     style = "<style>article.bd-article { width: 700px; }</style>"
@@ -121,5 +127,5 @@ def test_the_browser_rules_fire_on_a_bad_page_only(tmp_path):
     good = _write(tmp_path / "good", BROWSER_GOOD.replace("<head>", "<head>" + style))
     found = {f.rule for f in check_book.check_build(bad)}
     assert {"wide-equation", "wide-block", "error-output", "raw-latex", "blank-glue",
-            "broken-image"} <= found, found
+            "broken-image", "split-word"} <= found, found
     assert check_book.check_build(good) == []

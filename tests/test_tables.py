@@ -68,10 +68,21 @@ def test_a_named_table_is_a_numbered_myst_list_table():
     assert lines[:4] == ["````{list-table} Table I, ours.", ":name: tab-one",
                          ":header-rows: 1", ":class: aw-table"]
     assert "  - γ \\(20\\)" in lines and "* - AW<sub>Qc</sub>" in lines
-    assert "  - 0\\.532" in lines and "  - —" in lines
-    # punctuation escaped: no emphasis, math or role by accident
-    assert "* - a\\_b \\*c\\* \\$x\\$" in lines and lines[-1] == "````"
+    # a number is marked for the style sheet (right-aligned); "—" is not a number
+    assert '  - <span class="aw-num">0\\.532</span>' in lines and "  - —" in lines
+    # punctuation escaped: no emphasis, math or role by accident; an identifier may break
+    # after "_" (<wbr>), nowhere else
+    assert "* - a\\_<wbr>b \\*c\\* \\$x\\$" in lines and lines[-1] == "````"
     assert Table(["a"], [[1]])._repr_markdown_() is None
     for bad in ({"name": "tab-x"}, {"name": "Tab one", "caption": "c"}):
         with pytest.raises(AWInputError, match="named table"):
             Table(["a"], [[1]], **bad)
+
+
+def test_identifiers_break_only_after_underscore_dot_or_slash():
+    cells = Table(["a"], [["AW_QcRc_DeltaAct"], ["data/sweep.parquet"], ["1.5e-3"], [2.5],
+                          ["e.g. 3.5"]]).to_html()
+    assert "AW_<wbr>QcRc_<wbr>DeltaAct" in cells
+    assert "data/<wbr>sweep.<wbr>parquet" in cells
+    assert ">1.5e-3<" in cells and ">2.5<" in cells  # numbers, as text or not, stay whole
+    assert "e.<wbr>g. 3.5" in cells

@@ -15,7 +15,9 @@ Rules (one line each, as the text checks):
 - ``raw-latex``       LaTeX left as text after MathJax ran: in the text, the title or the
                       sidebar;
 - ``blank-glue``      a glued value that came out empty;
-- ``broken-image``    an image that did not load.
+- ``broken-image``    an image that did not load;
+- ``split-word``      a word of a table cell broken across two lines anywhere but after
+                      ``_``, ``.``, ``/`` or a hyphen (a column too narrow for its words).
 
 Independent of ``aw``. Chromium is Debian's package ``chromium``
 (``apt-get install chromium``); ``CHROMIUM`` names another binary.
@@ -100,6 +102,33 @@ SCRIPT = r"""
     });
     document.querySelectorAll("img").forEach(function (el) {
       if (!el.complete || el.naturalWidth === 0) out.push(["broken-image", el.src]);
+    });
+    art.querySelectorAll("table th, table td").forEach(function (cell) {
+      var walk = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT), node;
+      while ((node = walk.nextNode())) {
+        if (node.parentElement.closest("mjx-container, .math")) continue;
+        var re = /\S+/g, m;
+        while ((m = re.exec(node.data))) {
+          var word = document.createRange();
+          word.setStart(node, m.index);
+          word.setEnd(node, m.index + m[0].length);
+          if (word.getClientRects().length < 2) continue;
+          var top = null;
+          for (var i = 0; i < m[0].length; i++) {
+            var ch = document.createRange();
+            ch.setStart(node, m.index + i);
+            ch.setEnd(node, m.index + i + 1);
+            var r = ch.getBoundingClientRect();
+            if (r.width === 0 && r.height === 0) continue;
+            if (top !== null && r.top > top + 1 && !/[_.\/\-\u2010-\u2014]/.test(m[0][i - 1])) {
+              out.push(["split-word", "\u201c" + m[0].slice(0, i) + "/" + m[0].slice(i) +
+                        "\u201d in a table cell: " + text(cell)]);
+              break;
+            }
+            top = r.top;
+          }
+        }
+      }
     });
     return out;
   }

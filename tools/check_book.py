@@ -22,8 +22,8 @@ Walks every ``*.html`` page under the given folder and reports, one line each,
 
 Then every page is opened in headless Chromium at 1280 px after MathJax has run
 (``tools/browser_check.py``: ``wide-equation``, ``wide-block``, ``error-output``,
-``raw-latex``, ``blank-glue``, ``broken-image``); without Chromium the check fails with
-``no-browser`` and the line that installs it. ``--no-browser`` skips this part.
+``raw-latex``, ``blank-glue``, ``broken-image``, ``split-word``); without Chromium the check
+fails with ``no-browser`` and the line that installs it. ``--no-browser`` skips this part.
 
 Exit status 0 when clean, 1 when any rule fires, 2 on bad usage. Independent of ``aw``.
 """

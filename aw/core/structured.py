@@ -14,8 +14,8 @@ with Δ̃, so the norm bound (19) may be weighted channel by channel,
 
 (book appendix, :ref:`app-multiplier`; V = I is the paper's sector weight). It is linear in
 (X, S, V) for fixed γ_Δ and in (X, γ_Δ) for fixed S, but γ_Δ·S is bilinear: the largest γ
-over all diagonal S ≻ 0 is a generalised-eigenvalue problem, solved here by bisection on γ
-over feasibility LMIs (``structured_margin``). S = I is the paper's (21)–(22), so the
+over all diagonal S ≻ 0 is a generalised-eigenvalue problem, solved here as the root of a
+probe over γ, one SDP per probe (``structured_margin``). S = I is the paper's (21)–(22), so the
 structured γ is never below the paper's. For fixed S the LMI is exact (KYP lemma), which
 gives its frequency-domain twin ``allowable_uncertainty_frequency(lp, D=S⁻¹)``.
 
@@ -27,8 +27,10 @@ scaling comes from ``structured_margin``; neither step can raise the design obje
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import control
+import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -44,7 +46,7 @@ from aw.core.lmi.h2 import check_h2_form
 from aw.core.loop import AWLoop, LureLoop
 from aw.core.scaling import time_scaled_system
 from aw.core.synthesis import Design, nominal_design, robust_design
-from aw.errors import AWInputError, LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 
 __all__ = ["StructuredMargin", "structured_cap", "structured_design", "structured_margin"]
 
@@ -73,9 +75,9 @@ class StructuredMargin:
     note : how the value was found (final bracket, number of SDPs) or why nothing was.
     paper : the γ of the same LMI with S = I (the paper's, or the relaxed multiplier's,
         figure), or ``None`` when the search started from another scaling.
-    upper : the upper end of the final bracket: no diagonal S was certified there (the
-        solver's infeasibility verdict or a failed re-check — not a proof — or the cap
-        ``structured_cap``, which is one).
+    upper : the upper end of the final bracket: no diagonal S certifies it by the probe
+        there (t > 0 at the solver's optimum within the box, or the solver's infeasibility
+        verdict — not a proof), or the cap ``structured_cap``, which is one.
     sector_weight : the relaxed multiplier ``V = W⁻¹`` (m × m diagonal); ``None`` for the
         paper's multiplier (V = I).
     solves : the number of SDPs solved.
@@ -212,10 +214,27 @@ def _fixed(lp: LureLoop, S: np.ndarray, relaxed: bool, options: SolverOptions | 
     return _Point(float(1.0 / np.sqrt(gd)) if gd > 0 else 0.0, S, V, sol.certificate)
 
 
-def _feasible(lp: LureLoop, gamma: float, relaxed: bool, options: SolverOptions | None,
-              ) -> _Point | None:
-    """Some diagonal S ≻ 0 (and V ≻ 0) with the D-scaled LMI feasible at γ, or ``None``
-    (infeasible, or the re-check failed; one SDP, no escalation)."""
+#: the box of the margin probe: trace X ≤ PROBE_BOUND · n and S, V ⪯ PROBE_BOUND · I. On the
+#: balanced loop in its own time the certificates have entries of order one; the box only
+#: keeps the probe bounded where no scaling certifies γ (there an unbounded feasibility
+#: problem left the solver without a verdict: status "NumericalError")
+PROBE_BOUND = 1e3
+
+
+@dataclass(frozen=True, eq=False)
+class _Probe:
+    """The margin probe at γ: t = the least λ_max of the D-scaled LMI over the box."""
+
+    gamma: float
+    t: float
+    X: np.ndarray
+    S: np.ndarray
+    V: np.ndarray | None
+
+
+def _feasibility(lp: LureLoop, gamma: float, relaxed: bool) -> LMIProblem:
+    """The D-scaled LMI at γ as a feasibility problem in (X, S[, V]): the certificate that a
+    probe's point is re-checked against."""
     prob = LMIProblem(f"D-scaled robust stability (21), γ = {gamma:.9g}")
     prob.symmetric("X", lp.n)
     prob.vector("s", lp.m1)
@@ -223,15 +242,67 @@ def _feasible(lp: LureLoop, gamma: float, relaxed: bool, options: SolverOptions 
         prob.vector("v", lp.m)
     _add_robust(prob, lp, 1.0 / gamma**2, relaxed, None, "D-scaled robust LMI of (22), "
                 "L and γ fixed")
+    return prob
+
+
+def _certified(lp: LureLoop, p: _Probe, relaxed: bool, options: SolverOptions | None,
+               ) -> _Point | None:
+    """The probe's point as a certificate of its γ (its LMI re-checked in numpy), or
+    ``None``."""
+    values = SimpleNamespace(X=p.X, s=p.S.diagonal().copy())
+    if relaxed:
+        values.v = p.V.diagonal().copy()
+    sol = _feasibility(lp, p.gamma, relaxed).recheck(values, options)
+    return None if sol is None else _Point(p.gamma, p.S, p.V, sol.certificate)
+
+
+def _probe(lp: LureLoop, gamma: float, relaxed: bool, options: SolverOptions | None,
+           ) -> _Probe | None:
+    """Whether some diagonal scaling certifies γ, by one SDP, with the point found.
+
+    With the paper's multiplier the LMI is affine but not homogeneous in (X, S): where no
+    scaling certifies γ its feasibility problem has no interior and no bounded infeasibility
+    certificate near the boundary, and the solver stops without a verdict (status
+    "NumericalError"). So the probe is ``min t`` subject to LMI ⪯ t I over X ≻ 0 and
+    S ⪰ 0 in the box of ``PROBE_BOUND``, always feasible and bounded: t < 0 where some
+    scaling certifies γ, t > 0 where none does within the box, and t(γ) steers the search.
+    With the relaxed multiplier the LMI is homogeneous in (X, S, V), t would only have a
+    sign, and its feasibility problem is solved as it is (t = −1 when it is solved, +1 when
+    the solver reports infeasibility). The point is a certificate only once ``_certified``
+    re-checks it. ``None`` when the solver fails."""
+    if relaxed:
+        try:
+            sol = _feasibility(lp, gamma, relaxed).solve(options, escalate=False)
+        except LMIInfeasibleError:
+            return _Probe(gamma, 1.0, np.zeros((lp.n, lp.n)), np.zeros((lp.m1, lp.m1)), None)
+        except NumericalTroubleError:
+            return None
+        return _Probe(gamma, -1.0, sol.values.X, np.diag(sol.values.s),
+                      np.diag(sol.values.v))
+    prob = LMIProblem(f"D-scaled robust stability (21), margin at γ = {gamma:.9g}")
+    prob.symmetric("X", lp.n)
+    prob.vector("s", lp.m1)
+    prob.scalar("t")
+
+    def F(v, o):
+        # at a fixed γ_Δ the norm-bound block is scaled to −S (an exact congruence, t = γ)
+        M = lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat, None, S=o.diag(v.s), t=gamma)
+        return M - v.t * np.eye(M.shape[0])
+
+    prob.add("D-scaled robust LMI of (22) − t I, L and γ fixed", F)
+    prob.add("X > 0", lambda v, o: v.X, ">0")
+    prob.bound(lambda v, d: [cp.sum(cp.diag(v.X)) <= PROBE_BOUND * lp.n, v.s >= 0,
+                             v.s <= PROBE_BOUND])
+    prob.minimise(lambda v: v.t)
     try:
         sol = prob.solve(options, escalate=False)
-    except LMIInfeasibleError:
+    except (LMIInfeasibleError, NumericalTroubleError):
         return None
-    V = np.diag(sol.values.v) if relaxed else None
-    return _Point(gamma, np.diag(sol.values.s), V, sol.certificate)
+    return _Probe(gamma, float(sol.values.t), sol.values.X,
+                  np.diag(np.maximum(sol.values.s, 0.0)), None)
 
 
-def _twin(lp: LureLoop, grid: np.ndarray, p: _Point) -> float:
+def _twin(lp: LureLoop, grid: np.ndarray, p: _Point | _Probe) -> float:
     """The frequency-domain γ at the scaling of ``p``: exact for fixed (S, V) up to the grid."""
     W = None if p.V is None else np.linalg.inv(p.V)
     return allowable_uncertainty_frequency(lp, grid, D=np.linalg.inv(p.S), W=W).value
@@ -248,22 +319,25 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
     a constant diagonal ``D = S⁻¹`` (one entry per actuator channel; it commutes with the
     diagonal Δ̃), is required feasible for ``γ_Δ = 1/γ²`` with some diagonal S ≻ 0
     (``aw.core.lmi.conditions.robust_lmi``; book appendix, :ref:`app-multiplier`). γ_Δ·S is
-    bilinear, so γ is found by bisection over feasibility LMIs in (X, S) (and V for the
-    relaxed multiplier) on the balanced loop in its own time, ``loop.balanced.scaled.lure(L)``
-    (``.with_weight(weight)`` with a weight):
+    bilinear, so γ is found as the root of a probe over γ, one SDP in (X, S) (and V for the
+    relaxed multiplier) per probe (``_probe``: with the paper's multiplier the least λ_max
+    t(γ) of the LMI over a box, with the relaxed one its feasibility), on the balanced loop
+    in its own time, ``loop.balanced.scaled.lure(L)`` (``.with_weight(weight)`` with a
+    weight):
 
     1. the lower end is the exact γ of the LMI with S fixed at ``start`` — by default
        S = I, the paper's γ of Table I, so the structured γ is never below it;
     2. the upper end is ``structured_cap`` (no diagonal-Δ̃ certificate exceeds it);
-    3. geometric bisection: an infeasible γ lowers the upper end; at a feasible γ the
-       frequency-domain twin at the S found (exact for fixed S, and at least that γ) raises
-       the lower end beyond it;
-    4. the value is the LMI γ with S fixed at the best scaling found — one more SDP, exact
-       for that S and re-checked in numpy — so it equals the twin
-       ``allowable_uncertainty_frequency(loop.lure(L), D=inv(dscale))`` up to the solver's
-       accuracy, and lies within the final bracket ``[value, upper]``.
+    3. the first probe is just above the lower end (it closes the bracket at once where
+       ``start`` is already the best scaling); then geometric bisection until t is known at
+       both ends, then the Illinois method on t(log γ) (paper's multiplier; bisection for
+       the relaxed one, whose probe gives a sign only);
+    4. the value is the largest of: the γ of ``start``, the largest probed γ whose point
+       re-checks in numpy as a certificate of the feasibility LMI, and the exact LMI γ with
+       S fixed at the scaling of the probes whose frequency-domain twin
+       ``allowable_uncertainty_frequency(loop.lure(L), D=inv(dscale))`` is largest.
 
-    The bisection stops when the bracket is narrower than ``rtol`` (relative) or after
+    The search stops when the bracket is narrower than ``rtol`` (relative) or after
     ``max_solves`` SDPs; the note says which.
 
     Parameters
@@ -286,7 +360,7 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
         The initial diagonal scaling S (m1 positive numbers or an m1 × m1 diagonal matrix);
         ``None``: S = I, and ``paper`` of the result is the γ with S = I.
     max_solves : int, optional
-        Budget of SDPs of the bisection (at least 3; default 15).
+        Budget of SDPs of the search (at least 3; default 15).
 
     Returns
     -------
@@ -326,45 +400,90 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
     solves = 1
     paper = best.gamma if start is None else None
     hi = max(structured_cap(lp, grid), best.gamma)
-    lo, at = best.gamma, best  # lower end of the bracket and the scaling that gave it
+    lo = best.gamma  # the lower end of the bracket
 
-    if lo <= 0:  # nothing at S0: a first feasible γ below the cap, by decades
+    probes: list[_Probe] = []
+
+    def probe(g: float) -> _Probe | None:
+        nonlocal solves
+        solves += 1
+        found = _probe(lp, g, relaxed, options)
+        if found is not None:
+            probes.append(found)
+        return found
+
+    # fa < 0 < fb: the t's at the ends lo, hi of the bracket (None: not probed there)
+    fa: float | None = None
+    fb: float | None = None
+    if lo > 0:
+        # just above the γ of S0: when S0 is (nearly) the best scaling, this closes the
+        # bracket at once
+        first = probe(min(lo * (1.0 + rtol), hi))
+        if first is None or first.t >= 0:
+            hi = min(hi, lo * (1.0 + rtol))
+        else:
+            lo, fa = first.gamma, first.t
+    else:  # nothing at S0: a first γ below the cap with t < 0, by decades
         g = hi
         for _ in range(4):
             g /= 10.0
-            found = _feasible(lp, g, relaxed, options)
-            solves += 1
-            if found is not None:
-                lo, at = g, found
+            first = probe(g)
+            if first is not None and first.t < 0:
+                lo, fa = g, first.t
                 break
-            hi = g
+            hi, fb = g, None if first is None else first.t
         else:
             return StructuredMargin(0.0, S0, None, paper=paper, upper=hi, solves=solves,
                                     note=f"no γ ≥ {g:.3g} certified with any diagonal scaling")
-
+    # the root of t(γ) in log γ: bisection until both ends have a t, then Illinois (regula
+    # falsi that halves the t kept at an end the iteration does not move from), which
+    # converges superlinearly (paper's multiplier)
+    side = 0
     while hi > lo * (1.0 + rtol) and solves < max_solves - 1:
-        mid = float(np.sqrt(lo * hi))
-        found = _feasible(lp, mid, relaxed, options)
-        solves += 1
-        if found is None:
-            hi = mid
-            continue
-        lo, at = mid, found
-        # exact for this S up to the grid: moves the bracket, certified at the end
-        lo = min(max(lo, _twin(lp, grid, found) * (1.0 - 1e-6)), hi)
+        g = float(np.sqrt(lo * hi))
+        # the relaxed probe's t is only a sign: bisection
+        if fa is not None and fb is not None and not relaxed:
+            xa, xb = np.log(lo), np.log(hi)
+            g_rf = float(np.exp((xa * fb - xb * fa) / (fb - fa)))
+            g = g_rf if lo < g_rf < hi else g
+        found = probe(g)
+        if found is None:  # no verdict: an upper end without a t
+            hi, fb, side = g, None, 0
+        elif found.t >= 0:
+            hi, fb = g, found.t
+            if side == 1 and fa is not None:
+                fa *= 0.5
+            side = 1
+        else:
+            lo, fa = g, found.t
+            if side == -1 and fb is not None:
+                fb *= 0.5
+            side = -1
     reached = hi <= lo * (1.0 + rtol)
 
-    if at is not best:  # the exact LMI value at the best scaling found
-        final = _fixed(lp, at.S, relaxed, options)
+    # the certificates: the largest probed γ whose point re-checks, and the exact γ of the
+    # LMI with S fixed at the scaling whose frequency twin (exact for a fixed S up to the
+    # grid) is largest
+    found = sorted((p for p in probes if p.t < 0 and p.S.diagonal().min() > 0),
+                   key=lambda p: -p.gamma)
+    candidates = [best]
+    for p in found:
+        point = _certified(lp, p, relaxed, options)
+        if point is not None:
+            candidates.append(point)
+            break
+    if found:
+        at = max(found, key=lambda p: _twin(lp, grid, p))
+        candidates.append(_fixed(lp, at.S, relaxed, options))
         solves += 1
-        candidates = [p for p in (best, final, at) if p.certificate is not None]
-        best = max(candidates, key=lambda p: p.gamma) if candidates else best
+    best = max((p for p in candidates if p.certificate is not None), key=lambda p: p.gamma,
+               default=best)
     S, V = best.S, best.V
     if relaxed and V is not None:  # homogeneous in (X, S, V): normalise S[0, 0] = 1
         c = float(S[0, 0])
         S, V = S / c, V / c
-    upper = max(hi, best.gamma)  # a failed re-check counts as "not certified" above
-    note = (f"bisection on γ over D-scaled feasibility LMIs: final bracket "
+    upper = max(hi, best.gamma)
+    note = (f"root of the D-scaled LMI's margin over γ: final bracket "
             f"[{best.gamma:.6g}, {upper:.6g}]"
             f"{'' if reached else f' (stopped at the budget of {max_solves} SDPs)'}, "
             f"{solves} SDPs")

@@ -50,10 +50,23 @@ def _text(value: Any, fmt: str | None) -> str:
     return str(value)
 
 
+#: where a long identifier may break across lines: after "_", "." or "/" followed by a
+#: letter (not inside a number such as 1.5e-3); the book's style sheet breaks nowhere else
+_BREAK = re.compile(r"(?<=[_./])(?=[A-Za-z])")
+
+
+def _breakable(text: str, value: Any) -> str:
+    """``text`` (already escaped) with ``<wbr>`` at each break point of ``_BREAK``, for cells
+    that are not numbers."""
+    if isinstance(value, Real) or value is None:
+        return text
+    return _BREAK.sub("<wbr>", text)
+
+
 def _cell(value: Any, fmt: str | None) -> str:
     if isinstance(value, Markup):
         return str(value)
-    return html.escape(_text(value, fmt))
+    return _breakable(html.escape(_text(value, fmt)), value)
 
 
 #: ASCII punctuation, which CommonMark lets a backslash make literal
@@ -63,9 +76,13 @@ _PUNCTUATION = re.compile(r"([!-/:-@\[-`{-~])")
 def _md_cell(value: Any, fmt: str | None) -> str:
     """A cell as MyST inline text: HTML of a ``Markup`` passes as inline HTML, other text
     has every punctuation character escaped (no emphasis, math or role by accident)."""
-    text = str(value) if isinstance(value, Markup) else _PUNCTUATION.sub(
-        r"\\\1", _text(value, fmt))
-    return " ".join(text.split()) or "&nbsp;"  # an empty cell (a bare "\\ " shows)
+    text = str(value) if isinstance(value, Markup) else _breakable(_PUNCTUATION.sub(
+        r"\\\1", _text(value, fmt)), value)
+    text = " ".join(text.split()) or "&nbsp;"  # an empty cell (a bare "\\ " shows)
+    if isinstance(value, Real) and not isinstance(value, bool):
+        # the book's style sheet right-aligns a cell holding a number, in tabular figures
+        return f'<span class="aw-num">{text}</span>'
+    return text
 
 
 @dataclass(frozen=True)

@@ -452,6 +452,47 @@ class LMIProblem:
                            delta, tuple(checks))
         return Solution(values(X), cert.require())
 
+    def recheck(self, values: SimpleNamespace, options: SolverOptions | None = None,
+                ) -> Solution | None:
+        """The numpy re-check of every inequality at ``values`` found elsewhere (by another
+        problem's solve), as a solver's values are re-checked: the certificate, or ``None``.
+
+        Parameters
+        ----------
+        values : types.SimpleNamespace
+            A value for each variable of the problem, by name.
+        options : SolverOptions, optional
+            Its strictness ``delta`` is the margin of the check (default
+            ``SolverOptions()``).
+
+        Returns
+        -------
+        Solution or None
+            The values with their verified certificate (solver ``"recheck"``, status
+            ``"given"``), or ``None`` when an inequality fails its check.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> prob = LMIProblem("Lyapunov")
+        >>> prob.symmetric("X", 1)
+        >>> prob.add("A X + X A' < 0", lambda v, o: -2.0 * v.X)
+        >>> prob.add("X > 0", lambda v, o: v.X, ">0")
+        >>> from types import SimpleNamespace
+        >>> prob.recheck(SimpleNamespace(X=np.eye(1))) is not None
+        True
+        >>> prob.recheck(SimpleNamespace(X=-np.eye(1))) is None
+        True
+        """
+        options = SolverOptions() if options is None else options
+        t0 = time.perf_counter()
+        checks = tuple(self._checks(values, options.delta))
+        if not all(c.passed for c in checks):
+            return None
+        cert = Certificate(self.name, "recheck", "given", time.perf_counter() - t0,
+                           options.delta, checks)
+        return Solution(values, cert.require())
+
     def certify_infeasible(self, options: SolverOptions | None = None,
                            ) -> InfeasibilityCertificate:
         """A certificate of infeasibility of the imposed inequalities (theorem of
