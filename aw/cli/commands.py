@@ -121,11 +121,13 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
     # are reused where they agree with the exact twins, so the analysis adds few solves
     own = Margin(design.h2_bound, design.h2_certificate or design.certificate,
                  note="the design's certificate")
-    plain_robust = design.certificate.problem == "robust AW design (22)"  # not weighted
+    problem = design.certificate.problem  # plain: not weighted, not D-scaled
+    plain_robust = problem.split(",")[0] == "robust AW design (22)" and not any(
+        w in problem for w in ("weighted", "D-scaled"))
     gam = (Margin(design.gamma_certified, design.certificate, note="the design's certificate")
            if plain_robust and design.gamma_certified is not None else None)
-    analysis = analyse(loop, design.L, design.Qc, design.Rc, options=options, known_h2=own,
-                       known_gamma=gam)
+    analysis = analyse(loop, design.L, design.Qc, design.Rc, L_tilde=design.L_tilde,
+                       options=options, known_h2=own, known_gamma=gam)
     verified = bool(design.verified and analysis.sector_margin.verified
                     and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
     return {
@@ -144,27 +146,12 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
         "solver": options.solver,
         "certificate": design.certificate.as_dict(),
         "analysis": analysis.as_dict()["certificates"],
+        **({} if design.L_tilde is None else {
+            "L_tilde": design.L_tilde.tolist(), "structure": design.feedthrough,
+            "deficit_h2_norm": analysis.deficit_h2_norm,
+            "well_posed": design.well_posedness.well_posed,
+            "min_principal_minor": design.well_posedness.min_minor}),
     }
-
-
-def _cmd_design_feedthrough(args: argparse.Namespace) -> int:
-    """``design --feedthrough [STRUCTURE]``: (L, L̃) jointly (``aw.core.feedthrough.records``)."""
-    from aw.core.feedthrough.records import design_record_ft
-
-    if args.weight is not None:
-        raise AWInputError("--feedthrough does not combine with --weight")
-    if args.alpha is not None and not args.robust:
-        raise AWInputError("--alpha needs --robust")
-    loop = read_system(args.system)
-    Qc = _numbers(args.qc, "--qc", loop.n_controller)
-    Rc = _numbers(args.rc, "--rc", loop.m)
-    alpha = _alpha(args.alpha)
-    record = design_record_ft(loop, Qc, Rc, robust=args.robust, alpha=(alpha[0], alpha[1]),
-                              structure=args.feedthrough, options=SolverOptions(args.solver))
-    write_json(args.out, record)
-    print(json.dumps({k: record[k] for k in ("h2_bound", "gamma_margin", "verified",
-                                             "L_tilde")}))
-    return 0
 
 
 def _regional_hint(fn):
@@ -188,8 +175,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
         return regional.design(args)
     _no_regional_options(args)
-    if getattr(args, "feedthrough", None) is not None:
-        return _cmd_design_feedthrough(args)
+    feedthrough = getattr(args, "feedthrough", None)
+    if feedthrough is not None and args.weight is not None:
+        raise AWInputError("--feedthrough does not combine with --weight")
     if args.weight is not None and not args.robust:
         raise AWInputError("--weight needs --robust (the weighted class Δ_act = I + δ W is a "
                            "robust design, eq. 22)")
@@ -205,11 +193,14 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.robust:
         alpha = _alpha(args.alpha)
         design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), options=options,
-                               weight=None if weight is None else weight.statespace())
+                               weight=None if weight is None else weight.statespace(),
+                               feedthrough=feedthrough)
     else:
-        design = nominal_design(loop, Qc, Rc, options=options)
+        design = nominal_design(loop, Qc, Rc, options=options, feedthrough=feedthrough)
     record = design_record(loop, design, options)
     summary = ["h2_bound", "gamma_margin", "verified"]
+    if feedthrough is not None:
+        summary.append("L_tilde")
     if weight is not None:
         # k: the certified bound on ‖δ‖∞ of Δ_act = I + δ W (gamma_certified of the design)
         record["weight"] = weight.as_json()["channels"]
@@ -237,20 +228,17 @@ def _cmd_margin(args: argparse.Namespace) -> int:
     if Rc is None and isinstance(data.get("Rc_diag"), list):
         Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
     L_tilde = read_design_feedthrough(data, loop)
-    if L_tilde is not None and np.any(L_tilde):  # the pair (L, L̃): aw.core.feedthrough
-        from aw.core.feedthrough.records import margin_record_ft
-
-        if args.actuator or args.weight or args.relaxed:
-            raise AWInputError("--actuator, --weight and --relaxed are not available for a "
-                               "design with a nonzero \"L_tilde\"")
-        out = margin_record_ft(loop, L, L_tilde, Qc, Rc, SolverOptions(args.solver))
-        print(json.dumps(out, indent=2, allow_nan=False))
-        return 0
+    if L_tilde is not None and not np.any(L_tilde):
+        L_tilde = None  # L̃ = 0: the paper's loop
+    if L_tilde is not None and (args.actuator or args.weight or args.relaxed):
+        raise AWInputError("--actuator, --weight and --relaxed are not available for a "
+                           "design with a nonzero \"L_tilde\"")
     actuator = None if args.actuator is None else read_channels(args.actuator, "actuator",
                                                                   m=loop.m)
     weight = None if args.weight is None else read_channels(args.weight, "weight", m=loop.m)
     options = SolverOptions(args.solver)
-    analysis = analyse(loop, L, Qc, Rc, relaxed=args.relaxed, options=options)
+    analysis = analyse(loop, L, Qc, Rc, L_tilde=L_tilde, relaxed=args.relaxed,
+                       options=options)
     out = analysis.as_dict()
     if actuator is not None:
         out["known_actuator"] = known_actuator(loop, L, actuator.statespace(),

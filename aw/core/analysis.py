@@ -50,6 +50,7 @@ from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, check_h2_form, h2_gramian_bound
 from aw.core.loop import AWLoop, LureLoop, mismatch_system, solve_on
 from aw.core.scaling import time_scaled_system
+from aw.core.wellposed import WellPosedness, check_well_posed, well_posedness
 from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
 
 __all__ = [
@@ -75,7 +76,13 @@ __all__ = [
     "small_gain_margin",
 ]
 
+def _feedthrough(loop: AWLoop, L_tilde: ArrayLike | None) -> np.ndarray | None:
+    """L̃ validated and well posed, or ``None``."""
+    return None if L_tilde is None else check_well_posed(L_tilde, loop.m)
+
+
 def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
+                       L_tilde: ArrayLike | None = None,
                        options: SolverOptions | None = None) -> Certificate | None:
     """Feasibility of the circle LMI of (14) for the paper's sector [0, K] (t = 1) with L
     fixed: the re-checked certificate, or ``None`` when none was found.
@@ -89,6 +96,9 @@ def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
         The loop of eq. (9).
     L : array_like or None, optional
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m, ``AWLoop.lure``); ``None``: none. ``I + L̃`` must
+        be a P-matrix (``aw.core.wellposed.check_well_posed``).
     options : SolverOptions or None, optional
         Solver settings (``None``: the defaults).
 
@@ -102,12 +112,13 @@ def circle_certificate(loop: AWLoop, L: ArrayLike | None = None, *,
     AWInputError
         ``L`` is not a finite n_c × m matrix (``DimensionError``, ``NonFiniteError``).
     """
-    Lv = loop.gain(L)
-    return lure_circle_certificate(loop.balanced.scaled.lure(Lv), options=options)
+    Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
+    return lure_circle_certificate(loop.balanced.scaled.lure(Lv, Lt), options=options)
 
 
 def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
-                  options: SolverOptions | None = None, rtol: float = 1e-5) -> Margin:
+                  L_tilde: ArrayLike | None = None, options: SolverOptions | None = None,
+                  rtol: float = 1e-5) -> Margin:
     """The largest κ for which the circle criterion (11) certifies the sector [0, κK].
 
     κ* > 1 certifies global stability with the saturation (sector [0, K] of eq. 10). One
@@ -128,6 +139,9 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
         The loop of eq. (9).
     L : array_like or None, optional
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m, ``AWLoop.lure``); ``None``: none. ``I + L̃`` must
+        be a P-matrix (``aw.core.wellposed.check_well_posed``).
     options : SolverOptions or None, optional
         Solver settings (``None``: the defaults).
     rtol : float, optional
@@ -144,8 +158,8 @@ def sector_margin(loop: AWLoop, L: ArrayLike | None = None, *,
     AWInputError
         ``L`` is not a finite n_c × m matrix.
     """
-    Lv = loop.gain(L)
-    lp = loop.balanced.scaled.lure(Lv)  # same LMI, better-conditioned coordinates and time
+    Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
+    lp = loop.balanced.scaled.lure(Lv, Lt)  # same LMI, better-conditioned coordinates and time
     kf = sector_margin_frequency(lp).value
     target = kf if np.isfinite(kf) else 10 * KAPPA_UNBOUNDED
 
@@ -184,7 +198,8 @@ def _sector_margin_optimised(lp: LureLoop, options: SolverOptions | None, rtol: 
 
 
 def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
-                          multiplier: str = "paper", weight: control.StateSpace | None = None,
+                          L_tilde: ArrayLike | None = None, multiplier: str = "paper",
+                          weight: control.StateSpace | None = None,
                           options: SolverOptions | None = None) -> Margin:
     """Largest γ with (21) feasible for the fixed L: ‖Δ̃_act‖∞ < γ is then certified.
 
@@ -206,6 +221,9 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
         The loop of eq. (9).
     L : array_like or None, optional
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m, ``AWLoop.lure``); ``None``: none. ``I + L̃`` must
+        be a P-matrix (``aw.core.wellposed.check_well_posed``).
     multiplier : str, optional
         ``"paper"`` (default, Table I) or ``"relaxed"``.
     weight : control.StateSpace or None, optional
@@ -227,8 +245,11 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     """
     if multiplier not in MULTIPLIERS:
         raise AWInputError(f"multiplier must be 'paper' or 'relaxed', got {multiplier!r}")
-    Lv = loop.gain(L)
-    lp = loop.balanced.scaled.lure(Lv)  # γ does not depend on the unit of time
+    Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
+    if Lt is not None and multiplier == "relaxed":
+        raise AWInputError("the relaxed multiplier is not offered with the feedthrough L̃ "
+                           "(the paper's multiplier (20) is)")
+    lp = loop.balanced.scaled.lure(Lv, Lt)  # γ does not depend on the unit of time
     what = ""
     if weight is None and multiplier == "paper":
         return _gamma_near_twin(lp, options)
@@ -340,7 +361,8 @@ def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpa
 
 
 def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
-             Rc: ArrayLike | None = None, *, options: SolverOptions | None = None,
+             Rc: ArrayLike | None = None, *, L_tilde: ArrayLike | None = None,
+             options: SolverOptions | None = None,
              h2_form: str = "gramian", solve: bool = True) -> Margin:
     """The smallest γ of the H2 LMIs of (14) for the fixed L: a certified ‖T_{zp,w1}‖₂ bound.
 
@@ -354,6 +376,9 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
         The loop of eq. (9).
     L : array_like or None, optional
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m, ``AWLoop.lure``); ``None``: none. ``I + L̃`` must
+        be a P-matrix (``aw.core.wellposed.check_well_posed``).
     Qc : array_like or None, optional
         Weight of the controller states (n_c × n_c, symmetric positive definite; a vector:
         its diagonal; ``None``: I), eq. (13).
@@ -381,10 +406,10 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
         The SDP is infeasible, the solver fails, or its certificate fails the re-check.
     """
     check_h2_form(h2_form)
-    Lv = loop.gain(L)
+    Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    lp = loop.balanced.scaled.lure(Lv)  # in the loop's own time: the bound is √ω times this
+    lp = loop.balanced.scaled.lure(Lv, Lt)  # in the loop's own time: the bound is √ω times this
     time = float(np.sqrt(loop.balanced.omega))
     # the bound is homogeneous of degree one in Qc Cz and in B(L) Rc: the solver sees both at
     # unit norm, and the bound is scaled back (free of the units of the weights and of L)
@@ -408,7 +433,8 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     return Margin(gamma(sol.values) * sq * sg * time, sol.certificate)
 
 
-def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
+def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None, *,
+                      L_tilde: ArrayLike | None = None) -> float:
     """``1/‖C (sI − A)⁻¹ B(L)‖∞`` (``control.linfnorm``): the largest γ for which the
     *unsaturated* loop with the AW gain L is stable for every ‖Δ̃‖∞ < γ at the controller
     output (small gain). No multiplier (20) certifies more (``small_gain_lmi`` is a principal
@@ -420,6 +446,9 @@ def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
         The loop of eq. (9).
     L : array_like or None, optional
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m, ``AWLoop.lure``); ``None``: none. ``I + L̃`` must
+        be a P-matrix (``aw.core.wellposed.check_well_posed``).
 
     Returns
     -------
@@ -431,8 +460,9 @@ def small_gain_margin(loop: AWLoop, L: ArrayLike | None = None) -> float:
     AWInputError
         ``L`` is not a finite n_c × m matrix.
     """
-    lp = loop.lure(loop.gain(L))
-    G = control.ss(lp.A, lp.B1, lp.C1, np.zeros((lp.m1, lp.B1.shape[1])))
+    lp = loop.lure(loop.gain(L), _feedthrough(loop, L_tilde))
+    D11 = lp.direct()[0] if lp.has_feedthrough else np.zeros((lp.m1, lp.B1.shape[1]))
+    G = control.ss(lp.A, lp.B1, lp.C1, D11)
     peak = float(control.linfnorm(G)[0])
     return float("inf") if peak <= 0 else 1.0 / peak
 
@@ -444,7 +474,10 @@ class Analysis:
     ``gamma_margin`` is Table I's "allowable norm bounded actuator uncertainty" (multiplier
     20); ``*_frequency`` are the KYP twins computed without a solver; ``agreement`` says, per
     figure, whether the LMI's value agrees with its twin to ``AGREEMENT_RTOL`` (the H2 bound
-    with ``h2_norm``). ``verified`` needs every certificate and every agreement.
+    with ``h2_norm``). ``verified`` needs every certificate and every agreement. With the
+    feedthrough L̃ (``analyse(..., L_tilde=)``): ``L_tilde``, the ``well_posedness`` of its
+    algebraic loop and ``deficit_h2_norm``, the H2 norm of the mismatch driven by the
+    saturation deficit (``mismatch_system(..., deficit=True)``); ``None`` without L̃.
     """
 
     L: np.ndarray
@@ -457,6 +490,9 @@ class Analysis:
     sector_margin_frequency: float
     gamma_margin_frequency: float
     agreement: dict[str, bool] = field(default_factory=dict)
+    L_tilde: np.ndarray | None = None
+    well_posedness: WellPosedness | None = None
+    deficit_h2_norm: float | None = None
 
     @property
     def agrees(self) -> bool:
@@ -516,6 +552,11 @@ class Analysis:
         }
         if self.gamma_margin_relaxed is not None:
             out["gamma_margin_relaxed"] = self.gamma_margin_relaxed.value
+        if self.L_tilde is not None:
+            out["L_tilde"] = self.L_tilde.tolist()
+            out["well_posed"] = self.well_posedness.well_posed
+            out["min_principal_minor"] = self.well_posedness.min_minor
+            out["deficit_h2_norm"] = self.deficit_h2_norm
         # JSON has no infinity: an unbounded sector margin (sup λmax(KG + G*K) ≤ 0) is null
         for key in ("sector_margin", "sector_margin_frequency"):
             if not np.isfinite(out[key]):
@@ -529,7 +570,8 @@ class Analysis:
 
 
 def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = None,
-            Rc: ArrayLike | None = None, *, relaxed: bool = False,
+            Rc: ArrayLike | None = None, *, L_tilde: ArrayLike | None = None,
+            relaxed: bool = False,
             options: SolverOptions | None = None, known_h2: Margin | None = None,
             known_gamma: Margin | None = None) -> Analysis:
     """Analyse an AW gain: circle certificate, allowable uncertainty (Table I), H2 bound,
@@ -543,6 +585,8 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
         The AW gain (n_c × m); ``None``: no anti-windup (L = 0).
     Qc, Rc : array_like or None, optional
         Weights of the H2 bound (eq. 13), as for ``h2_bound`` (``None``: identity).
+    L_tilde : array_like or None, optional
+        The direct feedthrough L̃ (m × m); ``None``: none. ``I + L̃`` must be a P-matrix.
     relaxed : bool, optional
         Also the allowable uncertainty under the relaxed multiplier.
     options : SolverOptions or None, optional
@@ -567,36 +611,40 @@ def analyse(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = Non
     LMIInfeasibleError
         The H2 bound is not certified (the margins are reported as 0 instead).
     """
-    Lv = loop.gain(L)
+    Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
     # the norm and the frequency twins in the balanced coordinates, as the LMIs: every figure
     # is then computed in one realisation, whatever coordinates the loop was given in
     work = loop.balanced.loop
-    lp = work.lure(Lv)
-    h2n = float(control.norm(mismatch_system(work, Lv, Qc, Rc), p=2))
+    lp = work.lure(Lv, Lt)
+    h2n = float(control.norm(mismatch_system(work, Lv, Qc, Rc, L_tilde=Lt), p=2))
     kf = sector_margin_frequency(lp).value
     gf = allowable_uncertainty_frequency(lp).value
-    sm = sector_margin(loop, Lv, options=options)
+    sm = sector_margin(loop, Lv, L_tilde=Lt, options=options)
     # a γ the design already certified is reused when it agrees with its twin
     if known_gamma is not None and known_gamma.verified and abs(
             known_gamma.value - gf) <= agreement_rtol(options) * max(gf, 1e-12):
         gm = known_gamma
     else:
-        gm = allowable_uncertainty(loop, Lv, options=options)
+        gm = allowable_uncertainty(loop, Lv, L_tilde=Lt, options=options)
     gr = (allowable_uncertainty(loop, Lv, multiplier="relaxed", options=options)
-          if relaxed else None)
+          if relaxed and Lt is None else None)
     if known_h2 is not None and known_h2.verified and (
             h2n * (1 - agreement_rtol(options)) <= known_h2.value
             <= h2n * (1 + agreement_rtol(options))):
         hb = known_h2
     else:
-        hb = h2_bound(loop, Lv, Qc, Rc, options=options)
+        hb = h2_bound(loop, Lv, Qc, Rc, L_tilde=Lt, options=options)
     # κ* ≥ 1 up to the bisection/solver tolerance is settled by the t = 1 feasibility problem
     circle_ok = bool(sm.verified and sm.value > 1.0) or (
-        sm.value > 1.0 - 1e-3 and circle_certificate(loop, Lv, options=options) is not None)
+        sm.value > 1.0 - 1e-3
+        and circle_certificate(loop, Lv, L_tilde=Lt, options=options) is not None)
     return Analysis(
         L=Lv, sector_margin=sm, circle_certified=circle_ok,
         gamma_margin=gm, gamma_margin_relaxed=gr, h2_bound=hb, h2_norm=h2n,
         sector_margin_frequency=kf, gamma_margin_frequency=gf,
         agreement=agreement(sm.value, kf, gm.value, gf, hb.value, h2n,
                             rtol=agreement_rtol(options)),
+        L_tilde=Lt, well_posedness=None if Lt is None else well_posedness(Lt),
+        deficit_h2_norm=None if Lt is None else float(control.norm(
+            mismatch_system(work, Lv, Qc, Rc, L_tilde=Lt, deficit=True), p=2)),
     )

@@ -149,8 +149,9 @@ def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = Non
     ``D`` (diagonal ≻ 0, m1 × m1) weights the norm bound (19) — the D-scaling of a diagonal
     Δ̃, ``D = S⁻¹`` of ``robust_lmi`` — and ``W`` (diagonal ≻ 0, m × m) the sector term (18),
     ``W = V⁻¹``; both default to I (the paper's unit weights):
-    ``N = diag(−D, −2W) + E2ᵀ W K Gv + Gv* K W E2``. For constant weights this is exactly the
-    frequency form of the LMI with those weights fixed.
+    ``N = diag(−D, −2W) + E2ᵀ W K Gv + Gv* K W E2``, with ``Gz = C1 (sI − A)⁻¹ [B1, B2]
+    + [D11, D12]`` and ``Gv = C2 (sI − A)⁻¹ [B1, B2] + [D21, D22]``. For constant weights
+    this is exactly the frequency form of the LMI with those weights fixed.
 
     Parameters
     ----------
@@ -174,6 +175,8 @@ def robust_condition(lp: LureLoop, omegas: ArrayLike, D: np.ndarray | None = Non
     Wm = np.eye(m) if W is None else np.asarray(W, dtype=float)
     G = frequency_response(lp.A, np.hstack([lp.B1, lp.B2]), np.vstack([lp.C1, lp.C2]), omegas)
     Gz, Gv = G[:, :m1], G[:, m1:] + np.hstack([lp.D21, lp.D22])
+    if lp.has_feedthrough:  # the direct term of z1 (the loop with L̃)
+        Gz = Gz + np.hstack([np.asarray(M, dtype=float) for M in lp.direct()])
     base = scipy.linalg.block_diag(-Dm, -2.0 * Wm)
     E2 = np.hstack([np.zeros((m, m1)), np.eye(m)])
     KE2 = (K @ Wm @ E2).T if W is not None else (K @ E2).T  # (m1 + m) × m
@@ -184,8 +187,7 @@ def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: n
                         D: np.ndarray | None = None) -> np.ndarray:
     """The largest γ of (21) at each frequency, from the responses ``Gz`` (to z1) and ``Gv``
     (to the dead-zone input) of the inputs [w1; w2]: with ``N = base + KE2 Gv + (KE2 Gv)*``,
-    0 where N is not negative definite, else ``1/√λmax(Gz* D Gz, −N)``. Shared by
-    ``robust_condition`` and the loop with a feedthrough (``aw.core.feedthrough.conditions``)."""
+    0 where N is not negative definite, else ``1/√λmax(Gz* D Gz, −N)`` (``robust_condition``)."""
     out = np.empty(Gz.shape[0])
     for i in range(Gz.shape[0]):
         S = KE2 @ Gv[i]

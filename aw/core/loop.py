@@ -40,18 +40,19 @@ from numpy.typing import ArrayLike
 
 from aw.core.linalg import (
     as_matrix,
-    as_vector,
     balancing_transformation,
     check_hurwitz,
     require_continuous,
     weight_matrix,
 )
 from aw.core.lure import LureLoop
+from aw.core.saturation import Saturation
 from aw.core.scaling import (
     gain_scale,
     stiffness_note,
     time_scale,
 )
+from aw.core.wellposed import feedthrough_gain
 from aw.errors import (
     AWInputError,
     DimensionError,
@@ -71,63 +72,6 @@ __all__ = [
     "mismatch_system",
     "solve_on",
 ]
-
-
-@dataclass(frozen=True)
-class Saturation:
-    """Elementwise magnitude saturation ``sat(u)_i = min(max(u_i, lower_i), upper_i)``.
-
-    The limits must contain 0 strictly (``lower < 0 < upper``): the dead-zone then lies in
-    the sector [0, 1] whatever the asymmetry (book appendix, :ref:`app-signs`).
-    """
-
-    lower: np.ndarray
-    upper: np.ndarray
-
-    @classmethod
-    def from_limits(cls, lower: ArrayLike, upper: ArrayLike, m: int) -> Saturation:
-        """Validate and build from the two limit vectors for ``m`` inputs.
-
-        Parameters
-        ----------
-        lower, upper : array_like
-            (m,) the lower and upper limits of each input, ``lower < 0 < upper``
-            (±inf allowed: a channel that never saturates on that side).
-        m : int
-            The number of plant inputs.
-
-        Returns
-        -------
-        Saturation
-            The validated limits as float vectors.
-
-        Raises
-        ------
-        AWInputError
-            A limit vector is not numeric, or a channel's limits do not contain 0 strictly.
-        DimensionError
-            A limit vector does not have ``m`` entries.
-        NonFiniteError
-            A limit is NaN.
-
-        Examples
-        --------
-        >>> sat = Saturation.from_limits([-1.0, -2.0], [1.0, 0.5], 2)
-        >>> sat(np.array([3.0, 3.0])).tolist()
-        [1.0, 0.5]
-        """
-        lo = as_vector(lower, "saturation lower limit", m)
-        hi = as_vector(upper, "saturation upper limit", m)
-        for i in range(m):
-            if not lo[i] < 0 < hi[i]:
-                raise AWInputError(
-                    f"saturation limits of input {i + 1} are [{lo[i]:g}, {hi[i]:g}]; they must "
-                    "contain 0 strictly (lower < 0 < upper)"
-                )
-        return cls(lo, hi)
-
-    def __call__(self, u: np.ndarray) -> np.ndarray:
-        return np.clip(u, self.lower, self.upper)
 
 
 def closed_loop_matrices(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.ndarray,
@@ -295,30 +239,53 @@ class AWLoop:
             L = self.gain(L)
         return self.Bw + self.BL @ L
 
-    def lure(self, L) -> LureLoop:
-        """The Lur'e loop (16) for the gain L (numeric or cvxpy)::
+    def lure(self, L, L_tilde=None) -> LureLoop:
+        """The Lur'e loop (16) for the gain L and the feedthrough L̃ (numeric or cvxpy)::
 
-            B1 = −B(L) = [Bp; L],  B2 = B(L),  C1 = C2 = C,  D21 = I,  D22 = 0,  Cz = Cp_c.
+            B1 = −B2,  B2 = −[Bp (I + L̃); L],  C1 = C2 = C,
+            D11 = L̃,  D12 = −L̃,  D21 = I + L̃,  D22 = −L̃,  Cz = Cp_c.
 
         With ``w1 = Δ̃ uc`` the actuator output is ``uc + w1``, the dead-zone input
         ``v = z1 + w1`` and the plant input ``uc + w1 − w2`` (eqs. 16–17); without actuator
-        uncertainty (w1 = 0) it is the loop (9).
+        uncertainty (w1 = 0) it is the loop (9). With L̃ the controller's output equation is
+        ``uc = Cc xc + Dc e + L̃ (up − uc)``, the algebraic loop ``uc + L̃ dz(uc) = ū``
+        (book appendix, :ref:`app-ft-loop`); every matrix is affine in (L, L̃) jointly.
+        ``L_tilde=None`` is the paper's loop (D11 = D12 = 0, D21 = I, D22 = 0).
 
         Parameters
         ----------
         L : array_like, None or cvxpy.Expression
             The AW gain, n_c × m (``None``: no AW); a numeric one is validated by ``gain``.
+        L_tilde : array_like, None or cvxpy.Expression, optional
+            The feedthrough, m × m (``None``: none); a numeric one is validated
+            (``aw.core.wellposed.feedthrough_gain``), not checked for well-posedness.
 
         Returns
         -------
         LureLoop
             The loop (16) with m1 = m, sector K and states ``plant``, ``controller``.
+
+        Examples
+        --------
+        >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+        ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
+        >>> lp = loop.lure([[0.5]], [[0.25]])
+        >>> lp.B2.ravel().tolist(), lp.D22.tolist(), lp.D11.tolist()
+        ([-1.25, -0.5], [[-0.25]], [[0.25]])
         """
         B = self.B(L)
         m = self.m
-        return LureLoop(A=self.A, B1=-B, B2=B, C1=self.C, C2=self.C, D21=np.eye(m),
-                        D22=np.zeros((m, m)), sector=self.sector, Cz=self.Cp_c,
-                        states=(("plant", self.n_plant), ("controller", self.n_controller)))
+        states = (("plant", self.n_plant), ("controller", self.n_controller))
+        if L_tilde is None:
+            return LureLoop(A=self.A, B1=-B, B2=B, C1=self.C, C2=self.C, D21=np.eye(m),
+                            D22=np.zeros((m, m)), sector=self.sector, Cz=self.Cp_c,
+                            states=states)
+        if not hasattr(L_tilde, "curvature"):
+            L_tilde = feedthrough_gain(L_tilde, m)
+        B2 = B + self.Bw @ L_tilde
+        return LureLoop(A=self.A, B1=-B2, B2=B2, C1=self.C, C2=self.C, D21=np.eye(m) + L_tilde,
+                        D22=-L_tilde, sector=self.sector, Cz=self.Cp_c, states=states,
+                        D11=L_tilde, D12=-L_tilde)
 
     def with_actuator(self, L: ArrayLike | None, actuator: control.StateSpace) -> LureLoop:
         """The loop of Fig. 4 with a known LTI actuator between controller and saturation,
@@ -605,10 +572,15 @@ def assemble_loop(plant: control.StateSpace | Sequence[ArrayLike],
 
 
 def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = None,
-                    Rc: ArrayLike | None = None) -> control.StateSpace:
-    """``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ (Bw + BL L) Rc`` of eq. (13) as a state-space system.
+                    Rc: ArrayLike | None = None, *, L_tilde: ArrayLike | None = None,
+                    deficit: bool = False) -> control.StateSpace:
+    """``T_{zp,w1}(s) = Qc Cp_c (sI − A)⁻¹ B2 Rc`` of eq. (13) as a state-space system, with
+    ``B2 = −[Bp (I + L̃); L]`` (``AWLoop.lure``; ``Bw + BL L`` without L̃).
 
     It maps the dead-zone output w1 to the weighted controller-state mismatch z_p of eq. (12).
+    ``deficit=True`` drives it by the saturation deficit ``d = ū − up = (I + L̃) w`` instead:
+    ``T (I + L̃)⁻¹``, eq. (13)'s system of the gain ``L (I + L̃)⁻¹`` (book appendix,
+    :ref:`app-ft-invariance`), which compares loops with and without L̃ on one scale.
 
     Parameters
     ----------
@@ -620,6 +592,10 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
         Output weight of eq. (13), n_c × n_c (``None``: identity; a vector: its diagonal).
     Rc : array_like, optional
         Input weight of eq. (13), m × m (as Qc).
+    L_tilde : array_like, optional
+        The feedthrough, m × m (``None``: none).
+    deficit : bool, optional
+        Driven by the deficit d instead of w (default ``False``; the same without L̃).
 
     Returns
     -------
@@ -630,7 +606,7 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
     Raises
     ------
     AWInputError
-        L or a weight is malformed (see ``AWLoop.gain``, ``aw.core.linalg.weight_matrix``).
+        L, L̃ or a weight is malformed (see ``AWLoop.gain``, ``aw.core.linalg.weight_matrix``).
 
     Examples
     --------
@@ -641,8 +617,11 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
     """
     Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
     Rc_m = weight_matrix(Rc, loop.m, "Rc")
-    B = loop.B(L) @ Rc_m
-    return control.ss(loop.A, B, Qc_m @ loop.Cp_c, np.zeros((loop.n_controller, loop.m)))
+    B = loop.lure(L, L_tilde).B2
+    if deficit and L_tilde is not None:
+        B = B @ np.linalg.inv(np.eye(loop.m) + feedthrough_gain(L_tilde, loop.m))
+    return control.ss(loop.A, B @ Rc_m, Qc_m @ loop.Cp_c,
+                      np.zeros((loop.n_controller, loop.m)))
 
 
 def solve_on(loop: AWLoop, prob: Any, options: Any = None) -> Any:

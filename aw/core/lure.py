@@ -1,8 +1,9 @@
 """The Lur'e loop type that every condition, frequency twin and the simulator consume:
-``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C1 x``, ``z2 = C2 x + D21 w1 + D22 w2`` with the uncertainty
-channel (w1, z1) and the dead-zone channel ``w2 = dz(z2)`` (eq. 16, the loop closed through
-the UIO, a loop with a known actuator). ``aw.core.loop.AWLoop.lure`` builds it from the
-anti-windup loop.
+``ẋ = A x + B1 w1 + B2 w2``, ``z1 = C1 x + D11 w1 + D12 w2``, ``z2 = C2 x + D21 w1 + D22 w2``
+with the uncertainty channel (w1, z1) and the dead-zone channel ``w2 = dz(z2)`` (eq. 16, the
+loop closed through the UIO, a loop with a known actuator, a loop with the feedthrough L̃,
+whose uncertainty channel has the direct terms D11, D12). ``aw.core.loop.AWLoop.lure`` builds
+it from the anti-windup loop.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ __all__ = ["LureLoop"]
 class LureLoop:
     """A Lur'e loop with the uncertainty channel of eq. (16) and the dead-zone::
 
-        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x
+        ẋ = A x + B1 w1 + B2 w2,      w1 = Δ̃ z1,  z1 = C1 x + D11 w1 + D12 w2
         v = C2 x + D21 w1 + D22 w2,   w2 = dz(v) in the sector [0, K]
         zp = Cz x                      (performance output, eq. 12)
 
@@ -41,6 +42,8 @@ class LureLoop:
     A, B1, B2, C1, C2, D21, D22, Cz : as above; m1 = rows of C1, m = rows of C2.
     sector : the sector matrix K_κ of eq. (10), diagonal (m × m).
     states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
+    D11, D12 : the direct terms of the uncertainty channel (``None``: zero, as in eq. 16;
+        ``L̃`` and ``−L̃`` for the loop with the feedthrough, ``AWLoop.lure(L, L_tilde)``).
     """
 
     A: np.ndarray
@@ -53,6 +56,31 @@ class LureLoop:
     sector: np.ndarray
     Cz: np.ndarray
     states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
+    D11: object = None
+    D12: object = None
+
+    @property
+    def has_feedthrough(self) -> bool:
+        """Whether the uncertainty channel has a direct term (D11 or D12 given).
+
+        Returns
+        -------
+        bool
+            ``False`` for the loop (16), where ``z1 = C1 x``.
+        """
+        return self.D11 is not None or self.D12 is not None
+
+    def direct(self) -> tuple[object, object]:
+        """(D11, D12), zero matrices where not given.
+
+        Returns
+        -------
+        tuple
+            (m1 × m1, m1 × m) numbers or cvxpy expressions.
+        """
+        m1, m = self.m1, self.m
+        return (np.zeros((m1, m1)) if self.D11 is None else self.D11,
+                np.zeros((m1, m)) if self.D12 is None else self.D12)
 
     @property
     def n(self) -> int:
@@ -90,7 +118,8 @@ class LureLoop:
         """The same loop in coordinates ``x = T x̃``.
 
         ``A → T⁻¹ A T``, ``B1, B2 → T⁻¹ B1, T⁻¹ B2``, ``C1, C2, Cz → C1 T, C2 T, Cz T``; the
-        feedthroughs D21, D22, the sector and the ``states`` partition are unchanged (so T
+        feedthroughs D11, D12, D21, D22, the sector and the ``states`` partition are unchanged
+        (so T
         should respect the partition for ``states`` to stay meaningful).
 
         Parameters
@@ -112,12 +141,13 @@ class LureLoop:
         ``z1 → W z1``, so that ``w1 = δ (W z1)`` with ‖δ‖∞ < k describes the actuator
         ``Δ_act = I + δ W`` (frequency-weighted multiplicative uncertainty)::
 
-            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; 0], [B2; 0],
-            C1 → [Dw C1, Cw],  C2 → [C2, 0],  Cz → [Cz, 0].
+            A → [[A, 0], [Bw C1, Aw]],  B1, B2 → [B1; Bw D11], [B2; Bw D12],
+            C1 → [Dw C1, Cw],  D11, D12 → Dw D11, Dw D12,  C2 → [C2, 0],  Cz → [Cz, 0].
 
-        The weight's states are driven by x only, so B1 and B2 (where the AW gain enters)
-        are only padded with zeros: a design LMI stays linear in L (book appendix,
-        :ref:`app-multiplier`). ``weight`` must be stable with m1 inputs and outputs.
+        Without a direct term (D11 = D12 = 0, eq. 16) the weight's states are driven by x
+        only, so B1 and B2 (where the AW gain enters) are only padded with zeros: a design
+        LMI stays linear in L (book appendix, :ref:`app-multiplier`). ``weight`` must be
+        stable with m1 inputs and outputs.
 
         Parameters
         ----------
@@ -146,6 +176,13 @@ class LureLoop:
         check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
         nw, n = Aw.shape[0], self.n
         A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
+        if self.has_feedthrough:
+            D11, D12 = self.direct()
+            return replace(self, A=A, B1=_stack(self.B1, Bw @ D11), B2=_stack(self.B2, Bw @ D12),
+                           C1=np.hstack([Dw @ self.C1, Cw]), D11=Dw @ D11, D12=Dw @ D12,
+                           C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
+                           Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
+                           states=self.states + (("weight", nw),))
         return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
                        C1=np.hstack([Dw @ self.C1, Cw]),
                        C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
@@ -181,6 +218,15 @@ class LureLoop:
             Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
         T, method = balancing_transformation(self.A, Bb, Cb)
         return self.transform(T), T, method
+
+
+def _stack(B, lower):
+    """``[B; lower]`` for numpy arrays and cvxpy expressions."""
+    if hasattr(B, "curvature") or hasattr(lower, "curvature"):
+        import cvxpy as cp
+
+        return cp.vstack([B, lower])
+    return np.vstack([B, lower])
 
 
 def _pad_rows(B, rows: int):

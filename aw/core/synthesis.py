@@ -1,5 +1,6 @@
 """Synthesis of the static anti-windup gain L: the nominal design (14), the robust design (22)
-and the best small-gain margin any static gain reaches.
+(either with a direct feedthrough L̃ designed jointly, ``feedthrough=``), the best
+small-gain margin any static gain reaches and the H2 floor of any static gain.
 
 Each problem is jointly linear in its decision variables (X, L, and the H2 variables) — the
 paper's "K" of (14) is called ``Y`` here to keep it apart from the sector matrix K_κ. Each is
@@ -13,9 +14,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import control
+import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -26,14 +28,15 @@ from aw.core.lmi import conditions as lmis
 from aw.core.lmi.h2 import add_h2_bound
 from aw.core.loop import AWLoop, BalancedLoop, LureLoop, mismatch_system, solve_on
 from aw.core.scaling import time_scaled_system
+from aw.core.wellposed import WellPosedness, well_posedness
 from aw.errors import (
     AWInputError,
     LMIInfeasibleError,
     NumericalTroubleError,
 )
 
-__all__ = ["Design", "best_small_gain", "h2_scaling", "in_time_scales", "nominal_design",
-           "robust_design"]
+__all__ = ["FEEDTHROUGH_STRUCTURES", "Design", "best_small_gain", "h2_floor", "h2_scaling",
+           "in_time_scales", "nominal_design", "robust_design"]
 
 @dataclass(frozen=True)
 class Design:
@@ -54,6 +57,10 @@ class Design:
         W), the certificate of the tighter bound ``h2_bound`` of the H2 LMIs with L fixed
         (``aw.core.analysis.h2_bound``: constructed, or re-solved); ``None`` when the design's own
         bound is reported.
+    L_tilde : the direct feedthrough L̃ (m × m) designed with L (``feedthrough=`` of the
+        designs; the paper's conjecture, Section VII.D), ``None`` without.
+    feedthrough : the structure imposed on L̃ (``FEEDTHROUGH_STRUCTURES``), ``None`` without.
+    well_posedness : of the algebraic loop ``uc + L̃ dz(uc) = ū`` at the returned L̃.
     """
 
     L: np.ndarray
@@ -65,18 +72,22 @@ class Design:
     alpha: tuple[float, float] | None
     certificate: Certificate
     h2_certificate: Certificate | None = None
+    L_tilde: np.ndarray | None = None
+    feedthrough: str | None = None
+    well_posedness: WellPosedness | None = None
 
     @property
     def verified(self) -> bool:
         """Whether the design's certificate, and its H2 certificate if any, passed the
-        re-check.
+        re-check (and, with a feedthrough, whether its algebraic loop is well posed).
 
         Returns
         -------
         bool
         """
-        return self.certificate.verified and (self.h2_certificate is None
-                                              or self.h2_certificate.verified)
+        return bool(self.certificate.verified
+                    and (self.h2_certificate is None or self.h2_certificate.verified)
+                    and (self.well_posedness is None or self.well_posedness.well_posed))
 
 
 def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,
@@ -96,6 +107,50 @@ def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
     prob.symmetric("X", work.n + extra_states)
     prob.matrix("L", (work.n_controller, work.m))
     return prob, work, bal.gain_scale
+
+
+#: the structures of L̃ a design may impose: free, diagonal, zero diagonal, L̃ = 0
+FEEDTHROUGH_STRUCTURES = ("full", "diagonal", "offdiagonal", "zero")
+
+
+def _feedthrough_mask(structure: str | None, m: int) -> np.ndarray | None:
+    """The 0/1 pattern of the free entries of L̃ (``None``: no L̃ variable)."""
+    if structure is None:
+        return None
+    if structure not in FEEDTHROUGH_STRUCTURES:
+        raise AWInputError(f"feedthrough must be one of {', '.join(FEEDTHROUGH_STRUCTURES)}, "
+                           f"got {structure!r}")
+    return {"full": np.ones((m, m)), "diagonal": np.eye(m),
+            "offdiagonal": 1.0 - np.eye(m), "zero": None}[structure]
+
+
+def _with_feedthrough(prob: LMIProblem, work: AWLoop, mask: np.ndarray | None,
+                      ) -> Callable[[SimpleNamespace], Any]:
+    """Declare the variable L̃ (its masked entries unused) and return ``v -> L̃`` (``None``
+    without a mask: the loop of the paper)."""
+    if mask is None:
+        return lambda v: None
+    prob.matrix("L_tilde", (work.m, work.m))
+
+    def L_tilde_of(v: SimpleNamespace):
+        Lt = v.L_tilde
+        return cp.multiply(mask, Lt) if hasattr(Lt, "curvature") else mask * Lt
+
+    return L_tilde_of
+
+
+def _well_posed_gain(structure: str | None, L_tilde, m: int, what: str,
+                     ) -> tuple[np.ndarray | None, WellPosedness | None]:
+    """The designed L̃ (zeros for ``"zero"``) and its well-posedness; an ill-posed L̃ raises
+    (the circle LMI's (2, 2) block implies well-posedness: never trusted blindly)."""
+    if structure is None:
+        return None, None
+    Lt = np.zeros((m, m)) if L_tilde is None else np.asarray(L_tilde, dtype=float)
+    wp = well_posedness(Lt)
+    if not wp.well_posed:
+        raise LMIInfeasibleError(f"{what}: the returned L̃ is not well posed (smallest "
+                                 f"principal minor of I + L̃ {wp.min_minor:.3g})")
+    return Lt, wp
 
 
 T_ = TypeVar("T_")
@@ -155,7 +210,8 @@ def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
 
 
 def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
-                   options: SolverOptions | None = None, h2_form: str = "gramian") -> Design:
+                   options: SolverOptions | None = None, h2_form: str = "gramian",
+                   feedthrough: str | None = None) -> Design:
     """The AW gain of eq. (14): minimise γ subject to::
 
         [[X Aᵀ + A X, B(L) + X Cᵀ K], [*, −2I]] ≺ 0,   X ≻ 0          (circle criterion, 11)
@@ -178,11 +234,18 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     h2_form : str, optional
         ``"gramian"`` (default, equivalent and much faster) or ``"paper"`` (the H2 LMIs
         exactly as printed), see ``add_h2_bound``.
+    feedthrough : str, optional
+        Design a direct feedthrough L̃ jointly with L (the paper's conjecture, Section
+        VII.D), with the structure ``"full"``, ``"diagonal"``, ``"offdiagonal"`` (zero
+        diagonal) or ``"zero"`` (L̃ = 0, the problem without L̃); ``None`` (default): none.
+        L̃ enters B2, D21, D22 and the uncertainty channel's D11, D12 affinely
+        (``AWLoop.lure``), so the LMIs stay linear (book appendix, :ref:`app-ft-lmis`).
 
     Returns
     -------
     Design
-        With a verified certificate; ``gamma_certified`` is ``None``.
+        With a verified certificate; ``gamma_certified`` is ``None``; with ``feedthrough``
+        also ``L_tilde`` and its ``well_posedness``.
 
     Raises
     ------
@@ -199,13 +262,18 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     (True, (6, 2))
     """
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
+    mask = _feedthrough_mask(feedthrough, loop.m)
+    what = "nominal (14)" + ("" if feedthrough is None else " with L̃")
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(bal.omega))
-        prob, work, ls = _gain_problem("nominal AW design (14)", bal)
+        prob, work, ls = _gain_problem(
+            "nominal AW design (14)" + ("" if feedthrough is None else
+                                        f", {feedthrough} L̃"), bal)
+        L_tilde_of = _with_feedthrough(prob, work, mask)
 
         def lure_of(v: SimpleNamespace) -> LureLoop:
-            return work.lure(ls * v.L)
+            return work.lure(ls * v.L, L_tilde_of(v))
 
         prob.add("circle LMI of (14)", lambda v, o: lmis.circle_lmi(lure_of(v), v.X, o.bmat))
         # X ≻ 0 follows from the circle LMI (A Hurwitz): re-checked, not imposed
@@ -214,11 +282,13 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
         prob.minimise(objective)
         sol = solve_on(loop, prob, options)
         L = ls * sol.values.L
+        Lt, wp = _well_posed_gain(feedthrough, L_tilde_of(sol.values), loop.m, what)
         h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
-                                h2_form)
-        return Design(L=L, h2_bound=h2, gamma_certified=None, method="nominal (14)",
+                                h2_form, Lt)
+        return Design(L=L, h2_bound=h2, gamma_certified=None, method=what,
                       Qc=Qc_m, Rc=Rc_m, alpha=None, certificate=sol.certificate,
-                      h2_certificate=h2_cert)
+                      h2_certificate=h2_cert, L_tilde=Lt, feedthrough=feedthrough,
+                      well_posedness=wp)
 
     return in_time_scales(loop, attempt)
 
@@ -303,7 +373,7 @@ def _objective_coefficients(a1: float, a2: float, s: float, k: int) -> tuple[flo
 def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
                   alpha: tuple[float, float] = (1.0, 1.0), options: SolverOptions | None = None,
                   h2_form: str = "gramian", weight: control.StateSpace | None = None,
-                  dscale: ArrayLike | None = None) -> Design:
+                  dscale: ArrayLike | None = None, feedthrough: str | None = None) -> Design:
     """The robust AW gain of eq. (22): minimise ``α1 γ_Δ + α2 γ_p`` subject to::
 
         [[X Aᵀ + A X, −B, B + X Cᵀ K, X Cᵀ], [*, −I, K, 0], [*, *, −2I, 0],
@@ -334,11 +404,14 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     dscale : array_like, optional
         Fixed diagonal D-scales ``S = D⁻¹`` (m entries > 0) of a diagonal Δ̃
         (``aw.core.lmi.conditions.robust_lmi``); ``None``: the paper's unit scaling.
+    feedthrough : str, optional
+        A direct feedthrough L̃ designed jointly with L, with its structure, as for
+        ``nominal_design``; ``None`` (default): none.
 
     Returns
     -------
     Design
-        With ``gamma_certified`` and a verified certificate.
+        With ``gamma_certified`` and a verified certificate (and L̃ with ``feedthrough``).
 
     Raises
     ------
@@ -350,21 +423,25 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     Qc_m, Rc_m = _weights(loop, Qc, Rc)
     a1, a2 = _alpha(alpha)
     S = None if dscale is None else _dscale(dscale, loop.m)
+    mask = _feedthrough_mask(feedthrough, loop.m)
+    what = "robust (22)" + ("" if feedthrough is None else " with L̃")
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
                                              np.sqrt(bal.omega))
         prob, work, ls = _gain_problem("robust AW design (22)"
                                    + (", weighted" if weight is not None else "")
-                                   + (", D-scaled" if S is not None else ""), bal,
-                                   0 if weight is None else weight.nstates)
+                                   + (", D-scaled" if S is not None else "")
+                                   + ("" if feedthrough is None else f", {feedthrough} L̃"),
+                                   bal, 0 if weight is None else weight.nstates)
+        L_tilde_of = _with_feedthrough(prob, work, mask)
         prob.scalar("gamma_Delta")
 
         # a weight is appended in the loop's time too
         w_time = None if weight is None else time_scaled_system(weight, bal.omega)
 
         def lure_of(v: SimpleNamespace) -> LureLoop:
-            lp = work.lure(ls * v.L)
+            lp = work.lure(ls * v.L, L_tilde_of(v))
             return lp if w_time is None else lp.with_weight(w_time)
 
         prob.add("robust LMI of (22)",
@@ -372,34 +449,39 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
         prob.add("X > 0", lambda v, o: v.X, ">0", imposed=False, strict=False)
         prob.add("gamma_Delta > 0", lambda v, o: v.gamma_Delta, ">0", scalar=True)
         # the H2 bound concerns the nominal loop: the weight's states do not reach Cz
-        objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qn, Rn, h2_form)
+        objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L, L_tilde_of(v)),
+                                        Qn, Rn, h2_form)
         prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
         sol = solve_on(loop, prob, options)
         gdv = float(sol.values.gamma_Delta)
         L = ls * sol.values.L
+        Lt, wp = _well_posed_gain(feedthrough, L_tilde_of(sol.values), loop.m, what)
         h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
-                                h2_form)
+                                h2_form, Lt)
         return Design(L=L, h2_bound=h2,
-                      gamma_certified=float(1.0 / np.sqrt(gdv)), method="robust (22)", Qc=Qc_m,
-                      Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert)
+                      gamma_certified=float(1.0 / np.sqrt(gdv)), method=what, Qc=Qc_m,
+                      Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert,
+                      L_tilde=Lt, feedthrough=feedthrough, well_posedness=wp)
 
     return in_time_scales(loop, attempt)
 
 
 def _tight_h2(loop: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,
               Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
-              ) -> tuple[float, Certificate | None]:
+              L_tilde: np.ndarray | None = None) -> tuple[float, Certificate | None]:
     """The design's H2 bound, or the bound re-certified with L fixed when that is tighter:
     in the Gramian form by the constructed Gramian (``LMIProblem.construct``, no solver)
     once the bound exceeds the exact ‖T_{zp,w1}‖₂ by 1e-5, and by the SDP once it exceeds
     it by 1e-3."""
-    norm = float(control.norm(mismatch_system(loop.balanced.loop, L, Qc, Rc), p=2))
+    norm = float(control.norm(mismatch_system(loop.balanced.loop, L, Qc, Rc, L_tilde=L_tilde),
+                              p=2))
     loose = bound > norm * (1 + 1e-3)
     if not (loose or (h2_form == "gramian" and bound > norm * (1 + 1e-5))):
         return bound, None
 
     try:
-        m = h2_bound(loop, L, Qc, Rc, options=options, h2_form=h2_form, solve=loose)
+        m = h2_bound(loop, L, Qc, Rc, L_tilde=L_tilde, options=options, h2_form=h2_form,
+                     solve=loose)
     except LMIInfeasibleError:
         return bound, None
     return (m.value, m.certificate) if m.verified and m.value < bound else (bound, None)
@@ -448,3 +530,54 @@ def best_small_gain(loop: AWLoop, *, options: SolverOptions | None = None,
                 sol.certificate)
 
     return in_time_scales(loop, attempt)
+
+
+def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
+             options: SolverOptions | None = None) -> float:
+    """The smallest H2 index (13) over every static gain with *no* stability constraint:
+    minimise γ² subject to the H2 LMIs of (14) alone, L free (Gramian form).
+
+    For any pair (L, L̃) the deficit-driven index (``mismatch_system(..., deficit=True)``) is
+    eq. (13)'s index of the gain ``L (I + L̃)⁻¹`` (book appendix, :ref:`app-ft-invariance`),
+    so it is never
+    below this floor: ``(γ14 − floor) / γ14`` bounds what any feedthrough can gain on the
+    index of (14). A lower bound computed by an SDP, re-checked in numpy.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    Qc : array_like or None, optional
+        Weight of the controller states (n_c × n_c; a vector: its diagonal; ``None``: I),
+        eq. (13).
+    Rc : array_like or None, optional
+        Weight of the dead-zone input (m × m, likewise), eq. (13).
+    options : SolverOptions or None, optional
+        Solver settings (``None``: the defaults).
+
+    Returns
+    -------
+    float
+        The floor (an upper bound of the infimum, within the solver's strictness): the SDP's
+        bound, or the constructed least-Gramian bound of its gain when that is smaller.
+
+    Raises
+    ------
+    AWInputError
+        Malformed weights.
+    LMIInfeasibleError
+        The SDP is not solved, or its certificate fails the re-check.
+    """
+    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
+    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    work, ls = loop.balanced.scaled, loop.balanced.gain_scale  # in the loop's own time
+    prob = LMIProblem("H2 floor of (13), no stability constraint")
+    prob.matrix("L", (work.n_controller, work.m))
+    objective, gamma = add_h2_bound(prob, lambda v: work.lure(ls * v.L), Qc_m, Rc_m)
+    prob.minimise(objective)
+    sol = prob.solve(options)
+    floor = gamma(sol.values) * float(np.sqrt(loop.balanced.omega))
+    # the least Gramian of the gain found, as for a design's own bound (aw.core.synthesis): the
+    # floor and the designs' bounds are then compared free of the solver's slack
+    tight = h2_bound(loop, ls * sol.values.L, Qc_m, Rc_m, options=options, solve=False)
+    return min(floor, tight.value) if tight.verified else floor

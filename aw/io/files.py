@@ -202,11 +202,11 @@ def read_design_gain(path: str | Path, loop: AWLoop) -> tuple[np.ndarray, dict]:
 
 def read_design_feedthrough(data: dict, loop: AWLoop) -> np.ndarray | None:
     """The feedthrough gain ``"L_tilde"`` (m × m) of a DESIGN.json object, checked for the
-    well-posedness of the algebraic loop (``aw.core.feedthrough.check_well_posed``); ``None``
+    well-posedness of the algebraic loop (``aw.core.wellposed.check_well_posed``); ``None``
     when absent (L̃ = 0)."""
     if "L_tilde" not in data:
         return None
-    from aw.core.feedthrough.loop import check_well_posed
+    from aw.core.wellposed import check_well_posed
 
     return check_well_posed(_matrix(data["L_tilde"], "DESIGN L_tilde"), loop.m)
 

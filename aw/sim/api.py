@@ -155,7 +155,7 @@ def simulate_system(
         the plant's labels.
     x0_estimator : initial estimator state (n_e,).
     L_tilde : direct feedthrough of the controller's output equation (m, m),
-        ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.core.feedthrough``); ``None`` means none.
+        ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``AWLoop.lure``); ``None`` means none.
         ``I + L̃`` must be a P-matrix (the algebraic loop through the saturation then has
         one solution, found exactly at each evaluation: ``aw.sim.pwl``). Not with an
         estimator.

@@ -27,7 +27,7 @@ reference and no delay between saturation switches, and second order otherwise
 reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
 step grid is taken exactly; a jump between grid points is smeared over one step.
 
-With the direct feedthrough L̃ (``aw.core.feedthrough``) the saturation input depends on its own
+With the direct feedthrough L̃ (``AWLoop.lure``) the saturation input depends on its own
 output, ``u_p = sat(v + G u_p)``: ``u_p`` is found exactly at each evaluation by
 ``aw.sim.pwl.PWLSaturation`` (one linear solve per saturation pattern), the mode key is the
 pattern of that solution, and in the mode ``u_p = P_μ v + c_μ`` replaces the diagonal

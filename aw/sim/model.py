@@ -18,7 +18,7 @@ The loop, in continuous time and in the controller's coordinates:
 * optional unknown-input observer (Section VI, eq. 26, Fig. 5), driven by ``y`` with output
   ``û_p``, which then replaces ``u_p`` in the AW term;
 * optional direct feedthrough L̃ in the controller's output equation,
-  ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``aw.core.feedthrough``): with ``ū`` the L̃-free
+  ``u_c = C_c x_c + D_c e + L̃ (u_p − u_c)`` (``AWLoop.lure``): with ``ū`` the L̃-free
   output and ``N = (I + L̃)⁻¹``, ``u_c = N (ū + L̃ u_p)`` and the AW term is
   ``L N (u_p − ū)``; the saturation input is ``s = v + G u_p`` with ``v`` affine in the
   state and ``G = N L̃`` (``G = D_a N L̃`` with an actuator), an algebraic loop through the

@@ -1,5 +1,5 @@
 """The exact solution of the algebraic loop through the saturation, ``u_p = sat(v + G u_p)``
-(the feedthrough L̃ of ``aw.core.feedthrough``; book appendix, :ref:`app-ft-wellposed`).
+(the feedthrough L̃ of ``aw.core.loop.AWLoop.lure``; book appendix, :ref:`app-ft-wellposed`).
 
 The saturation is piecewise linear: in a *pattern* σ ∈ {−1, 0, 1}^m (channel i at its lower
 limit, free, at its upper limit) ``u_p = D_f s + (I − D_f) ℓ_σ`` with ``D_f = diag(σ = 0)``

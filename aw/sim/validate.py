@@ -401,7 +401,7 @@ def labels(plant: object, p: int, m: int, given: dict[str, list[str]] | None,
 def feedthrough(value: ArrayLike, m: int) -> np.ndarray:
     """The feedthrough gain L̃ (m × m, finite), with ``I + L̃`` a P-matrix so that the
     algebraic loop through the saturation has exactly one solution
-    (``aw.core.feedthrough.check_well_posed``).
+    (``aw.core.wellposed.check_well_posed``).
 
     Parameters
     ----------
@@ -421,6 +421,6 @@ def feedthrough(value: ArrayLike, m: int) -> np.ndarray:
         ``I + L̃`` is not a P-matrix (``DimensionError``: wrong shape;
         ``NonFiniteError``: NaN or infinite entries).
     """
-    from aw.core.feedthrough.loop import check_well_posed
+    from aw.core.wellposed import check_well_posed
 
     return check_well_posed(matrix("L_tilde", value, (m, m)), m)

@@ -19,13 +19,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import control
 import numpy as np
 
 from aw.core.analysis import analyse, lure_circle_certificate
-from aw.core.feedthrough.analysis import analyse_feedthrough, deficit_h2_norm
-from aw.core.feedthrough.design import feedthrough_design, h2_floor
-from aw.core.feedthrough.loop import feedthrough_lure
-from aw.core.loop import AWLoop
+from aw.core.loop import AWLoop, mismatch_system
+from aw.core.synthesis import h2_floor, nominal_design, robust_design
 from aw.sim import simulate
 from aw.sim.traces import SimulationResult
 from aw.study.bench_study import LABELS, Study, iae
@@ -115,13 +114,12 @@ def _pairs(study: Study) -> dict[str, tuple[np.ndarray, np.ndarray, object]]:
     pairs: dict[str, tuple[np.ndarray, np.ndarray, object]] = {
         name: (d.L, zero, d) for name, d in ds.items()}
     for name, Qc, Rc in (("AW", None, None), ("AW_QcRc", w.Qc, w.Rc)):
-        d = feedthrough_design(loop, Qc, Rc, structure="offdiagonal", options=o)
+        d = nominal_design(loop, Qc, Rc, options=o, feedthrough="offdiagonal")
         pairs[f"{name}+Lt"] = (d.L, d.L_tilde, d)
         if name == "AW_QcRc":
-            d = feedthrough_design(loop, Qc, Rc, structure="full", options=o)
+            d = nominal_design(loop, Qc, Rc, options=o, feedthrough="full")
             pairs[f"{name}+Lt full"] = (d.L, d.L_tilde, d)
-    d = feedthrough_design(loop, w.Qc, w.Rc, robust=True, alpha=alpha, structure="full",
-                           options=o)
+    d = robust_design(loop, w.Qc, w.Rc, alpha=alpha, options=o, feedthrough="full")
     pairs["AW_QcRc_DeltaAct+Lt"] = (d.L, d.L_tilde, d)
     return pairs
 
@@ -150,7 +148,7 @@ def bench_record(study: Study, *, scan: bool = True) -> dict:
     for name, (L, Lt, d) in _pairs(study).items():
         weighted = name.startswith("AW_QcRc")
         Qc, Rc = (w.Qc, w.Rc) if weighted else (None, None)
-        a = analyse_feedthrough(loop, L, Lt, Qc, Rc, options=o)
+        a = analyse(loop, L, Qc, Rc, L_tilde=Lt, options=o)
         row = {"L": L.tolist(), "L_tilde": Lt.tolist(), "h2_bound_design": d.h2_bound,
                "gamma_certified_by_design": d.gamma_certified, "verified": bool(d.verified),
                "analysis": {k: v for k, v in a.as_dict().items()
@@ -169,11 +167,12 @@ def bench_record(study: Study, *, scan: bool = True) -> dict:
             return float(np.sum(run_metrics(bench_run(study, L, Lt, "fig7"))["iae"]))
 
         def certified(L: np.ndarray, Lt: np.ndarray) -> bool:
-            lp = feedthrough_lure(loop.balanced.scaled, L, Lt).lure
+            lp = loop.balanced.scaled.lure(L, Lt)
             return lure_circle_certificate(lp, options=o) is not None
 
         rec["scan"] = {"design": "AW_QcRc", "scenario": "fig7", "figure": "total IAE",
-                       "deficit_h2": deficit_h2_norm(loop, Lp, None, w.Qc, w.Rc),
+                       "deficit_h2": float(control.norm(mismatch_system(loop, Lp, w.Qc, w.Rc),
+                                                        p=2)),
                        "rows": scan_offdiagonal(Lp, cost, certified)}
     nominal = analyse(loop, ds["AW"].L, options=o)
     rec["check"] = {"AW_sector_margin": nominal.sector_margin.value,

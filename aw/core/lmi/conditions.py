@@ -115,6 +115,11 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None, t: floa
          [    *     ,   *,  −2V + K D22 V + V D22ᵀ K,        0    ],
          [    *     ,   *,          *         ,        −γ_Δ S   ]] ≺ 0,   γ_Δ = 1/γ².
 
+    With a direct term of the uncertainty channel (``z1 = C1 x + D11 w1 + D12 w2``, the loop
+    with the feedthrough L̃) the last block column is ``[X C1ᵀ; S D11ᵀ; V D12ᵀ; −γ_Δ S]``
+    (the norm-bound term ``γ² |z1|²_D`` after the same congruence and Schur complement;
+    book appendix, :ref:`app-ft-lmis`); it is linear in (X, L, L̃) for fixed γ_Δ, S, V.
+
     ``V = I``, ``S = I`` (default) is the paper's (22). A free diagonal ``V ≻ 0`` is the
     relaxed multiplier (the sector term (18) weighted by ``W = V⁻¹``); with it D22 must be
     numeric zero for the LMI to stay linear. A diagonal ``S ≻ 0`` is the D-scaling of a
@@ -164,18 +169,23 @@ def robust_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat, V=None, S=None, t: floa
     XC1 = X @ lp.C1.T
     b13 = lp.B2 @ V + X @ lp.C2.T @ K
     d33 = _deadzone_block(lp, V, "robust_lmi")
-    Z1 = np.zeros((m1, m1))
     if S is None:
         b12, d22, d23, d44 = lp.B1, -np.eye(m1), lp.D21.T @ K, -gamma_delta * np.eye(m1)
     else:
         b12, d22, d23, d44 = lp.B1 @ S, -S, S @ lp.D21.T @ K, -gamma_delta * S
+    if lp.has_feedthrough:  # z1 = C1 x + D11 w1 + D12 w2: the last column [X C1ᵀ; S D11ᵀ; V D12ᵀ]
+        D11, D12 = lp.direct()
+        d24 = D11.T if S is None else S @ D11.T
+        d34 = V @ D12.T
+    else:
+        d24, d34 = np.zeros((m1, m1)), np.zeros((m, m1))
     if t != 1.0:
-        XC1, d44 = t * XC1, (t * t) * d44
+        XC1, d24, d34, d44 = t * XC1, t * d24, t * d34, (t * t) * d44
     return bmat([
         [X @ lp.A.T + lp.A @ X, b12, b13, XC1],
-        [b12.T, d22, d23, Z1],
-        [b13.T, d23.T, d33, np.zeros((m, m1))],
-        [XC1.T, Z1, np.zeros((m1, m)), d44],
+        [b12.T, d22, d23, d24],
+        [b13.T, d23.T, d33, d34],
+        [XC1.T, d24.T, d34.T, d44],
     ])
 
 
@@ -208,9 +218,9 @@ def small_gain_lmi(lp: LureLoop, X, gamma_delta, bmat: Bmat):
     """
     m1 = lp.C1.shape[0]
     XC = X @ lp.C1.T
-    Zm = np.zeros((m1, m1))
-    return bmat([[X @ lp.A.T + lp.A @ X, lp.B1, XC], [lp.B1.T, -np.eye(m1), Zm],
-                 [XC.T, Zm, -gamma_delta * np.eye(m1)]])
+    D11 = lp.direct()[0].T if lp.has_feedthrough else np.zeros((m1, m1))  # z1's w1 term
+    return bmat([[X @ lp.A.T + lp.A @ X, lp.B1, XC], [lp.B1.T, -np.eye(m1), D11],
+                 [XC.T, D11.T, -gamma_delta * np.eye(m1)]])
 
 
 def h2_gramian_lmi(lp: LureLoop, Y, gamma, Qc: np.ndarray, bmat: Bmat):

@@ -1,21 +1,6 @@
-"""The anti-windup loop with a direct feedthrough gain L̃ (the paper's conjecture, Section
-VII.D): its Lur'e form and the well-posedness of the algebraic loop through the dead-zone.
-
-Controller with both AW gains (eq. 2 extended)::
-
-    ẋc = Ac xc + Bc e + L (up − uc),     uc = Cc xc + Dc e + L̃ (up − uc),   up = sat(uc).
-
-With ``w = dz(uc) = uc − up`` and the L̃-free output ``ū = Cc xc + Dc e`` the output equation
-is the algebraic loop ``uc + L̃ dz(uc) = ū`` (book appendix, :ref:`app-ft-wellposed`). In
-the coordinates of eq. (9) (``x = [xp; xc]``, r = 0) and with the actuator uncertainty of
-eq. (16) (``w1 = Δ̃ uc``, dead-zone input ``z2 = uc + w1``, ``w2 = dz(z2)``)::
-
-    ẋ  = A x + B1 w1 + B2 w2,   B2 = Bw (I + L̃) + BL L = −[Bp (I + L̃); L],  B1 = −B2
-    z1 = uc = C x + L̃ w1 − L̃ w2                 (D11 = L̃, D12 = −L̃)
-    v  = z2 = C x + (I + L̃) w1 − L̃ w2           (D21 = I + L̃, D22 = −L̃)
-
-Every matrix is affine in (L, L̃) jointly, so with L̃ = 0 this is ``AWLoop.lure(L)``
-exactly (book appendix, :ref:`app-ft-loop`).
+"""Well-posedness of the algebraic loop that a direct feedthrough L̃ closes through the
+dead-zone (the paper's conjecture, Section VII.D): ``uc + L̃ dz(uc) = ū`` must have one
+solution uc for every ū (book appendix, :ref:`app-ft-wellposed`).
 """
 
 from __future__ import annotations
@@ -27,19 +12,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.linalg import as_matrix
-from aw.core.loop import AWLoop, LureLoop
 from aw.errors import AWInputError
 
-__all__ = ["WELL_POSED_GAIN", "FeedthroughLure", "WellPosedness", "check_well_posed",
-           "feedthrough_gain", "feedthrough_lure", "well_posedness"]
+__all__ = ["WELL_POSED_GAIN", "WellPosedness", "check_well_posed", "feedthrough_gain",
+           "well_posedness"]
 
 #: a principal submatrix M of I + L̃ with ‖M⁻¹‖₂ above this counts as singular: the solution
 #: uc of the algebraic loop would move by more than this per unit of ū.
 WELL_POSED_GAIN = 1e8
-
-
-def _is_cvx(M) -> bool:
-    return hasattr(M, "curvature")
 
 
 def feedthrough_gain(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
@@ -70,72 +50,6 @@ def feedthrough_gain(L_tilde: ArrayLike | None, m: int) -> np.ndarray:
     if L_tilde is None:
         return np.zeros((m, m))
     return as_matrix(L_tilde, "feedthrough gain L_tilde", (m, m))
-
-
-@dataclass(frozen=True, eq=False)
-class FeedthroughLure:
-    """The Lur'e loop (16) with the feedthrough L̃ and the feedthrough of its uncertainty
-    channel, ``z1 = C1 x + D11 w1 + D12 w2`` (``LureLoop`` has ``z1 = C1 x`` only).
-
-    Attributes
-    ----------
-    lure : the ``LureLoop`` (A, B1, B2, C1, C2, D21 = I + L̃, D22 = −L̃, sector, Cz).
-    D11, D12 : ``L̃`` and ``−L̃`` (numbers or cvxpy expressions).
-    """
-
-    lure: LureLoop
-    D11: object
-    D12: object
-
-
-def feedthrough_lure(loop: AWLoop, L, L_tilde) -> FeedthroughLure:
-    """The loop of the module docstring for the gains (L, L̃), numeric or cvxpy.
-
-    ``loop`` may be in any state coordinates (``loop.balanced.loop``): only ``A``, ``C``,
-    ``Bw``, ``BL`` and ``Cp_c`` enter. Numeric gains are validated (``None`` = 0).
-
-    Parameters
-    ----------
-    loop : AWLoop
-        The loop of eq. (9), in any state coordinates.
-    L : array_like, None or cvxpy expression
-        The AW gain (n_c × m); ``None``: 0.
-    L_tilde : array_like, None or cvxpy expression
-        The feedthrough (m × m); ``None``: 0.
-
-    Returns
-    -------
-    FeedthroughLure
-        The Lur'e loop (B2 = −[Bp (I + L̃); L], D21 = I + L̃, D22 = −L̃) and D11 = L̃,
-        D12 = −L̃ of the uncertainty channel.
-
-    Raises
-    ------
-    AWInputError
-        A numeric gain that is not a finite matrix of its size (``DimensionError``,
-        ``NonFiniteError``).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from aw.core.loop import assemble_loop
-    >>> loop = assemble_loop(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
-    ...                      ([[0.0]], [[1.0]], [[2.0]], [[1.0]]))
-    >>> ft = feedthrough_lure(loop, [[0.5]], [[0.25]])
-    >>> ft.lure.B2.ravel().tolist(), ft.lure.D22.tolist()
-    ([-1.25, -0.5], [[-0.25]])
-    """
-    m = loop.m
-    if not _is_cvx(L):
-        L = loop.gain(L)
-    if not _is_cvx(L_tilde):
-        L_tilde = feedthrough_gain(L_tilde, m)
-    eye = np.eye(m)
-    B2 = loop.Bw + loop.Bw @ L_tilde + loop.BL @ L
-    lp = LureLoop(A=loop.A, B1=-B2, B2=B2, C1=loop.C, C2=loop.C, D21=eye + L_tilde,
-                  D22=-L_tilde, sector=loop.sector, Cz=loop.Cp_c,
-                  states=(("plant", loop.n_plant), ("controller", loop.n_controller)))
-    return FeedthroughLure(lp, L_tilde, -L_tilde)
 
 
 @dataclass(frozen=True)
