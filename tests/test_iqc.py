@@ -21,10 +21,11 @@ import numpy as np
 import pytest
 
 from aw.cli import main
+from aw.core.lure import LureLoop
 from aw.errors import AWInputError, LMIInfeasibleError
-from aw.iqc import LureSystem, Multiplier, iqc_analysis
+from aw.iqc import Multiplier, iqc_analysis, lure_system
 from aw.iqc.loops import kothare_morari
-from aw.iqc.lure import lure_from_dict
+from aw.iqc.lure import lure_from_dict, lure_to_dict
 
 pytestmark = pytest.mark.pins  # figures at tolerances a BLAS kernel could break
 
@@ -32,11 +33,11 @@ KM_PUBLISHED = {"static": 7.8156, "diagonal": 4.1323, "full": 3.2327}
 
 
 @pytest.fixture(scope="module")
-def km() -> LureSystem:
+def km() -> LureLoop:
     return kothare_morari()
 
 
-def _random_system(seed: int, n_w: int = 1, peak: float = 0.9) -> LureSystem:
+def _random_system(seed: int, n_w: int = 1, peak: float = 0.9) -> LureLoop:
     """A random stable 3-state system [w; f] → [v; z] without feedthrough to v, scaled so
     that ‖G_vw‖∞ = peak (< 1: the sector [0, 1] is certified by small gain)."""
     rng = np.random.default_rng(seed)
@@ -48,13 +49,13 @@ def _random_system(seed: int, n_w: int = 1, peak: float = 0.9) -> LureSystem:
     hinf = control.linfnorm(control.ss(A, B[:, :n_w], C[:n_w], np.zeros((n_w, n_w))))[0]
     C[:n_w] *= peak / hinf
     D = np.zeros((n_w + 1, n_w + 1))
-    return LureSystem(A, B, C, D, n_w, sector=1.0, slope=1.0, odd=True, repeated=n_w > 1)
+    return lure_system(A, B, C, D, n_w, sector=1.0, slope=1.0, odd=True, repeated=n_w > 1)
 
 
 # ---------------------------------------------------------------- external values
 
 
-def test_kothare_morari_published_gains(km: LureSystem) -> None:
+def test_kothare_morari_published_gains(km: LureLoop) -> None:
     static = iqc_analysis(km, Multiplier("zames-falb", (), "full"), performance=True)
     diag = iqc_analysis(km, Multiplier("zames-falb", (0.3,), "diagonal"), performance=True)
     full = iqc_analysis(km, Multiplier("zames-falb", (0.3,), "full"), performance=True)
@@ -63,16 +64,16 @@ def test_kothare_morari_published_gains(km: LureSystem) -> None:
         assert res.l2_gain == pytest.approx(KM_PUBLISHED[key], rel=0.01), key
 
 
-def test_kothare_morari_diagonal_static_is_the_sector_bound(km: LureSystem) -> None:
+def test_kothare_morari_diagonal_static_is_the_sector_bound(km: LureLoop) -> None:
     sector = iqc_analysis(km, "sector", performance=True)
     static = iqc_analysis(km, Multiplier("zames-falb"), performance=True)
     assert static.l2_gain == pytest.approx(sector.l2_gain, rel=1e-3)
     assert sector.l2_gain > 2 * KM_PUBLISHED["static"]
 
 
-def test_kothare_morari_cli(km: LureSystem, tmp_path, capsys) -> None:
+def test_kothare_morari_cli(km: LureLoop, tmp_path, capsys) -> None:
     path = tmp_path / "km.json"
-    path.write_text(json.dumps(km.as_json()))
+    path.write_text(json.dumps(lure_to_dict(km)))
     settings = {"static": ["--structure", "full"], "diagonal": ["--pole", "0.3"],
                 "full": ["--pole", "0.3", "--structure", "full"]}
     for key, extra in settings.items():
@@ -107,7 +108,8 @@ def test_gain_not_below_any_linear_member(mult: Multiplier) -> None:
     the H∞ norm of the loop closed with κ (an independent lower bound)."""
     sys = _random_system(5)
     res = iqc_analysis(sys, mult, performance=True)
-    p = sys.parts()
+    p = {"Bw": sys.B2, "Cv": sys.C2, "Bf": sys.B1, "Cz": sys.C1,
+         "Dzw": sys.direct()[1], "Dzf": sys.direct()[0]}
     worst = 0.0
     for kappa in np.linspace(0.0, 1.0, 11):
         Acl = sys.A + kappa * p["Bw"] @ p["Cv"]
@@ -121,9 +123,9 @@ def test_sector_stability_matches_circle_criterion() -> None:
     φ of the sector [0, 1] is stabilised only if g < 1; the circle criterion
     ``Re G(jω) < 1`` for ``G = g/(s + 1)`` holds iff g < 1 (closed form, peak at ω = 0). At
     g = 0.9 the sector class certifies; at g = 1.1 (κ = 1 unstable) no class can."""
-    ok = LureSystem([[-1.0]], [[0.9]], [[1.0]], [[0.0]], 1)
+    ok = lure_system([[-1.0]], [[0.9]], [[1.0]], [[0.0]], 1)
     assert iqc_analysis(ok, "sector").verified
-    bad = LureSystem([[-1.0]], [[1.1]], [[1.0]], [[0.0]], 1)
+    bad = lure_system([[-1.0]], [[1.1]], [[1.0]], [[0.0]], 1)
     for mult in (Multiplier("sector"), Multiplier("zames-falb", (1.0,))):
         with pytest.raises(LMIInfeasibleError):
             iqc_analysis(bad, mult)
@@ -160,7 +162,7 @@ def test_zames_falb_l1_bound_checked_with_true_absolute_values() -> None:
 
     mult = Multiplier("zames-falb", (2.0,))
     vals = SimpleNamespace(m0=np.array([1.0]), C0=np.array([0.6]), D0=np.array([-0.5]))
-    odd = LureSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1, odd=True)
+    odd = lure_system([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1, odd=True)
     assert mult.validity(vals, odd) == pytest.approx(-0.1)
     vals.D0 = np.array([0.3])
     assert mult.validity(vals, odd) == pytest.approx(0.1)
@@ -171,12 +173,12 @@ def test_zames_falb_l1_bound_checked_with_true_absolute_values() -> None:
 
 
 def test_multiplier_validity_rules() -> None:
-    sys = LureSystem([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.5, 0.0], [0.0, 0.0]], 1)
+    sys = lure_system([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.5, 0.0], [0.0, 0.0]], 1)
     with pytest.raises(AWInputError, match="feedthrough"):
         Multiplier("popov").check(sys, False)
     with pytest.raises(AWInputError, match="repeated"):
         Multiplier("zames-falb", (), "full").check(sys, False)
-    noslope = LureSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1, slope=None)
+    noslope = lure_system([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1, slope=None)
     with pytest.raises(AWInputError, match="slope"):
         Multiplier("zames-falb").check(noslope, False)
     for bad in ({"kind": "circle"}, {"kind": "sector", "poles": (1.0,)},

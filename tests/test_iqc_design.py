@@ -41,7 +41,8 @@ def test_l2_design_bound_is_reproduced_by_the_analysis(loop, design) -> None:
     assert res.verified
     assert res.l2_gain <= design.l2_bound * (1 + 1e-4)
     assert res.l2_gain == pytest.approx(design.l2_bound, rel=1e-3)
-    p = chan.parts()
+    p = {"Bw": chan.B2, "Cv": chan.C2, "Bf": chan.B1, "Cz": chan.C1,
+         "Dzw": chan.direct()[1], "Dzf": chan.direct()[0]}
     worst = 0.0
     for kappa in np.linspace(0.0, 1.0, 6):
         Acl = chan.A + kappa * p["Bw"] @ p["Cv"]

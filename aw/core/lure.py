@@ -44,6 +44,16 @@ class LureLoop:
     states : the partition of x as ``((name, size), ...)``, e.g. plant and controller.
     D11, D12 : the direct terms of the uncertainty channel (``None``: zero, as in eq. 16;
         ``L̃`` and ``−L̃`` for the loop with the feedthrough, ``AWLoop.lure(L, L_tilde)``).
+    slope, odd, repeated : what else is known of the nonlinearity φ of the dead-zone channel
+        (the IQC analysis, ``aw.iqc``, chooses its multipliers by them): slopes in
+        [0, slope] (``None``: only the sector; the dead-zone's slopes lie in [0, 1]), φ odd
+        (the dead-zone of symmetric limits), one function repeated on every channel.
+
+    The IQC analysis reads the same loop as ``M: [w; f] → [v; z]`` with the nonlinearity
+    channel ``w = w2`` → ``v`` and the performance channel ``f = w1`` → ``z = z1``: ``Bw, Bf,
+    Cv, Cz = B2, B1, C2, C1`` and ``Dvw, Dvf, Dzw, Dzf = D22, D21, D12, D11``
+    (``aw.iqc.lure.lure_system`` builds a loop from that form, ``aw.iqc.lure.io_blocks``
+    returns it).
     """
 
     A: np.ndarray
@@ -58,6 +68,60 @@ class LureLoop:
     states: tuple[tuple[str, int], ...] = field(default_factory=tuple)
     D11: object = None
     D12: object = None
+    slope: float | None = 1.0
+    odd: bool = False
+    repeated: bool = False
+
+    @property
+    def n_w(self) -> int:
+        """Number of nonlinearity channels (the IQC analysis's name for ``m``).
+
+        Returns
+        -------
+        int
+        """
+        return self.m
+
+    @property
+    def n_f(self) -> int:
+        """Number of performance inputs f = w1 (columns of B1).
+
+        Returns
+        -------
+        int
+        """
+        return int(np.shape(self.B1)[1])
+
+    @property
+    def n_z(self) -> int:
+        """Number of performance outputs z = z1 (rows of C1).
+
+        Returns
+        -------
+        int
+        """
+        return self.m1
+
+    @property
+    def k(self) -> float:
+        """The sector bound that holds on every channel: min(κ, slope) for a sector matrix
+        ``K = κ I`` (a slope bound k_s with φ(0) = 0 puts φ in the sector [0, k_s] too).
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        AWInputError
+            The sector matrix is not a multiple of I (a bound per channel).
+        """
+        K = np.asarray(self.sector, dtype=float)
+        kappa = float(K[0, 0])
+        if not np.allclose(K, kappa * np.eye(K.shape[0])):
+            raise AWInputError("the sector matrix is not a multiple of I: the IQC analysis "
+                               "needs one sector [0, k] for every channel")
+        return kappa if self.slope is None else min(kappa, float(self.slope))
 
     @property
     def has_feedthrough(self) -> bool:

@@ -35,8 +35,9 @@ import numpy as np
 from aw.core.channels import Channels
 from aw.core.linalg import as_matrix
 from aw.core.loop import AWLoop, assemble_loop
+from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError
-from aw.iqc.lure import LureSystem, lure_from_dict
+from aw.iqc.lure import lure_from_dict
 from aw.sim.traces import SimulationResult
 
 __all__ = ["atomic_write", "check_output", "load_json", "loop_from_system", "read_channels",
@@ -305,6 +306,6 @@ def read_channels(path: str | Path, what: str, m: int | None = None) -> Channels
     return Channels.from_json(obj, where, m)
 
 
-def read_lure(path: str | Path) -> LureSystem:
+def read_lure(path: str | Path) -> LureLoop:
     """Read and validate LURE.json (``lure_from_dict``)."""
     return lure_from_dict(load_json(path, "LURE"), f"LURE file '{path}'")

@@ -3,7 +3,7 @@ Zames–Falb multipliers of a slope-restricted nonlinearity, stability and the L
 KYP lemma on ``aw.core.lmi.problem.LMIProblem``, and their frequency-domain twins.
 
 * ``aw.iqc.lure``: the Lur'e system ``M = (A, B, C, D)`` with inputs [w; f] and outputs
-  [v; z], ``w = φ(v)`` (LURE.json);
+  [v; z], ``w = φ(v)``, as the one Lur'e type ``aw.core.lure.LureLoop`` (LURE.json);
 * ``aw.iqc.multipliers``: the multiplier classes and their validity conditions;
 * ``aw.iqc.analysis``: ``iqc_analysis`` (one KYP LMI, re-checked in numpy and against the
   frequency twin);
@@ -17,8 +17,8 @@ Book chapters 2 and 8; derivations in the appendix :ref:`app-iqc-classes`.
 """
 
 from aw.iqc.analysis import IQCResult, iqc_analysis
-from aw.iqc.lure import LureSystem
+from aw.iqc.lure import lure_system
 from aw.iqc.multipliers import MULTIPLIERS, STRUCTURES, Multiplier
 
-__all__ = ["MULTIPLIERS", "STRUCTURES", "IQCResult", "LureSystem", "Multiplier",
-           "iqc_analysis"]
+__all__ = ["MULTIPLIERS", "STRUCTURES", "IQCResult", "Multiplier", "iqc_analysis",
+           "lure_system"]

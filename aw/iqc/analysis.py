@@ -26,9 +26,10 @@ from aw.core.linalg import balancing_transformation
 from aw.core.lmi.certificate import Certificate
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem
+from aw.core.lure import LureLoop
 from aw.errors import LMIInfeasibleError
 from aw.iqc.frequency import TwinResult, iqc_twin
-from aw.iqc.lure import LureSystem
+from aw.iqc.lure import io_blocks
 from aw.iqc.multipliers import Multiplier
 
 __all__ = ["IQCResult", "iqc_analysis", "iqc_problem", "kyp_maps"]
@@ -84,14 +85,14 @@ class IQCResult:
                 "certificate": self.certificate.as_dict()}
 
 
-def kyp_maps(sys: LureSystem, mult: Multiplier, performance: bool) -> SimpleNamespace:
+def kyp_maps(sys: LureLoop, mult: Multiplier, performance: bool) -> SimpleNamespace:
     """The data of the KYP LMI: the augmented system ``(Aa, Ba)`` of M and the multiplier's
     filter, and the numeric selectors of η = [X; w; f] (``Lp``, ``Lq``, ``LHp``, ``LHq``,
     ``Lvdot``, ``Lz``, ``Lf``), all in balanced coordinates ``X = T X̃`` (``T`` returned).
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system M, inputs [w; f], outputs [v; z].
     mult : Multiplier
         The multiplier class: its bound k (``Multiplier.k``) and its filter
@@ -109,13 +110,16 @@ def kyp_maps(sys: LureSystem, mult: Multiplier, performance: bool) -> SimpleName
         ``nx = n + 2 n_w · len(poles)`` and ``nu = n_w (+ n_f)``, and the (nx, nx)
         transformation ``T``.
     """
-    pt = sys.parts()
+    B, _, D = io_blocks(sys)
+    pt = {"Cv": np.asarray(sys.C2, dtype=float), "Cz": np.asarray(sys.C1, dtype=float),
+          "Dvw": D[:sys.n_w, :sys.n_w], "Dvf": D[:sys.n_w, sys.n_w:],
+          "Dzw": D[sys.n_w:, :sys.n_w], "Dzf": D[sys.n_w:, sys.n_w:]}
     n, nw = sys.n, sys.n_w
     nf = sys.n_f if performance else 0
     k = mult.k(sys)
     Aps, Bps = mult.filter(nw)
     nps = Aps.shape[0]
-    Bu = sys.B[:, :nw + nf]
+    Bu = B[:, :nw + nf]
     Dvu = np.hstack([k * pt["Dvw"] - np.eye(nw), k * pt["Dvf"][:, :nf]])
     Cr = np.vstack([k * pt["Cv"], np.zeros((nw, n))])
     Dr = np.vstack([Dvu, np.hstack([np.eye(nw), np.zeros((nw, nf))])])
@@ -150,7 +154,7 @@ def kyp_maps(sys: LureSystem, mult: Multiplier, performance: bool) -> SimpleName
                            Lvdot=tr(Lvdot), Lz=tr(Lz), Lf=Lf, nx=nx, nu=nw + nf, T=T)
 
 
-def iqc_problem(sys: LureSystem, mult: Multiplier, performance: bool = False,
+def iqc_problem(sys: LureLoop, mult: Multiplier, performance: bool = False,
                 ) -> LMIProblem:
     """The KYP LMI of the module docstring as an ``LMIProblem``: variables P, the
     multiplier's, and ``g`` = γ² (minimised) with performance; without performance the least
@@ -159,7 +163,7 @@ def iqc_problem(sys: LureSystem, mult: Multiplier, performance: bool = False,
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system.
     mult : Multiplier
         The multiplier class; its variables and validity constraints are declared in the
@@ -220,7 +224,7 @@ def iqc_problem(sys: LureSystem, mult: Multiplier, performance: bool = False,
     return prob
 
 
-def iqc_analysis(sys: LureSystem, multiplier: Multiplier | str = "sector", *,
+def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
                  performance: bool = False, options: SolverOptions | None = None,
                  grid: np.ndarray | None = None) -> IQCResult:
     """Certify stability (and, with ``performance``, bound the L2 gain f → z) of ``sys``
@@ -228,7 +232,7 @@ def iqc_analysis(sys: LureSystem, multiplier: Multiplier | str = "sector", *,
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system.
     multiplier : Multiplier or str, default "sector"
         A ``Multiplier`` or a class name (``"sector"``, ``"popov"``, ``"zames-falb"``, the

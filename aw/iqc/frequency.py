@@ -20,7 +20,8 @@ import numpy as np
 import scipy.linalg
 
 from aw.core.frequency import frequency_grid, frequency_response, sup_over_frequency
-from aw.iqc.lure import LureSystem
+from aw.core.lure import LureLoop
+from aw.iqc.lure import io_blocks
 from aw.iqc.multipliers import Multiplier
 
 __all__ = ["TwinResult", "frequency_condition", "iqc_twin", "twin_grid"]
@@ -44,12 +45,12 @@ class TwinResult:
     omega: float
 
 
-def twin_grid(sys: LureSystem, mult: Multiplier, points: int = 1200) -> np.ndarray:
+def twin_grid(sys: LureLoop, mult: Multiplier, points: int = 1200) -> np.ndarray:
     """Log-spaced frequencies around the poles of M and of the multiplier's factor, plus 0.
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system (the eigenvalues of its A).
     mult : Multiplier
         The multiplier class (the poles −a of its basis ``a / (s + a)``).
@@ -67,14 +68,14 @@ def twin_grid(sys: LureSystem, mult: Multiplier, points: int = 1200) -> np.ndarr
     return frequency_grid(A, points)
 
 
-def frequency_condition(sys: LureSystem, mult: Multiplier, values: SimpleNamespace,
+def frequency_condition(sys: LureLoop, mult: Multiplier, values: SimpleNamespace,
                         omegas: np.ndarray, performance: bool) -> tuple[np.ndarray, np.ndarray]:
     """``(λmax(F_ww) / ‖F_ww‖, γ²(ω))`` per ω (γ² = inf where F_ww ⊀ 0; 0 without
     performance).
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system.
     mult : Multiplier
         The multiplier class.
@@ -96,8 +97,9 @@ def frequency_condition(sys: LureSystem, mult: Multiplier, values: SimpleNamespa
     """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     nw = sys.n_w
-    ncols = sys.B.shape[1] if performance else nw
-    G = frequency_response(sys.A, sys.B[:, :ncols], sys.C, omegas) + sys.D[:, :ncols]
+    B, C, D = io_blocks(sys)
+    ncols = B.shape[1] if performance else nw
+    G = frequency_response(sys.A, B[:, :ncols], C, omegas) + D[:, :ncols]
     Gv, Gz = G[:, :nw], G[:, nw:]
     Ew = np.hstack([np.eye(nw), np.zeros((nw, ncols - nw))])
     k = mult.k(sys)
@@ -124,13 +126,13 @@ def frequency_condition(sys: LureSystem, mult: Multiplier, values: SimpleNamespa
     return stab, gain2
 
 
-def iqc_twin(sys: LureSystem, mult: Multiplier, values: SimpleNamespace, performance: bool,
+def iqc_twin(sys: LureLoop, mult: Multiplier, values: SimpleNamespace, performance: bool,
              grid: np.ndarray | None = None) -> TwinResult:
     """The twin at the multiplier ``values`` (a dense grid refined by a scalar search).
 
     Parameters
     ----------
-    sys : LureSystem
+    sys : LureLoop
         The Lur'e system.
     mult : Multiplier
         The multiplier class.

@@ -14,17 +14,20 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import control
 import numpy as np
 
 from aw.core.loop import AWLoop
+from aw.core.lure import LureLoop
 from aw.errors import AWInputError
-from aw.iqc.lure import LureSystem
+from aw.iqc.lure import lure_system
 
 __all__ = ["kothare_morari", "mismatch_channel", "uncertainty_channel"]
 
 
-def uncertainty_channel(loop: AWLoop, L: np.ndarray) -> LureSystem:
+def uncertainty_channel(loop: AWLoop, L: np.ndarray) -> LureLoop:
     """The Lur'e system ``[w2; w1] → [v; z1]`` of the AW loop (16) with gain L (balanced
     realisation): φ the dead-zone, sector and slope [0, 1], odd when every saturation is
     symmetric, not repeated (one limit pair per channel).
@@ -38,7 +41,7 @@ def uncertainty_channel(loop: AWLoop, L: np.ndarray) -> LureSystem:
 
     Returns
     -------
-    LureSystem
+    LureLoop
         n_w = m, inputs ``[w2; w1]`` (f = w1), outputs ``[v; z1]``, sector and slope 1.
 
     Raises
@@ -52,12 +55,7 @@ def uncertainty_channel(loop: AWLoop, L: np.ndarray) -> LureSystem:
         raise AWInputError("the IQC analysis of the AW loop needs the global sector [0, I]")
     sat = loop.saturation
     odd = bool(sat is not None and np.allclose(sat.lower, -sat.upper))
-    A = np.asarray(lp.A)
-    B = np.hstack([np.asarray(lp.B2), np.asarray(lp.B1)])
-    C = np.vstack([np.asarray(lp.C2), np.asarray(lp.C1)])
-    D = np.block([[np.asarray(lp.D22), np.asarray(lp.D21)],
-                  [np.zeros((lp.m1, lp.m)), np.zeros((lp.m1, lp.m1))]])
-    return LureSystem(A, B, C, D, lp.m, sector=1.0, slope=1.0, odd=odd, repeated=False)
+    return replace(lp, slope=1.0, odd=odd, repeated=False)
 
 
 def _mimo(entries: list[list[control.TransferFunction]]) -> control.StateSpace:
@@ -66,14 +64,14 @@ def _mimo(entries: list[list[control.TransferFunction]]) -> control.StateSpace:
     return control.ss(control.tf(num, den))
 
 
-def kothare_morari() -> LureSystem:
+def kothare_morari() -> LureLoop:
     """The Kothare–Morari loop of the module docstring from its published transfer
     functions: inputs ``[w; f]`` (2 + 2), outputs ``[v; w]`` (the gain f → w), a minimal
     realisation (8 states).
 
     Returns
     -------
-    LureSystem
+    LureLoop
         n_w = 2, sector and slope 1, ``odd=True``, ``repeated=True``.
     """
     s = control.tf([1, 0], [1])
@@ -92,11 +90,11 @@ def kothare_morari() -> LureSystem:
     n = v.nstates
     C = np.vstack([np.asarray(v.C), np.zeros((2, n))])
     D = np.vstack([np.asarray(v.D), np.hstack([eye, zero])])
-    return LureSystem(np.asarray(v.A), np.asarray(v.B), C, D, 2, sector=1.0, slope=1.0,
-                      odd=True, repeated=True)
+    return lure_system(np.asarray(v.A), np.asarray(v.B), C, D, 2, sector=1.0, slope=1.0,
+                       odd=True, repeated=True)
 
 
-def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) -> LureSystem:
+def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) -> LureLoop:
     """The Lur'e system of the controller-state mismatch of eqs. (12)–(13) (balanced
     realisation): with ``ξ̄`` the difference between the saturated and the unsaturated loop's
     states and ``f = û_c`` the unsaturated controller output (what the reference or a
@@ -119,7 +117,7 @@ def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) 
 
     Returns
     -------
-    LureSystem
+    LureLoop
         n_w = m, inputs ``[w; f]`` (f = û_c, m channels), outputs ``[v; z]`` (z = Qc Cp_c ξ̄),
         sector and slope 1, odd when every saturation is symmetric, not repeated.
 
@@ -137,5 +135,5 @@ def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) 
     B = np.hstack([np.asarray(lp.B2), np.zeros((lp.n, m))])
     C = np.vstack([np.asarray(lp.C2), Qm @ np.asarray(lp.Cz)])
     D = np.block([[np.zeros((m, m)), np.eye(m)], [np.zeros((Qm.shape[0], 2 * m))]])
-    return LureSystem(np.asarray(lp.A), B, C, D, m, sector=1.0, slope=1.0, odd=odd,
-                      repeated=False)
+    return lure_system(np.asarray(lp.A), B, C, D, m, sector=1.0, slope=1.0, odd=odd,
+                       repeated=False)

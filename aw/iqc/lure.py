@@ -1,4 +1,5 @@
-"""The general Lur'e system of the IQC analysis and its file LURE.json.
+"""The general Lur'e system of the IQC analysis and its file LURE.json, as the package's one
+Lur'e type ``aw.core.lure.LureLoop``.
 
 ``M = (A, B, C, D)`` maps the inputs ``[w; f]`` to the outputs ``[v; z]``::
 
@@ -19,209 +20,159 @@ LURE.json is exactly ``{"A": [[...]], "B": [[...]], "C": [[...]], "D": [[...]], 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
-import control
 import numpy as np
+from numpy.typing import ArrayLike
 
 from aw.core.linalg import check_hurwitz
+from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
-__all__ = ["LURE_KEYS", "LureSystem", "lure_from_dict"]
+__all__ = ["LURE_KEYS", "io_blocks", "lure_from_dict", "lure_system", "lure_to_dict"]
 
 LURE_KEYS = ("A", "B", "C", "D", "n_w", "sector", "slope", "odd", "repeated")
 
 
-@dataclass(frozen=True)
-class LureSystem:
-    """The Lur'e system of the module docstring.
+def lure_system(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, n_w: int, *,
+                sector: float = 1.0, slope: float | None = 1.0, odd: bool = True,
+                repeated: bool = False) -> LureLoop:
+    """The Lur'e loop of the module docstring from ``M = (A, B, C, D)``, validated.
 
-    Attributes
+    The one Lur'e type of the package (``aw.core.lure.LureLoop``): the nonlinearity
+    channel is its dead-zone channel (``B2 = Bw``, ``C2 = Cv``, ``D22 = Dvw``), the
+    performance channel its uncertainty channel (``B1 = Bf``, ``C1 = Cz``, ``D21 = Dvf``,
+    ``D12 = Dzw``, ``D11 = Dzf``), the sector ``k I``.
+
+    Parameters
     ----------
-    A, B, C, D : the realisation of M, inputs [w; f], outputs [v; z].
-    n_w : number of nonlinearity channels (rows of v, columns of w).
-    sector : k of the sector [0, k] of every φᵢ.
-    slope : k_s of the slope bound [0, k_s] (``None``: φ only sector-bounded).
-    odd : φᵢ is odd.
-    repeated : φ is one function repeated on all channels (else each channel its own).
+    A, B, C, D : array_like
+        The realisation of M, inputs [w; f], outputs [v; z].
+    n_w : int
+        Number of nonlinearity channels (rows of v, columns of w).
+    sector : float, optional
+        k of the sector [0, k] of every φᵢ (default 1).
+    slope : float or None, optional
+        k_s of the slope bound [0, k_s] (``None``: φ only sector-bounded; default 1).
+    odd : bool, optional
+        φᵢ is odd (default ``True``).
+    repeated : bool, optional
+        φ is one function repeated on all channels (default ``False``).
+
+    Returns
+    -------
+    LureLoop
+        With ``n_w``, ``n_f``, ``n_z`` and ``k`` of the IQC analysis.
 
     Raises
     ------
-    AWInputError : shapes that do not fit, non-finite entries, A not Hurwitz (φ = 0 lies in
-        the sector [0, k], so the open loop must be stable), k ≤ 0.
+    AWInputError
+        Shapes that do not fit (``DimensionError``), non-finite entries
+        (``NonFiniteError``), A not Hurwitz (φ = 0 lies in the sector [0, k], so the open
+        loop must be stable), k ≤ 0.
+
+    Examples
+    --------
+    >>> sys = lure_system([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1)
+    >>> sys.n_w, sys.n_f, sys.n_z, sys.k
+    (1, 0, 0, 1.0)
     """
+    mats = {}
+    for name, value in (("A", A), ("B", B), ("C", C), ("D", D)):
+        M = np.atleast_2d(np.asarray(value, dtype=float))
+        if M.ndim != 2:
+            raise DimensionError(f"{name} must be a matrix")
+        if not np.all(np.isfinite(M)):
+            raise NonFiniteError(f"{name} has a non-finite entry")
+        mats[name] = M
+    A, B, C, D = mats["A"], mats["B"], mats["C"], mats["D"]
+    n = A.shape[0]
+    if A.shape != (n, n) or n == 0:
+        raise DimensionError(f"A must be square and non-empty, got {A.shape}")
+    if B.shape[0] != n:
+        raise DimensionError(f"B must have {n} rows (as A), got {B.shape}")
+    if C.shape[1] != n:
+        raise DimensionError(f"C must have {n} columns (as A), got {C.shape}")
+    if D.shape != (C.shape[0], B.shape[1]):
+        raise DimensionError(f"D must be {C.shape[0]} x {B.shape[1]} (rows of C x columns "
+                             f"of B), got {D.shape}")
+    if isinstance(n_w, bool) or not isinstance(n_w, int | np.integer):
+        raise AWInputError(f"n_w must be an integer, got {n_w!r}")
+    if not 1 <= n_w <= min(B.shape[1], C.shape[0]):
+        raise DimensionError(f"n_w must be between 1 and min(columns of B, rows of C) = "
+                             f"{min(B.shape[1], C.shape[0])}, got {n_w}")
+    nw = int(n_w)
+    bounds = {}
+    for name, k in (("sector", sector), ("slope", slope)):
+        if k is None and name == "slope":
+            bounds[name] = None
+            continue
+        if isinstance(k, bool) or not isinstance(k, int | float) or not math.isfinite(k) \
+                or k <= 0:
+            raise AWInputError(f"the upper bound of {name} must be a positive finite "
+                               f"number, got {k!r}")
+        bounds[name] = float(k)
+    for name, flag in (("odd", odd), ("repeated", repeated)):
+        if not isinstance(flag, bool):
+            raise AWInputError(f"{name} must be true or false, got {flag!r}")
+    check_hurwitz(A, "A of the Lur'e system (φ = 0 lies in the sector, so A must be "
+                  "Hurwitz)")
+    return LureLoop(A=A, B1=B[:, nw:], B2=B[:, :nw], C1=C[nw:], C2=C[:nw], D21=D[:nw, nw:],
+                    D22=D[:nw, :nw], sector=bounds["sector"] * np.eye(nw),
+                    Cz=np.zeros((0, n)), D11=D[nw:, nw:], D12=D[nw:, :nw],
+                    slope=bounds["slope"], odd=odd, repeated=repeated)
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    n_w: int
-    sector: float = 1.0
-    slope: float | None = 1.0
-    odd: bool = True
-    repeated: bool = False
 
-    def __post_init__(self) -> None:
-        mats = {}
-        for name in ("A", "B", "C", "D"):
-            M = np.atleast_2d(np.asarray(getattr(self, name), dtype=float))
-            if M.ndim != 2:
-                raise DimensionError(f"{name} must be a matrix")
-            if not np.all(np.isfinite(M)):
-                raise NonFiniteError(f"{name} has a non-finite entry")
-            mats[name] = M
-            object.__setattr__(self, name, M)
-        A, B, C, D = mats["A"], mats["B"], mats["C"], mats["D"]
-        n = A.shape[0]
-        if A.shape != (n, n) or n == 0:
-            raise DimensionError(f"A must be square and non-empty, got {A.shape}")
-        if B.shape[0] != n:
-            raise DimensionError(f"B must have {n} rows (as A), got {B.shape}")
-        if C.shape[1] != n:
-            raise DimensionError(f"C must have {n} columns (as A), got {C.shape}")
-        if D.shape != (C.shape[0], B.shape[1]):
-            raise DimensionError(f"D must be {C.shape[0]} x {B.shape[1]} (rows of C x columns "
-                                 f"of B), got {D.shape}")
-        if isinstance(self.n_w, bool) or not isinstance(self.n_w, int | np.integer):
-            raise AWInputError(f"n_w must be an integer, got {self.n_w!r}")
-        if not 1 <= self.n_w <= min(B.shape[1], C.shape[0]):
-            raise DimensionError(f"n_w must be between 1 and min(columns of B, rows of C) = "
-                                 f"{min(B.shape[1], C.shape[0])}, got {self.n_w}")
-        object.__setattr__(self, "n_w", int(self.n_w))
-        for name in ("sector", "slope"):
-            k = getattr(self, name)
-            if k is None and name == "slope":
-                continue
-            if isinstance(k, bool) or not isinstance(k, int | float) or not math.isfinite(k) \
-                    or k <= 0:
-                raise AWInputError(f"the upper bound of {name} must be a positive finite "
-                                   f"number, got {k!r}")
-            object.__setattr__(self, name, float(k))
-        for name in ("odd", "repeated"):
-            if not isinstance(getattr(self, name), bool):
-                raise AWInputError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        check_hurwitz(A, "A of the Lur'e system (φ = 0 lies in the sector, so A must be "
-                      "Hurwitz)")
+def io_blocks(sys: LureLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``M = (B, C, D)`` of the loop read as ``[w; f] → [v; z]`` (module docstring).
 
-    # ---------------------------------------------------------------- partition
-    @property
-    def n(self) -> int:
-        """Number of states.
+    Parameters
+    ----------
+    sys : LureLoop
+        A loop with numeric matrices.
 
-        Returns
-        -------
-        int
-            n, the order of A.
-        """
-        return self.A.shape[0]
+    Returns
+    -------
+    (B, C, D) : tuple of numpy.ndarray
+        ``B = [B2, B1]``, ``C = [C2; C1]``, ``D = [[D22, D21], [D12, D11]]``.
+    """
+    D11, D12 = sys.direct()
+    B = np.hstack([np.asarray(sys.B2, dtype=float), np.asarray(sys.B1, dtype=float)])
+    C = np.vstack([np.asarray(sys.C2, dtype=float), np.asarray(sys.C1, dtype=float)])
+    D = np.block([[np.asarray(sys.D22, dtype=float), np.asarray(sys.D21, dtype=float)],
+                  [np.asarray(D12, dtype=float), np.asarray(D11, dtype=float)]])
+    return B, C, D
 
-    @property
-    def n_f(self) -> int:
-        """Number of performance inputs f.
 
-        Returns
-        -------
-        int
-            Columns of B after the first n_w (0 without performance input).
-        """
-        return self.B.shape[1] - self.n_w
+def lure_to_dict(sys: LureLoop) -> dict[str, Any]:
+    """The LURE.json dictionary of a loop.
 
-    @property
-    def n_z(self) -> int:
-        """Number of performance outputs z.
+    Parameters
+    ----------
+    sys : LureLoop
+        A loop with numeric matrices and one sector [0, k] for every channel.
 
-        Returns
-        -------
-        int
-            Rows of C after the first n_w (0 without performance output).
-        """
-        return self.C.shape[0] - self.n_w
+    Returns
+    -------
+    dict of str to Any
+        JSON-ready, the keys of ``LURE_KEYS``: the matrices as nested lists,
+        ``"sector"`` ``[0, k]``, ``"slope"`` ``[0, k_s]`` or ``None``; ``lure_from_dict``
+        reads it back.
 
-    @property
-    def k(self) -> float:
-        """The sector bound that holds: min(k, k_s) (a slope bound k_s with φ(0) = 0 puts φ
-        in the sector [0, k_s] too).
-
-        Returns
-        -------
-        float
-            ``sector`` without a slope bound, else ``min(sector, slope)``.
-        """
-        return self.sector if self.slope is None else min(self.sector, self.slope)
-
-    def parts(self) -> dict[str, np.ndarray]:
-        """Bw, Bf, Cv, Cz, Dvw, Dvf, Dzw, Dzf of the module docstring.
-
-        Returns
-        -------
-        dict of str to numpy.ndarray
-            The blocks of B, C and D split at n_w: ``"Bw"`` (n, n_w), ``"Bf"`` (n, n_f),
-            ``"Cv"`` (n_w, n), ``"Cz"`` (n_z, n), ``"Dvw"``, ``"Dvf"``, ``"Dzw"``, ``"Dzf"``.
-        """
-        nw = self.n_w
-        return {"Bw": self.B[:, :nw], "Bf": self.B[:, nw:], "Cv": self.C[:nw],
-                "Cz": self.C[nw:], "Dvw": self.D[:nw, :nw], "Dvf": self.D[:nw, nw:],
-                "Dzw": self.D[nw:, :nw], "Dzf": self.D[nw:, nw:]}
-
-    def statespace(self) -> control.StateSpace:
-        """M as a python-control state-space system (inputs [w; f], outputs [v; z]).
-
-        Returns
-        -------
-        control.StateSpace
-            ``(A, B, C, D)``, continuous time.
-        """
-        return control.ss(self.A, self.B, self.C, self.D)
-
-    def as_json(self) -> dict[str, Any]:
-        """The LURE.json dictionary.
-
-        Returns
-        -------
-        dict of str to Any
-            JSON-ready, the keys of ``LURE_KEYS``: the matrices as nested lists,
-            ``"sector"`` ``[0, k]``, ``"slope"`` ``[0, k_s]`` or ``None``; ``lure_from_dict``
-            reads it back.
-
-        Examples
-        --------
-        >>> sys = LureSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1)
-        >>> sorted(sys.as_json()) == sorted(LURE_KEYS)
-        True
-        >>> lure_from_dict(sys.as_json()).as_json() == sys.as_json()
-        True
-        """
-        return {"A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(),
-                "D": self.D.tolist(), "n_w": self.n_w, "sector": [0.0, self.sector],
-                "slope": None if self.slope is None else [0.0, self.slope],
-                "odd": self.odd, "repeated": self.repeated}
-
-    @classmethod
-    def from_statespace(cls, sys: control.StateSpace, n_w: int, **kw: Any) -> LureSystem:
-        """From a python-control system with inputs [w; f] and outputs [v; z].
-
-        Parameters
-        ----------
-        sys : control.StateSpace
-            M, continuous time, the first ``n_w`` inputs w and the first ``n_w`` outputs v.
-        n_w : int
-            Number of nonlinearity channels.
-        **kw : Any
-            ``sector``, ``slope``, ``odd``, ``repeated`` of ``LureSystem``.
-
-        Returns
-        -------
-        LureSystem
-            The validated system.
-
-        Raises
-        ------
-        AWInputError
-            As ``LureSystem`` (shapes, non-finite entries, A not Hurwitz, bad bounds).
-        """
-        return cls(np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C),
-                   np.asarray(sys.D), n_w, **kw)
+    Examples
+    --------
+    >>> sys = lure_system([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1)
+    >>> sorted(lure_to_dict(sys)) == sorted(LURE_KEYS)
+    True
+    >>> lure_to_dict(lure_from_dict(lure_to_dict(sys))) == lure_to_dict(sys)
+    True
+    """
+    B, C, D = io_blocks(sys)
+    kappa = float(np.asarray(sys.sector)[0, 0])
+    return {"A": np.asarray(sys.A).tolist(), "B": B.tolist(), "C": C.tolist(),
+            "D": D.tolist(), "n_w": sys.n_w, "sector": [0.0, kappa],
+            "slope": None if sys.slope is None else [0.0, float(sys.slope)],
+            "odd": sys.odd, "repeated": sys.repeated}
 
 
 def _bound(value: Any, name: str, allow_null: bool) -> float | None:
@@ -257,8 +208,8 @@ def _matrix(value: Any, name: str) -> np.ndarray:
     return np.array(value, dtype=float)
 
 
-def lure_from_dict(data: Any, where: str = "LURE.json") -> LureSystem:
-    """Validate a LURE.json dictionary strictly and build the ``LureSystem``.
+def lure_from_dict(data: Any, where: str = "LURE.json") -> LureLoop:
+    """Validate a LURE.json dictionary strictly and build the Lur'e loop (``lure_system``).
 
     Parameters
     ----------
@@ -269,8 +220,8 @@ def lure_from_dict(data: Any, where: str = "LURE.json") -> LureSystem:
 
     Returns
     -------
-    LureSystem
-        The validated system.
+    LureLoop
+        The validated loop.
 
     Raises
     ------
@@ -303,7 +254,7 @@ def lure_from_dict(data: Any, where: str = "LURE.json") -> LureSystem:
     for key in ("odd", "repeated"):
         if not isinstance(data[key], bool):
             raise AWInputError(f"\"{key}\" must be true or false, got {data[key]!r}")
-    return LureSystem(mats["A"], mats["B"], mats["C"], mats["D"], n_w,
-                      sector=_bound(data["sector"], "sector", False),
-                      slope=_bound(data["slope"], "slope", True),
-                      odd=data["odd"], repeated=data["repeated"])
+    return lure_system(mats["A"], mats["B"], mats["C"], mats["D"], n_w,
+                       sector=_bound(data["sector"], "sector", False),
+                       slope=_bound(data["slope"], "slope", True),
+                       odd=data["odd"], repeated=data["repeated"])

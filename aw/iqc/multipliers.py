@@ -29,8 +29,8 @@ import cvxpy as cp
 import numpy as np
 
 from aw.core.lmi.problem import LMIProblem
+from aw.core.lure import LureLoop
 from aw.errors import AWInputError
-from aw.iqc.lure import LureSystem
 
 __all__ = ["MULTIPLIERS", "STRUCTURES", "Multiplier"]
 
@@ -91,14 +91,14 @@ class Multiplier:
         object.__setattr__(self, "poles", poles)
 
     # ------------------------------------------------------------------ validity
-    def check(self, sys: LureSystem, performance: bool) -> None:
+    def check(self, sys: LureLoop, performance: bool) -> None:
         """Raise ``AWInputError`` when the class is not valid for ``sys`` (module docstring):
         Popov needs no feedthrough w → v (and, with performance, none f → v: the IQC holds
         in v̇); Zames–Falb needs a slope bound; ``full`` needs a repeated φ.
 
         Parameters
         ----------
-        sys : LureSystem
+        sys : LureLoop
             The Lur'e system to analyse.
         performance : bool
             The analysis bounds the L2 gain f → z (Popov then also needs ``Dvf = 0``).
@@ -108,12 +108,11 @@ class Multiplier:
         AWInputError
             The class is not valid for ``sys``.
         """
-        parts = sys.parts()
         if self.kind == "popov":
-            if np.any(parts["Dvw"]):
+            if np.any(sys.D22):
                 raise AWInputError("the Popov multiplier needs no feedthrough from w to v "
                                    "(D[:n_w, :n_w] = 0)")
-            if performance and np.any(parts["Dvf"]):
+            if performance and np.any(sys.D21):
                 raise AWInputError("the Popov multiplier with an L2 objective needs no "
                                    "feedthrough from f to v (its IQC is in dv/dt)")
         if self.kind == "zames-falb" and sys.slope is None:
@@ -122,12 +121,12 @@ class Multiplier:
             raise AWInputError("structure 'full' is valid only for a repeated nonlinearity "
                                "(\"repeated\": true)")
 
-    def k(self, sys: LureSystem) -> float:
+    def k(self, sys: LureLoop) -> float:
         """The bound in ``p = k v − w``: the slope bound for Zames–Falb, else the sector.
 
         Parameters
         ----------
-        sys : LureSystem
+        sys : LureLoop
             The Lur'e system (its ``slope`` or ``k``).
 
         Returns
@@ -190,7 +189,7 @@ class Multiplier:
             out += [f"C{i}", f"D{i}"]
         return out
 
-    def declare(self, prob: LMIProblem, sys: LureSystem) -> None:
+    def declare(self, prob: LMIProblem, sys: LureLoop) -> None:
         """Declare the multiplier's variables in ``prob`` and its validity constraints.
 
         Sector: ``t`` (n_w,) ≥ 0; Popov: ``t`` and ``lam`` (n_w,) ≥ 0; Zames–Falb: ``m0``
@@ -201,7 +200,7 @@ class Multiplier:
         ----------
         prob : LMIProblem
             The problem to add to (modified in place).
-        sys : LureSystem
+        sys : LureLoop
             The Lur'e system (its n_w, and ``odd`` for the sign constraints).
         """
         n_w = sys.n_w
@@ -281,7 +280,7 @@ class Multiplier:
             F = F - Lq.T @ C @ maps.LHp[i] - maps.LHq[i].T @ D @ Lp
         return F
 
-    def validity(self, values: SimpleNamespace, sys: LureSystem) -> float:
+    def validity(self, values: SimpleNamespace, sys: LureLoop) -> float:
         """The numpy re-check of the class's constraints at the solver's values: the least
         slack (≥ 0 when valid), relative to the multiplier's size. Uses the true absolute
         values, so the L1 bound is checked exactly, not through the auxiliary variables.
@@ -290,7 +289,7 @@ class Multiplier:
         ----------
         values : types.SimpleNamespace
             The solver's values of the multiplier's variables.
-        sys : LureSystem
+        sys : LureLoop
             The Lur'e system (its n_w and ``odd``).
 
         Returns
