@@ -73,6 +73,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.signal
 from numpy.typing import ArrayLike
 
 from aw.errors import AWInputError
@@ -282,12 +283,11 @@ def last_reference_change(t: np.ndarray, r: np.ndarray, *, rtol: float = 1e-9) -
 
 
 def _detrend(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """x less its least-squares line (``scipy.signal.detrend``; the samples are the
+    simulator's, uniform in t)."""
     if x.size < 2:
         return x - x.mean() if x.size else x
-    tc = t - t.mean()
-    denom = float(tc @ tc)
-    slope = float(tc @ (x - x.mean())) / denom if denom > 0 else 0.0
-    return x - x.mean() - slope * tc
+    return scipy.signal.detrend(x, type="linear")
 
 
 def _ratio(a: float, b: float) -> float:
@@ -311,14 +311,17 @@ def _crossings(x: np.ndarray, threshold: float) -> int:
 
 
 def _dominant_frequency(t: np.ndarray, x: np.ndarray) -> float:
-    """FFT peak [Hz] of the detrended, Hann-windowed x (zero-padded ×8, parabolic refine)."""
+    """Spectral peak [Hz] of the detrended x: ``scipy.signal.periodogram`` with a Hann window,
+    zero-padded ×8, refined by a parabola through the amplitudes at the peak and its two
+    neighbours."""
     if x.size < 8 or not np.any(x):
         return math.nan
     dt = float(np.median(np.diff(t)))
     n = x.size
     nfft = 8 * (1 << (n - 1).bit_length())
-    spec = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
-    f = np.fft.rfftfreq(nfft, dt)
+    f, power = scipy.signal.periodogram(x, fs=1.0 / dt, window=np.hanning(n), nfft=nfft,
+                                        detrend=False, scaling="spectrum")
+    spec = np.sqrt(power)  # amplitudes: the parabola's vertex does not depend on their scale
     lo = int(np.searchsorted(f, 0.5 / (n * dt)))  # below half a cycle over the tail: trend
     if lo >= spec.size - 1:
         return math.nan

@@ -262,7 +262,8 @@ def cover_check(weight: Channel | Channels | Callable, deviation: Callable,
     A log-spaced grid of ``points`` frequencies, then every local maximum of the ratio on
     the grid (and an end point where the ratio rises towards it) is refined by a bounded
     scalar search (``scipy.optimize.minimize_scalar``, method ``"bounded"``, in log ω, then
-    a golden-section polish to 10⁻¹³ for kinks of a non-smooth envelope) between its two
+    a second bounded search in the offset from its result, to 10⁻¹³, for kinks of a
+    non-smooth envelope) between its two
     neighbours: a narrow peak that falls between grid points is found as long as the grid
     point nearest to it is a local maximum of the sampled ratio. Local maxima that exceed
     each neighbour by at most 10⁻¹⁰ (relative; the rounding noise of a flat ratio) are
@@ -322,7 +323,7 @@ def cover_check(weight: Channel | Channels | Callable, deviation: Callable,
         res = scipy.optimize.minimize_scalar(lambda t: -at(t), bounds=(x[i0], x[i1]),
                                              method="bounded", options={"xatol": 1e-13})
         # Brent stops within √eps·|log ω| of the maximiser, which costs O(1e-8) at a kink
-        # (a non-smooth envelope): polish by golden section to 1e-13 in log ω
+        # (a non-smooth envelope): polish in the offset from it, to 1e-13 in log ω
         t, val = _golden_max(at, float(res.x), x[i0], x[i1])
         if val > worst:
             worst, where = val, math.exp(t)
@@ -331,23 +332,16 @@ def cover_check(weight: Channel | Channels | Callable, deviation: Callable,
 
 def _golden_max(fn: Callable[[float], float], t0: float, lo: float, hi: float,
                 tol: float = 1e-13) -> tuple[float, float]:
-    """Golden-section search for a maximum of ``fn`` near ``t0`` within [lo, hi]: on a
-    bracket of ±1e-6 around ``t0`` (clipped), then the best of that and ``fn(t0)``."""
+    """A maximum of ``fn`` near ``t0`` within [lo, hi] to ``tol``: the bounded scalar search
+    (``scipy.optimize.minimize_scalar``) on a bracket of ±1e-6 around ``t0`` (clipped), in the
+    offset u = t − t0, where its tolerance ``√eps·|u| + tol/3`` is ``tol`` itself (in t it
+    would be √eps·|t|); then the best of that and ``fn(t0)``."""
     a, b = max(lo, t0 - 1e-6), min(hi, t0 + 1e-6)
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = fn(c), fn(d)
-    while b - a > tol:
-        if fc >= fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = fn(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = fn(d)
-    best = max(((t0, fn(t0)), (c, fc), (d, fd)), key=lambda p: p[1])
-    return best
+    if b <= a:
+        return t0, fn(t0)
+    res = scipy.optimize.minimize_scalar(lambda u: -fn(t0 + u), bounds=(a - t0, b - t0),
+                                         method="bounded", options={"xatol": tol})
+    return max(((t0, fn(t0)), (t0 + float(res.x), -float(res.fun))), key=lambda p: p[1])
 
 
 def _poly_factors(p: np.ndarray) -> tuple[float, int, np.ndarray]:
