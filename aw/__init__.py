@@ -7,7 +7,8 @@ The public API, by concept (each name is imported from its module on first use, 
 loops                     ``assemble_loop``, ``AWLoop`` (eq. 9), ``LureLoop`` (eq. 16 and
                           the UIO loop), ``Saturation``
 solver settings           ``SolverOptions``
-synthesis                 ``nominal_design`` (14), ``robust_design`` (22),
+synthesis                 ``design`` (the one interface: the method a parameter),
+                          ``nominal_design`` (14), ``robust_design`` (22),
                           ``best_small_gain``, ``Design``
 analysis                  ``analyse``, ``sector_margin``, ``allowable_uncertainty``,
                           ``h2_bound``, ``small_gain_margin``, ``known_actuator``,
@@ -38,6 +39,7 @@ _API = {
     "assemble_loop": "aw.core.loop",
     "SolverOptions": "aw.core.lmi",
     "Design": "aw.core.synthesis", "nominal_design": "aw.core.synthesis",
+    "design": "aw.designs",
     "robust_design": "aw.core.synthesis", "best_small_gain": "aw.core.synthesis",
     "analyse": "aw.core.analysis", "sector_margin": "aw.core.analysis",
     "allowable_uncertainty": "aw.core.analysis", "h2_bound": "aw.core.analysis",

@@ -1,7 +1,8 @@
 """The package's import graph has no cycle and no upward import; the folders are the layers.
 
 Layers, from the ground up (``LAYERS``): ``errors``; ``core`` (the loop, the LMIs, analysis
-and synthesis); ``sim``; ``iqc``; ``bench``; ``io``; ``study``; ``examples``; ``cli``;
+and synthesis); ``sim``; ``iqc``; ``designs`` (the one interface to every synthesis method,
+which takes the IQC's L2 design too); ``bench``; ``io``; ``study``; ``examples``; ``cli``;
 ``__main__``. A module may import its own layer and the layers below it, never one above;
 ``aw/__init__.py`` (the package's face, which imports nothing at import time) is exempt.
 
@@ -117,9 +118,10 @@ def test_no_import_cycle_between_modules():
 
 
 #: the layers, from the ground up: a module of ``aw.<layer>`` imports only its own and lower
-LAYERS = ("errors", "core", "sim", "iqc", "bench", "io", "study", "examples", "cli", "__main__")
+LAYERS = ("errors", "core", "sim", "iqc", "designs", "bench", "io", "study", "examples", "cli",
+          "__main__")
 #: the top of aw/: the package's face and at most five more modules
-TOP = {"__init__.py", "__main__.py", "errors.py", "examples.py"}
+TOP = {"__init__.py", "__main__.py", "errors.py", "examples.py", "designs.py"}
 
 
 def layer(module: str) -> int:

@@ -162,7 +162,7 @@ def test_internal_error_is_exit_4_and_debug_prints_the_traceback(siso, tmp_path,
     def broken(*a, **k):
         raise ZeroDivisionError("something internal")
 
-    monkeypatch.setattr(aw.cli.commands, "nominal_design", broken)
+    monkeypatch.setattr(aw.cli.commands, "synthesise", broken)
     out = tmp_path / "o.json"
     assert main(["design", str(siso), "--out", str(out)]) == 4
     err = capsys.readouterr().err
@@ -231,7 +231,7 @@ def test_messages_show_numbers_not_numpy_reprs(siso, tmp_path, monkeypatch, caps
         value = (np.float64(-1.0), 2.0)
         raise aw.cli.commands.AWInputError(f"alpha must be positive, got {value!r}")
 
-    monkeypatch.setattr(aw.cli.commands, "nominal_design", bad)
+    monkeypatch.setattr(aw.cli.commands, "synthesise", bad)
     assert main(["design", str(siso), "--out", str(tmp_path / "o.json")]) == 2
     err = capsys.readouterr().err
     assert "np.float64" not in err and "(-1.0, 2.0)" in err

@@ -36,7 +36,8 @@ from aw.core.analysis import Margin, allowable_uncertainty, analyse, known_actua
 from aw.core.channels import Channels
 from aw.core.lmi import SOLVERS, SolverOptions
 from aw.core.loop import AWLoop
-from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.core.synthesis import Design
+from aw.designs import design as synthesise
 from aw.errors import (
     AWInputError,
     InfeasibleStatusError,
@@ -190,13 +191,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.weight is not None:
         weight = read_channels(args.weight, "weight", m=loop.m)
     options = SolverOptions(args.solver)
-    if args.robust:
-        alpha = _alpha(args.alpha)
-        design = robust_design(loop, Qc, Rc, alpha=(alpha[0], alpha[1]), options=options,
-                               weight=None if weight is None else weight.statespace(),
-                               feedthrough=feedthrough)
-    else:
-        design = nominal_design(loop, Qc, Rc, options=options, feedthrough=feedthrough)
+    alpha = _alpha(args.alpha) if args.robust else None
+    design = synthesise(loop, "robust" if args.robust else "nominal", Qc=Qc, Rc=Rc,
+                        alpha=None if alpha is None else (alpha[0], alpha[1]),
+                        weight=None if weight is None else weight.statespace(),
+                        feedthrough=feedthrough, options=options)
     record = design_record(loop, design, options)
     summary = ["h2_bound", "gamma_margin", "verified"]
     if feedthrough is not None:

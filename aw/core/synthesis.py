@@ -45,11 +45,13 @@ class Design:
     Attributes
     ----------
     L : (n_c, m) AW gain of eq. (2).
-    h2_bound : γ of (14) (or γ_p of (22)): certified upper bound of ‖T_{zp,w1}‖₂ (eq. 13).
+    h2_bound : γ of (14) (or γ_p of (22)): certified upper bound of ‖T_{zp,w1}‖₂ (eq. 13);
+        ``None`` for a design by another criterion (the L2 design, ``l2_bound``).
     gamma_certified : for the robust design, γ = 1/√γ_Δ of eq. (22): ‖Δ̃_act‖∞ < γ is
         certified by this design's own X; ``None`` for the nominal design.
-    method : ``"nominal (14)"`` or ``"robust (22)"``.
-    Qc, Rc : the weights used.
+    method : ``"nominal (14)"``, ``"robust (22)"`` (``" with L̃"`` with a feedthrough), or
+        ``"L2 (sector)"`` (``aw.iqc.design.l2_design``).
+    Qc, Rc : the weights used (Rc ``None`` for the L2 design, which has no input weight).
     alpha : (α1, α2) of (22), or ``None``.
     certificate : numpy re-check of every LMI at the returned variables.
     h2_certificate : for a design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the
@@ -61,20 +63,24 @@ class Design:
         designs; the paper's conjecture, Section VII.D), ``None`` without.
     feedthrough : the structure imposed on L̃ (``FEEDTHROUGH_STRUCTURES``), ``None`` without.
     well_posedness : of the algebraic loop ``uc + L̃ dz(uc) = ū`` at the returned L̃.
+    l2_bound : the certified L2 bound of the mismatch channel (the L2 design), else ``None``.
+
+    Every synthesis method returns this type (``aw.designs.design`` is the one interface).
     """
 
     L: np.ndarray
-    h2_bound: float
+    h2_bound: float | None
     gamma_certified: float | None
     method: str
     Qc: np.ndarray
-    Rc: np.ndarray
+    Rc: np.ndarray | None
     alpha: tuple[float, float] | None
     certificate: Certificate
     h2_certificate: Certificate | None = None
     L_tilde: np.ndarray | None = None
     feedthrough: str | None = None
     well_posedness: WellPosedness | None = None
+    l2_bound: float | None = None
 
     @property
     def verified(self) -> bool:

@@ -32,49 +32,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.linalg import unit_scale, weight_matrix
-from aw.core.lmi.certificate import Certificate
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import NUMPY_OPS, LMIProblem
 from aw.core.loop import AWLoop
+from aw.core.synthesis import Design
 from aw.errors import LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
 from aw.iqc.loops import mismatch_channel
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["Alternation", "AlternationStep", "L2Design", "l2_design", "zf_alternation"]
-
-
-@dataclass(frozen=True)
-class L2Design:
-    """An AW gain with a certified L2 bound of the mismatch channel.
-
-    Attributes
-    ----------
-    L : (n_c, m) AW gain.
-    l2_bound : certified bound γ of the L2 gain û_c → Qc Cp_c ξ̄.
-    certificate : the numpy re-check of the design LMI.
-    Qc : the weight used.
-    """
-
-    L: np.ndarray
-    l2_bound: float
-    certificate: Certificate
-    Qc: np.ndarray
-
-    @property
-    def verified(self) -> bool:
-        """Whether the design LMI passed its numpy re-check.
-
-        Returns
-        -------
-        bool
-            ``certificate.verified``.
-        """
-        return self.certificate.verified
+__all__ = ["Alternation", "AlternationStep", "l2_design", "zf_alternation"]
 
 
 def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
-              options: SolverOptions | None = None) -> L2Design:
+              options: SolverOptions | None = None) -> Design:
     """The AW gain minimising the sector-certified L2 bound of the mismatch channel (module
     docstring), in the loop's balanced coordinates.
 
@@ -90,8 +61,9 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
 
     Returns
     -------
-    L2Design
-        The gain L (n_c, m), its bound γ for the weight ``Qc`` and a verified certificate.
+    Design
+        The gain L (n_c, m), its bound γ for the weight ``Qc`` (``l2_bound``; ``h2_bound``
+        ``None``) and a verified certificate.
 
     Raises
     ------
@@ -134,7 +106,9 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
     prob.minimise(lambda val: val.g)
     sol = prob.solve(options)
     L = sol.values.N @ np.diag(1.0 / sol.values.v)
-    return L2Design(L, float(np.sqrt(sol.values.g)) * sq, sol.certificate, Qm)
+    return Design(L=L, h2_bound=None, gamma_certified=None, method="L2 (sector)", Qc=Qm,
+                  Rc=None, alpha=None, certificate=sol.certificate,
+                  l2_bound=float(np.sqrt(sol.values.g)) * sq)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,117 @@
+"""The one interface to every synthesis method of the static anti-windup gain.
+
+``design(loop, method, ...)`` takes the method as a parameter and the settings once, and
+returns the one result type ``aw.core.synthesis.Design`` (L, the optional feedthrough L̃, the
+certificate, the certified bounds), whatever the method:
+
+==============  ==========================================================================
+``nominal``     eq. (14): the H2 bound with the circle criterion
+                (``aw.core.synthesis.nominal_design``)
+``robust``      eq. (22): α1 γ_Δ + α2 γ_p (``aw.core.synthesis.robust_design``)
+``structured``  (22) for a diagonal Δ̃ by D–L iteration over constant D-scales
+                (``aw.core.structured.structured_design``)
+``l2``          the sector-certified L2 gain of the mismatch channel
+                (``aw.iqc.design.l2_design``)
+==============  ==========================================================================
+
+A setting a method does not use is refused (``AWInputError``), never ignored.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import control
+from numpy.typing import ArrayLike
+
+from aw.core.lmi import SolverOptions
+from aw.core.loop import AWLoop
+from aw.core.structured import structured_design
+from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.errors import AWInputError
+from aw.iqc.design import l2_design
+
+__all__ = ["METHODS", "design"]
+
+#: the synthesis methods and the settings each takes (besides the loop and ``options``)
+METHODS: dict[str, tuple[str, ...]] = {
+    "nominal": ("Qc", "Rc", "h2_form", "feedthrough"),
+    "robust": ("Qc", "Rc", "alpha", "h2_form", "weight", "dscale", "feedthrough"),
+    "structured": ("Qc", "Rc", "alpha", "h2_form", "weight"),
+    "l2": ("Qc",),
+}
+
+
+def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None,
+           Rc: ArrayLike | None = None, alpha: tuple[float, float] | None = None,
+           h2_form: str | None = None, weight: control.StateSpace | None = None,
+           dscale: ArrayLike | None = None, feedthrough: str | None = None,
+           options: SolverOptions | None = None) -> Design:
+    """The AW gain of ``loop`` by ``method``, certified (module docstring).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    method : str, optional
+        ``"nominal"`` (default), ``"robust"``, ``"structured"`` or ``"l2"`` (``METHODS``).
+    Qc, Rc : array_like, optional
+        Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
+        only.
+    alpha : tuple of float, optional
+        (α1, α2) of (22) (``robust``, ``structured``; default (1, 1)).
+    h2_form : str, optional
+        ``"gramian"`` (default) or ``"paper"``, the form of the H2 LMIs.
+    weight : control.StateSpace, optional
+        A stable m × m weight W(s), ``Δ_act = I + δ W`` (``robust``, ``structured``).
+    dscale : array_like, optional
+        Fixed diagonal D-scales of a diagonal Δ̃ (``robust``).
+    feedthrough : str, optional
+        A direct feedthrough L̃ designed with L, with its structure (``nominal``,
+        ``robust``; see ``aw.core.synthesis.nominal_design``).
+    options : SolverOptions, optional
+        Solver settings, for every method (``None``: the defaults).
+
+    Returns
+    -------
+    Design
+        The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
+        for ``robust`` and ``structured``; ``l2_bound`` for ``l2``; ``L_tilde`` with
+        ``feedthrough``).
+
+    Raises
+    ------
+    AWInputError
+        An unknown method, a setting the method does not take, or a malformed setting.
+    LMIInfeasibleError
+        The method's LMI is infeasible or its certificate fails the re-check.
+
+    Examples
+    --------
+    >>> from aw.examples import servo_loop
+    >>> loop = servo_loop()
+    >>> d = design(loop, "robust", alpha=(1.0, 0.1))
+    >>> d.method, d.verified, d.gamma_certified > 0
+    ('robust (22)', True, True)
+    >>> design(loop, "l2", Rc=[1.0, 2.0])
+    Traceback (most recent call last):
+    ...
+    aw.errors.AWInputError: method 'l2' does not take Rc (it takes Qc)
+    """
+    if method not in METHODS:
+        raise AWInputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    given: dict[str, Any] = {k: v for k, v in (
+        ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
+        ("dscale", dscale), ("feedthrough", feedthrough)) if v is not None}
+    unknown = [k for k in given if k not in METHODS[method]]
+    if unknown:
+        raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "
+                           f"{', '.join(METHODS[method])})")
+    if method == "l2":
+        return l2_design(loop, Qc, options=options)
+    kw = {k: v for k, v in given.items() if k not in ("Qc", "Rc")}
+    if method == "nominal":
+        return nominal_design(loop, Qc, Rc, options=options, **kw)
+    if method == "robust":
+        return robust_design(loop, Qc, Rc, options=options, **kw)
+    return structured_design(loop, Qc, Rc, options=options, **kw)[0]

@@ -1,0 +1,51 @@
+"""The one interface to the synthesis methods, ``aw.designs.design``: each method returns the
+one result type, equal to the method's own function; a setting a method does not take is
+refused, never ignored."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aw.core.structured import structured_design
+from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.designs import METHODS, design
+from aw.errors import AWInputError
+from aw.examples import servo_loop
+from aw.iqc.design import l2_design
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return servo_loop()
+
+
+def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
+    own = {"nominal": nominal_design(loop, feedthrough="offdiagonal"),
+           "robust": robust_design(loop, alpha=(1.0, 0.1)),
+           "structured": structured_design(loop, alpha=(1.0, 0.1))[0],
+           "l2": l2_design(loop)}
+    settings = {"nominal": {"feedthrough": "offdiagonal"}, "robust": {"alpha": (1.0, 0.1)},
+                "structured": {"alpha": (1.0, 0.1)}, "l2": {}}
+    assert set(own) == set(METHODS)
+    for method, ref in own.items():
+        d = design(loop, method, **settings[method])
+        assert isinstance(d, Design) and d.verified, method
+        assert d.method == ref.method
+        assert np.array_equal(d.L, ref.L), method
+    assert design(loop, "l2").l2_bound > 0 and design(loop, "l2").h2_bound is None
+    assert design(loop, "nominal", feedthrough="offdiagonal").L_tilde is not None
+
+
+@pytest.mark.parametrize("method, setting", [("nominal", {"alpha": (1.0, 1.0)}),
+                                             ("l2", {"Rc": [1.0, 2.0]}),
+                                             ("structured", {"feedthrough": "full"}),
+                                             ("nominal", {"dscale": [1.0, 1.0]})])
+def test_a_setting_the_method_does_not_take_is_refused(loop, method, setting):
+    with pytest.raises(AWInputError, match=f"method '{method}' does not take"):
+        design(loop, method, **setting)
+
+
+def test_an_unknown_method_is_refused(loop):
+    with pytest.raises(AWInputError, match="method must be one of"):
+        design(loop, "hinf")
