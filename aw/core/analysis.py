@@ -45,7 +45,7 @@ from aw.core.frequency import (
     circle_margin_frequency,
     sector_margin_frequency,
 )
-from aw.core.linalg import unit_scale, weight_matrix
+from aw.core.linalg import unit_scale
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, check_h2_form, h2_gramian_bound
 from aw.core.loop import AWLoop, LureLoop, mismatch_system, solve_on
@@ -407,8 +407,7 @@ def h2_bound(loop: AWLoop, L: ArrayLike | None = None, Qc: ArrayLike | None = No
     """
     check_h2_form(h2_form)
     Lv, Lt = loop.gain(L), _feedthrough(loop, L_tilde)
-    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
-    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    Qc_m, Rc_m = loop.weights(Qc, Rc)
     lp = loop.balanced.scaled.lure(Lv, Lt)  # in the loop's own time: the bound is √ω times this
     time = float(np.sqrt(loop.balanced.omega))
     # the bound is homogeneous of degree one in Qc Cz and in B(L) Rc: the solver sees both at

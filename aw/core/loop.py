@@ -190,6 +190,28 @@ class AWLoop:
         """
         return self.Cp.shape[0]
 
+    def weights(self, Qc: ArrayLike | None, Rc: ArrayLike | None,
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """The weights of eq. (13) validated once: Qc (n_c × n_c) and Rc (m × m).
+
+        Parameters
+        ----------
+        Qc, Rc : array_like or None
+            Symmetric positive definite matrices, a vector (the diagonal) or ``None`` (I).
+
+        Returns
+        -------
+        (Qc, Rc) : tuple of numpy.ndarray
+
+        Raises
+        ------
+        AWInputError
+            A weight of the wrong size, not finite, or not symmetric positive definite
+            (``aw.core.linalg.weight_matrix``).
+        """
+        return (weight_matrix(Qc, self.n_controller, "Qc"),
+                weight_matrix(Rc, self.m, "Rc"))
+
     def gain(self, L: ArrayLike | None) -> np.ndarray:
         """Validate an AW gain: ``None`` means ``L = 0`` (no anti-windup).
 
@@ -615,8 +637,7 @@ def mismatch_system(loop: AWLoop, L: ArrayLike | None, Qc: ArrayLike | None = No
     >>> mismatch_system(loop, None).ninputs, mismatch_system(loop, None).noutputs
     (1, 1)
     """
-    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
-    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    Qc_m, Rc_m = loop.weights(Qc, Rc)
     B = loop.lure(L, L_tilde).B2
     if deficit and L_tilde is not None:
         B = B @ np.linalg.inv(np.eye(loop.m) + feedthrough_gain(L_tilde, loop.m))

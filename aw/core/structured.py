@@ -235,7 +235,7 @@ class _Probe:
 def _feasibility(lp: LureLoop, gamma: float, relaxed: bool) -> LMIProblem:
     """The D-scaled LMI at γ as a feasibility problem in (X, S[, V]): the certificate that a
     probe's point is re-checked against."""
-    prob = LMIProblem(f"D-scaled robust stability (21), γ = {gamma:.9g}")
+    prob = LMIProblem("D-scaled robust stability (21) at fixed γ")
     prob.symmetric("X", lp.n)
     prob.vector("s", lp.m1)
     if relaxed:
@@ -279,7 +279,7 @@ def _probe(lp: LureLoop, gamma: float, relaxed: bool, options: SolverOptions | N
             return None
         return _Probe(gamma, -1.0, sol.values.X, np.diag(sol.values.s),
                       np.diag(sol.values.v))
-    prob = LMIProblem(f"D-scaled robust stability (21), margin at γ = {gamma:.9g}")
+    prob = LMIProblem("D-scaled robust stability (21), margin probe at fixed γ")
     prob.symmetric("X", lp.n)
     prob.vector("s", lp.m1)
     prob.scalar("t")
@@ -472,12 +472,16 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
         if point is not None:
             candidates.append(point)
             break
-    if found:
-        at = max(found, key=lambda p: _twin(lp, grid, p))
-        candidates.append(_fixed(lp, at.S, relaxed, options))
-        solves += 1
     best = max((p for p in candidates if p.certificate is not None), key=lambda p: p.gamma,
                default=best)
+    if found:
+        twins = [(_twin(lp, grid, p), p) for p in found]
+        g_twin, at = max(twins, key=lambda tp: tp[0])
+        if g_twin > best.gamma * (1.0 + rtol):  # only where it can raise the value
+            final = _fixed(lp, at.S, relaxed, options)
+            solves += 1
+            if final.certificate is not None and final.gamma > best.gamma:
+                best = final
     S, V = best.S, best.V
     if relaxed and V is not None:  # homogeneous in (X, S, V): normalise S[0, 0] = 1
         c = float(S[0, 0])

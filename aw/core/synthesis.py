@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.analysis import h2_bound
-from aw.core.linalg import unit_scale, weight_matrix
+from aw.core.linalg import unit_scale
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
 from aw.core.lmi.h2 import add_h2_bound
@@ -94,11 +94,6 @@ class Design:
         return bool(self.certificate.verified
                     and (self.h2_certificate is None or self.h2_certificate.verified)
                     and (self.well_posedness is None or self.well_posedness.well_posed))
-
-
-def _weights(loop: AWLoop, Qc: ArrayLike | None, Rc: ArrayLike | None,
-             ) -> tuple[np.ndarray, np.ndarray]:
-    return weight_matrix(Qc, loop.n_controller, "Qc"), weight_matrix(Rc, loop.m, "Rc")
 
 
 def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
@@ -267,7 +262,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     >>> d.verified, d.L.shape
     (True, (6, 2))
     """
-    Qc_m, Rc_m = _weights(loop, Qc, Rc)
+    Qc_m, Rc_m = loop.weights(Qc, Rc)
     mask = _feedthrough_mask(feedthrough, loop.m)
     what = "nominal (14)" + ("" if feedthrough is None else " with L̃")
 
@@ -426,7 +421,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     AWInputError
         A malformed weight Qc or Rc, ``alpha``, ``dscale`` or ``weight``.
     """
-    Qc_m, Rc_m = _weights(loop, Qc, Rc)
+    Qc_m, Rc_m = loop.weights(Qc, Rc)
     a1, a2 = _alpha(alpha)
     S = None if dscale is None else _dscale(dscale, loop.m)
     mask = _feedthrough_mask(feedthrough, loop.m)
@@ -574,8 +569,7 @@ def h2_floor(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = N
     LMIInfeasibleError
         The SDP is not solved, or its certificate fails the re-check.
     """
-    Qc_m = weight_matrix(Qc, loop.n_controller, "Qc")
-    Rc_m = weight_matrix(Rc, loop.m, "Rc")
+    Qc_m, Rc_m = loop.weights(Qc, Rc)
     work, ls = loop.balanced.scaled, loop.balanced.gain_scale  # in the loop's own time
     prob = LMIProblem("H2 floor of (13), no stability constraint")
     prob.matrix("L", (work.n_controller, work.m))
