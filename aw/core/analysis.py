@@ -351,8 +351,10 @@ def known_actuator(loop: AWLoop, L: ArrayLike | None, actuator: control.StateSpa
         return ActuatorVerdict(False, float("inf"), None, None, note=str(exc))
     margin = circle_margin_frequency(lp).value
     work, _, _ = lp.balanced()
-    circle = lure_circle_certificate(work, name="circle criterion (11) with the actuator",
-                                     escalate=True, options=options)
+    # a frequency where the paper's condition fails (margin > 0 on the grid) proves by the
+    # KYP lemma that no certificate with its multiplier exists: none is sought
+    circle = None if margin > 0 else lure_circle_certificate(
+        work, name="circle criterion (11) with the actuator", escalate=True, options=options)
     relaxed = lure_circle_certificate(work, name="circle criterion (11) with the actuator, "
                                       "relaxed multiplier", relaxed=True, escalate=True,
                                       options=options)

@@ -396,8 +396,12 @@ def structured_margin(loop: AWLoop, L: ArrayLike | None, *,
     S0 = np.eye(lp.m1) if start is None else _diag(start, lp.m1, "start")
     grid = frequency_grid(lp.A, 600)
 
-    best = _fixed(lp, S0, relaxed, options)  # certified; S fixed
-    solves = 1
+    # certified, S fixed; where the exact twin at S0 finds the paper's condition violated for
+    # every γ > 0, no certificate with S0 exists (up to the grid) and none is sought (the
+    # relaxed multiplier's V is free: its twin at V = I decides nothing)
+    twin0 = 1.0 if relaxed else _twin(lp, grid, _Point(0.0, S0, None, None))
+    best = _fixed(lp, S0, relaxed, options) if twin0 > 0 else _Point(0.0, S0, None, None)
+    solves = 1 if twin0 > 0 else 0
     paper = best.gamma if start is None else None
     hi = max(structured_cap(lp, grid), best.gamma)
     lo = best.gamma  # the lower end of the bracket
