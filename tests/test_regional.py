@@ -168,3 +168,25 @@ def test_boundary_runs_decrease_V_and_pass_through_the_saturation(two_state):
     assert any(run.saturated_s > 0.1 for run in runs)
     with pytest.raises(AWInputError, match="axes"):
         boundary_runs(loop, region.L, region.P, (0, 0))
+
+
+def test_the_volume_objective_gives_the_largest_ellipsoid():
+    """Every region the other objectives certify is feasible for the volume problem, so its
+    det P⁻¹ (the squared volume up to a constant) is at least theirs, to the solver's
+    accuracy, and L = 0 is feasible for the design, so the no-AW volume is not larger; the
+    volume region is certified and re-checks in the loop's coordinates."""
+    from aw.core.regional import region_margins
+
+    loop = _unstable_loop()
+    vol = regional_design(loop, objective="volume")
+    assert vol.certificate.verified and vol.beta is None and not vol.capped
+    logdet = -np.linalg.slogdet(vol.P)[1]
+    for objective in ("box", "axes", "trace"):
+        other = regional_design(loop, objective=objective)
+        assert -np.linalg.slogdet(other.P)[1] <= logdet + 1e-5, objective
+    none = regional_analysis(loop, None, objective="volume")
+    assert -np.linalg.slogdet(none.P)[1] <= logdet + 1e-5
+    m = region_margins(loop, vol.P, vol.L, vol.G, vol.T, vol.u0)
+    assert m["decrease"] < 0 and m["inclusion"] >= -1e-7 and m["positive"] > 0
+    with pytest.raises(AWInputError, match="directions are only read"):
+        regional_design(loop, objective="volume", directions=[[1.0, 0.0]])

@@ -2,7 +2,7 @@
 saturated loop (``aw.core.regional``), for plants that may be unstable at their operating
 point.
 
-``design SYSTEM.json --regional [--objective box|axes|directions|trace] [--directions
+``design SYSTEM.json --regional [--objective box|axes|directions|trace|volume] [--directions
 POINTS.json] --out DESIGN.json`` writes ``L``, ``"region"`` (``P`` in the coordinates of
 SYSTEM.json, ξ = [x_plant; x_controller], ``beta``, ``G``, ``u0``, ``capped``) and the
 certificate; ``margin SYSTEM.json --gain DESIGN.json --regional`` prints the same

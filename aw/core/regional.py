@@ -36,7 +36,9 @@ largest β with β ξ0 ∈ E(P) for every point ξ0 (``ξ0ᵀ W⁻¹ ξ0 ≤ 1/�
 ``[[η, ξ0ᵀ], [ξ0, W]] ⪰ 0``, η = 1/β² minimised). ``"box"``: the vertices of the plant-state
 unit box with controller state 0 (2^n_p points; refused beyond 2^10); ``"axes"``: the plant
 states' unit vectors (n_p points, the same box's inscribed cross); ``"directions"``: given
-points. ``"trace"`` maximises trace(W) instead (no β).
+points. ``"trace"`` maximises trace(W) instead, ``"volume"`` log det W — the volume of E(P)
+is proportional to √det W, and the balancing ξ = T ξ̃ multiplies det W by the constant
+det(T)², so the balanced problem has the same maximiser — (no β for either).
 
 The LMIs are solved on the balanced loop (``AWLoop.balanced``: ``ξ = T ξ̃``; the points and
 the region are mapped back), and every inequality is re-checked in numpy at the returned
@@ -59,14 +61,15 @@ from aw.errors import AWInputError
 __all__ = ["OBJECTIVES", "Region", "region_margins", "regional_analysis", "regional_design"]
 
 #: the measures of a region's size (module docstring)
-OBJECTIVES = ("box", "axes", "directions", "trace")
+OBJECTIVES = ("box", "axes", "directions", "trace", "volume")
 #: most vertices of the plant-state box the "box" objective imposes (one LMI each)
 MAX_BOX_VERTICES = 1024
 #: η = 1/β² is kept above this (β ≤ 10⁴ in the points' units): where the loop is certified
 #: globally the region is unbounded, and the reported β is then this cap (``Region.capped``).
 #: The strictness δ of the point LMIs caps η the same way (η ≥ δ): either cap counts.
 ETA_FLOOR = 1e-8
-#: trace(W) of the balanced loop is kept below this for the "trace" objective (same reason)
+#: trace(W) of the balanced loop is kept below this for the "trace" and "volume" objectives
+#: (same reason)
 TRACE_CAP = 1e8
 
 
@@ -79,7 +82,8 @@ class Region:
     P : numpy.ndarray
         (n, n) in the loop's coordinates ξ = [x_plant; x_controller].
     beta : float or None
-        The largest β with β ξ0 ∈ E(P) for the objective's points (``None`` for "trace").
+        The largest β with β ξ0 ∈ E(P) for the objective's points (``None`` for "trace" and
+        "volume").
     objective : str
         One of ``OBJECTIVES``.
     L : numpy.ndarray
@@ -143,7 +147,10 @@ def _points(loop: AWLoop, objective: str, directions: ArrayLike | None) -> np.nd
         raise AWInputError(f"region objective must be one of {', '.join(OBJECTIVES)}, got "
                            f"{objective!r}")
     n, n_p = loop.n, loop.n_plant
-    if objective == "trace":
+    if objective in ("trace", "volume"):
+        if directions is not None:
+            raise AWInputError(f"directions are only read by the 'directions' objective, not "
+                               f"{objective!r}")
         return None
     if objective == "directions":
         if directions is None:
@@ -207,7 +214,10 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     if points is None:
         prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
         prob.bound(lambda v, d: [cp.trace(v.W) <= TRACE_CAP])
-        prob.minimise(lambda v: -cp.trace(v.W))
+        if objective == "volume":
+            prob.minimise(lambda v: -cp.log_det(v.W))
+        else:
+            prob.minimise(lambda v: -cp.trace(v.W))
     else:
         tilde = Ti @ points
         prob.scalar("eta")
