@@ -12,6 +12,10 @@ certificate, the certified bounds), whatever the method:
                 (``aw.core.structured.structured_design``)
 ``l2``          the sector-certified L2 gain of the mismatch channel
                 (``aw.iqc.design.l2_design``)
+``regional``    the largest certified region of attraction, for plants unstable at trim
+                (``aw.core.regional.regional_design``; the ``region`` of the result)
+``small_gain``  the largest small-gain margin any static gain reaches
+                (``aw.core.synthesis.best_small_gain``; ``gamma_certified``)
 ==============  ==========================================================================
 
 A setting a method does not use is refused (``AWInputError``), never ignored.
@@ -26,8 +30,9 @@ from numpy.typing import ArrayLike
 
 from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
+from aw.core.regional import regional_design
 from aw.core.structured import structured_design
-from aw.core.synthesis import Design, nominal_design, robust_design
+from aw.core.synthesis import Design, best_small_gain, nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.iqc.design import l2_design
 
@@ -39,6 +44,8 @@ METHODS: dict[str, tuple[str, ...]] = {
     "robust": ("Qc", "Rc", "alpha", "h2_form", "weight", "dscale", "feedthrough"),
     "structured": ("Qc", "Rc", "alpha", "h2_form", "weight"),
     "l2": ("Qc",),
+    "regional": ("objective", "directions"),
+    "small_gain": (),
 }
 
 
@@ -46,6 +53,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
            Rc: ArrayLike | None = None, alpha: tuple[float, float] | None = None,
            h2_form: str | None = None, weight: control.StateSpace | None = None,
            dscale: ArrayLike | None = None, feedthrough: str | None = None,
+           objective: str | None = None, directions: ArrayLike | None = None,
            options: SolverOptions | None = None) -> Design:
     """The AW gain of ``loop`` by ``method``, certified (module docstring).
 
@@ -54,7 +62,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     loop : AWLoop
         The loop of eq. (9).
     method : str, optional
-        ``"nominal"`` (default), ``"robust"``, ``"structured"`` or ``"l2"`` (``METHODS``).
+        ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"`` or
+        ``"small_gain"`` (``METHODS``).
     Qc, Rc : array_like, optional
         Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
         only.
@@ -69,6 +78,11 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     feedthrough : str, optional
         A direct feedthrough L̃ designed with L, with its structure (``nominal``,
         ``robust``; see ``aw.core.synthesis.nominal_design``).
+    objective : str, optional
+        The size of the region (``regional``; ``aw.core.regional.OBJECTIVES``, default
+        ``"box"``).
+    directions : array_like, optional
+        (k, n) points for the ``"directions"`` objective (``regional``).
     options : SolverOptions, optional
         Solver settings, for every method (``None``: the defaults).
 
@@ -76,8 +90,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     -------
     Design
         The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
-        for ``robust`` and ``structured``; ``l2_bound`` for ``l2``; ``L_tilde`` with
-        ``feedthrough``).
+        for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2``;
+        ``region`` for ``regional``; ``L_tilde`` with ``feedthrough``).
 
     Raises
     ------
@@ -102,13 +116,26 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         raise AWInputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     given: dict[str, Any] = {k: v for k, v in (
         ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
-        ("dscale", dscale), ("feedthrough", feedthrough)) if v is not None}
+        ("dscale", dscale), ("feedthrough", feedthrough), ("objective", objective),
+        ("directions", directions)) if v is not None}
     unknown = [k for k in given if k not in METHODS[method]]
     if unknown:
         raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "
                            f"{', '.join(METHODS[method])})")
     if method == "l2":
         return l2_design(loop, Qc, options=options)
+    if method == "regional":
+        region = regional_design(loop, objective=objective or "box", directions=directions,
+                                 options=options)
+        return Design(L=region.L, h2_bound=None, gamma_certified=None,
+                      method=f"regional (generalised sector condition, {region.objective})",
+                      Qc=None, Rc=None, alpha=None, certificate=region.certificate,
+                      region=region)
+    if method == "small_gain":
+        gamma, L, cert = best_small_gain(loop, options=options)
+        return Design(L=L, h2_bound=None, gamma_certified=gamma,
+                      method="best small-gain margin", Qc=None, Rc=None, alpha=None,
+                      certificate=cert)
     kw = {k: v for k, v in given.items() if k not in ("Qc", "Rc")}
     if method == "nominal":
         return nominal_design(loop, Qc, Rc, options=options, **kw)

@@ -27,7 +27,7 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
            "l2": l2_design(loop)}
     settings = {"nominal": {"feedthrough": "offdiagonal"}, "robust": {"alpha": (1.0, 0.1)},
                 "structured": {"alpha": (1.0, 0.1)}, "l2": {}}
-    assert set(own) == set(METHODS)
+    assert set(own) | {"regional", "small_gain"} == set(METHODS)  # those two: below
     for method, ref in own.items():
         d = design(loop, method, **settings[method])
         assert isinstance(d, Design) and d.verified, method
@@ -44,6 +44,24 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
 def test_a_setting_the_method_does_not_take_is_refused(loop, method, setting):
     with pytest.raises(AWInputError, match=f"method '{method}' does not take"):
         design(loop, method, **setting)
+
+
+def test_the_regional_and_small_gain_methods_wrap_their_results():
+    from aw.core.loop import assemble_loop
+    from aw.core.regional import regional_design
+    from aw.core.synthesis import best_small_gain
+
+    unstable = assemble_loop(([[1.0]], [[1.0]], [[1.0]], [[0.0]]),
+                             ([[0.0]], [[1.0]], [[2.0]], [[3.0]]), saturation=([-1.0], [1.0]),
+                             stable_plant=False)
+    d = design(unstable, "regional", objective="axes")
+    ref = regional_design(unstable, objective="axes")
+    assert d.verified and d.region is not None and d.region.beta == pytest.approx(ref.beta)
+    assert np.array_equal(d.L, d.region.L)
+    loop = servo_loop()
+    s = design(loop, "small_gain")
+    g, L, _ = best_small_gain(loop)
+    assert s.verified and s.gamma_certified == pytest.approx(g) and np.array_equal(s.L, L)
 
 
 def test_an_unknown_method_is_refused(loop):

@@ -51,7 +51,8 @@ class Design:
         certified by this design's own X; ``None`` for the nominal design.
     method : ``"nominal (14)"``, ``"robust (22)"`` (``" with L̃"`` with a feedthrough), or
         ``"L2 (sector)"`` (``aw.iqc.design.l2_design``).
-    Qc, Rc : the weights used (Rc ``None`` for the L2 design, which has no input weight).
+    Qc, Rc : the weights used (``None`` where the method has none: Rc of the L2 design, both
+        for the regional and the small-gain designs).
     alpha : (α1, α2) of (22), or ``None``.
     certificate : numpy re-check of every LMI at the returned variables.
     h2_certificate : for a design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the
@@ -64,6 +65,8 @@ class Design:
     feedthrough : the structure imposed on L̃ (``FEEDTHROUGH_STRUCTURES``), ``None`` without.
     well_posedness : of the algebraic loop ``uc + L̃ dz(uc) = ū`` at the returned L̃.
     l2_bound : the certified L2 bound of the mismatch channel (the L2 design), else ``None``.
+    region : the certified region of attraction (``aw.core.regional.Region``) of the
+        regional design, else ``None``.
 
     Every synthesis method returns this type (``aw.designs.design`` is the one interface).
     """
@@ -72,7 +75,7 @@ class Design:
     h2_bound: float | None
     gamma_certified: float | None
     method: str
-    Qc: np.ndarray
+    Qc: np.ndarray | None
     Rc: np.ndarray | None
     alpha: tuple[float, float] | None
     certificate: Certificate
@@ -81,6 +84,7 @@ class Design:
     feedthrough: str | None = None
     well_posedness: WellPosedness | None = None
     l2_bound: float | None = None
+    region: Any = None
 
     @property
     def verified(self) -> bool:
