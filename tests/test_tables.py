@@ -86,3 +86,13 @@ def test_identifiers_break_only_after_underscore_dot_or_slash():
     assert "data/<wbr>sweep.<wbr>parquet" in cells
     assert ">1.5e-3<" in cells and ">2.5<" in cells  # numbers, as text or not, stay whole
     assert "e.<wbr>g. 3.5" in cells
+
+
+def test_numbers_written_as_strings_are_aligned_as_numbers():
+    md = Table(["a", "b", "c"], [["0.4575", "86.8 %", "[0 3; 0 0]"]], caption="c",
+               name="tab-x")._repr_markdown_()
+    assert '<span class="aw-num">0\\.4575</span>' in md
+    assert '<span class="aw-num">86\\.8 \\%</span>' in md
+    assert "aw-num\">\\[0" not in md  # a matrix is text
+    html = Table(["a"], [["−0.25"], ["AW"]]).to_html()
+    assert '<td style="text-align: right">−0.25</td>' in html and "<td>AW</td>" in html

@@ -73,13 +73,27 @@ def _cell(value: Any, fmt: str | None) -> str:
 _PUNCTUATION = re.compile(r"([!-/:-@\[-`{-~])")
 
 
+#: a number written out: sign, digits, decimals, exponent, an optional % or unit-free suffix
+_NUMBER = re.compile(r"[−+-]?(\d[\d,]*\.?\d*|\.\d+)([eE][−+-]?\d+)?\s?%?")
+
+
+def _is_number(value: Any) -> bool:
+    """A number, or a string that is one number (as a chapter formats it, "0.4575")."""
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, Real):
+        return True
+    return isinstance(value, str) and not isinstance(value, Markup) and bool(
+        _NUMBER.fullmatch(value.strip()))
+
+
 def _md_cell(value: Any, fmt: str | None) -> str:
     """A cell as MyST inline text: HTML of a ``Markup`` passes as inline HTML, other text
     has every punctuation character escaped (no emphasis, math or role by accident)."""
     text = str(value) if isinstance(value, Markup) else _breakable(_PUNCTUATION.sub(
         r"\\\1", _text(value, fmt)), value)
     text = " ".join(text.split()) or "&nbsp;"  # an empty cell (a bare "\\ " shows)
-    if isinstance(value, Real) and not isinstance(value, bool):
+    if _is_number(value):
         # the book's style sheet right-aligns a cell holding a number, in tabular figures
         return f'<span class="aw-num">{text}</span>'
     return text
@@ -128,8 +142,7 @@ class Table:
         for row in self.rows:
             cells = []
             for title, value in zip(self.header, row, strict=True):
-                align = (' style="text-align: right"'
-                         if isinstance(value, Real) and not isinstance(value, bool) else "")
+                align = ' style="text-align: right"' if _is_number(value) else ""
                 cells.append(f"<td{align}>{_cell(value, self.formats.get(title))}</td>")
             body.append("<tr>" + "".join(cells) + "</tr>")
         caption = f"<caption>{html.escape(self.caption)}</caption>" if self.caption else ""
