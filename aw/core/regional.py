@@ -58,7 +58,8 @@ from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.loop import AWLoop, solve_on
 from aw.errors import AWInputError
 
-__all__ = ["OBJECTIVES", "Region", "region_margins", "regional_analysis", "regional_design"]
+__all__ = ["OBJECTIVES", "Region", "RegionalPerformance", "region_margins", "regional_analysis",
+           "regional_design", "regional_performance"]
 
 #: the measures of a region's size (module docstring)
 OBJECTIVES = ("box", "axes", "directions", "trace", "volume")
@@ -340,3 +341,163 @@ def regional_design(loop: AWLoop, *, objective: str = "box",
         As for ``regional_analysis``.
     """
     return _region(loop, None, True, objective, directions, options)
+
+
+@dataclass(frozen=True)
+class RegionalPerformance:
+    """A certified regional L2 bound: for every disturbance d with ‖d‖₂² ≤ ``energy``, from
+    ξ(0) = 0 the state stays in ``E(P, energy) = {ξ : ξᵀ P ξ ≤ energy}`` and
+    ‖z‖₂ ≤ ``gain`` ‖d‖₂, through the saturation.
+
+    Attributes
+    ----------
+    gain : float
+        The certified L2 gain bound √γ from d to z.
+    energy : float
+        The energy bound δ of the disturbances it holds for.
+    P, L, G, T, u0, certificate :
+        As in ``Region`` (P in the loop's coordinates; the region reached is
+        ``E(P, energy)``).
+    """
+
+    gain: float
+    energy: float
+    P: np.ndarray
+    L: np.ndarray
+    G: np.ndarray
+    T: np.ndarray
+    u0: np.ndarray
+    certificate: Certificate
+
+
+def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: float,
+                         disturbance: ArrayLike | None = None, output: ArrayLike | None = None,
+                         design: bool = False, options: SolverOptions | None = None,
+                         ) -> RegionalPerformance:
+    """The least L2 gain bound from a disturbance of bounded energy to a performance output
+    that the generalised sector condition certifies (Castelan, Tarbouriech & Gomes da Silva),
+    for a given AW gain or (``design=True``) with L designed for it.
+
+    The loop ``ξ̇ = A ξ + B(L) w + E d``, ``z = Cz ξ``, ``w = dz(C ξ)``. With ``V = ξᵀ P ξ``:
+    where ``V̇ + zᵀz/γ − dᵀd ≤ 0`` holds on the set of the sector condition and
+    ``E(P, δ) = {ξᵀ P ξ ≤ δ}`` lies in that set, every d with ‖d‖₂² ≤ δ keeps ξ (from 0) in
+    E(P, δ), so the sector condition holds along the whole trajectory and
+    ``‖z‖₂² ≤ γ ‖d‖₂²``. In X-form (W = P⁻¹, S = T⁻¹, Y = G W; book appendix,
+    :ref:`app-regional`)::
+
+        [[A W + W Aᵀ, B(L) S + Yᵀ, E, W Czᵀ],
+         [     *    ,   −2 S    , 0,   0  ],
+         [     *    ,     *     , −I,  0  ],
+         [     *    ,     *     , *,  −γ I]] ≺ 0,
+        [[W, (C_i W − Y_i)ᵀ], [*, u0_i² / δ]] ⪰ 0   for each channel i,
+
+    γ minimised (with ``design``, over L too: where γ is flat in L the gain returned can be
+    large — on ẋ = x + u + d with |u| ≤ 1 and δ = 0.3, L ≈ 1.5·10⁵ — since no bound on L is
+    imposed). A larger δ asks the bound of larger disturbances: the feasible sets shrink,
+    so γ(δ) does not decrease (the trade-off of region against performance, as (22) trades
+    robustness); as δ → 0 it tends to the linear loop's ‖Cz (sI − A)⁻¹ E‖∞².
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) with its saturation (the plant need not be stable).
+    L : array_like or None
+        The AW gain (n_c × m; ``None``: no AW); not used with ``design``.
+    energy : float
+        δ > 0, the bound on ‖d‖₂² (in the loop's units: d in the disturbance's units, time
+        in seconds).
+    disturbance : array_like, optional
+        E (n × k): where d enters; default the plant input, ``[Bp; 0]`` (a load).
+    output : array_like, optional
+        Cz (q × n): the performance output; default the plant output, ``[Cp, 0]``.
+    design : bool, optional
+        Design L for the bound (``N = L S`` free) instead of analysing the given L.
+    options : SolverOptions, optional
+        Solver settings.
+
+    Returns
+    -------
+    RegionalPerformance
+        The bound and its certificate (re-checked in numpy).
+
+    Raises
+    ------
+    AWInputError
+        No saturation, δ not positive and finite, E or Cz of the wrong size.
+    LMIInfeasibleError
+        The SDP is infeasible (not a proof) or its certificate fails the re-check.
+    """
+    if loop.saturation is None:
+        raise AWInputError("a regional bound needs the saturation's limits (the loop has none)")
+    if not (isinstance(energy, int | float) and np.isfinite(energy) and energy > 0):
+        raise AWInputError(f"energy must be a positive finite number, got {energy!r}")
+    n, n_p = loop.n, loop.n_plant
+    E = (np.vstack([loop.Bp, np.zeros((n - n_p, loop.m))]) if disturbance is None
+         else np.atleast_2d(np.asarray(disturbance, dtype=float)))
+    Cz = (np.hstack([loop.Cp, np.zeros((loop.p, n - n_p))]) if output is None
+          else np.atleast_2d(np.asarray(output, dtype=float)))
+    if E.shape[0] != n or not np.all(np.isfinite(E)):
+        raise AWInputError(f"disturbance must be a finite matrix with {n} rows, got {E.shape}")
+    if Cz.shape[1] != n or not np.all(np.isfinite(Cz)):
+        raise AWInputError(f"output must be a finite matrix with {n} columns, got {Cz.shape}")
+    u0 = np.minimum(-loop.saturation.lower, loop.saturation.upper)
+    bal = loop.balanced  # ξ = T ξ̃ (original time: the energy of d is in seconds)
+    work, Tm = bal.loop, bal.T
+    Ti = np.linalg.inv(Tm)
+    Eb, Czb = Ti @ E, Cz @ Tm
+    # d and z at unit scale for the solver (γ scales back by the product of the two norms²)
+    se, sz = max(np.linalg.norm(Eb, 2), 1e-300), max(np.linalg.norm(Czb, 2), 1e-300)
+    Eb, Czb = Eb / se, Czb / sz
+    m, n_c, k, q = work.m, work.n_controller, Eb.shape[1], Czb.shape[0]
+    ls = bal.gain_scale
+    prob = LMIProblem("regional L2 bound" + (", AW design" if design else ""))
+    prob.symmetric("W", n)
+    prob.vector("s", m)
+    prob.matrix("Y", (m, n))
+    prob.scalar("g")
+    if design:
+        prob.matrix("N", (n_c, m))
+        Lfix = None
+    else:
+        Lfix = loop.gain(L)
+
+    def BS(v, o):
+        S = o.diag(v.s)
+        if design:
+            return work.Bw @ S + ls * (work.BL @ v.N)
+        return work.B(Lfix) @ S
+
+    def decrease(v, o):
+        top = BS(v, o) + v.Y.T
+        return o.bmat([[work.A @ v.W + v.W @ work.A.T, top, Eb, v.W @ Czb.T],
+                       [top.T, -2.0 * o.diag(v.s), np.zeros((m, k)), np.zeros((m, q))],
+                       [Eb.T, np.zeros((k, m)), -np.eye(k), np.zeros((k, q))],
+                       [Czb @ v.W, np.zeros((q, m)), np.zeros((q, k)), -v.g * np.eye(q)]])
+
+    prob.add("dissipation on the sector's set (V' + z'z/γ − d'd < 0)", decrease)
+    # the energy of d, in the scaled units of Eb: ‖d̂‖² = se² ‖d‖² ≤ se² δ
+    delta = float(energy) * se ** 2
+    for i in range(m):
+        prob.add(f"E(P, δ) inside the sector's set, channel {i + 1}",
+                 lambda v, o, i=i: o.bmat([[v.W, (work.C[i:i + 1] @ v.W - v.Y[i:i + 1]).T],
+                                           [work.C[i:i + 1] @ v.W - v.Y[i:i + 1],
+                                            np.array([[u0[i] ** 2 / delta]])]]),
+                 ">0", strict=False)
+    prob.add("S > 0", lambda v, o: o.diag(v.s), ">0")
+    prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
+    prob.minimise(lambda v: v.g)
+    sol = solve_on(loop, prob, options)
+    vals = sol.values
+    Wb = np.asarray(vals.W, dtype=float)
+    W = Tm @ Wb @ Tm.T
+    W = (W + W.T) / 2
+    S = np.diag(np.asarray(vals.s, dtype=float))
+    G = np.asarray(vals.Y, dtype=float) @ np.linalg.inv(Wb) @ Ti
+    Lv = ls * np.asarray(vals.N, dtype=float) @ np.linalg.inv(S) if design else Lfix
+    # the solver's d̂ = se d and ẑ = z / sz: ‖z‖² ≤ sz² ĝ se² ‖d‖², and
+    # {ξᵀ W⁻¹ ξ ≤ se² δ} = E(P, δ) with P = W⁻¹ / se²
+    P = np.linalg.inv(W) / se ** 2
+    gain = float(np.sqrt(float(vals.g))) * sz * se
+    return RegionalPerformance(gain=gain, energy=float(energy), P=P, L=Lv, G=G,
+                               T=1.0 / np.asarray(vals.s, dtype=float), u0=u0,
+                               certificate=sol.certificate)
