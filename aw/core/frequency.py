@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import control
 import numpy as np
 import scipy.linalg
 import scipy.optimize
@@ -80,7 +81,9 @@ def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
 
 def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: ArrayLike,
                        ) -> np.ndarray:
-    """``C (jωI − A)⁻¹ B`` for each ω: array (len(ω), p, m), via a Hessenberg reduction.
+    """``C (jωI − A)⁻¹ B`` for each ω: array (len(ω), p, m), by python-control's evaluation
+    of the state-space system (``StateSpace.__call__``: SLICOT's TB05AD, a Hessenberg
+    reduction, when slycot is installed).
 
     Parameters
     ----------
@@ -106,15 +109,12 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omegas: Arra
     ((2, 1, 1), (0.5-0.5j))
     """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
-    H, Q = scipy.linalg.hessenberg(A, calc_q=True)
-    Bh = Q.T @ B
-    Ch = C @ Q
-    n = A.shape[0]
-    out = np.empty((omegas.size, C.shape[0], B.shape[1]), dtype=complex)
-    eye = np.eye(n)
-    for i, w in enumerate(omegas):
-        out[i] = Ch @ np.linalg.solve(1j * w * eye - H, Bh)
-    return out
+    A, B, C = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C))
+    if B.shape[1] == 0 or C.shape[0] == 0:
+        return np.zeros((omegas.size, C.shape[0], B.shape[1]), dtype=complex)
+    sys = control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])))
+    G = np.asarray(sys(1j * omegas, squeeze=False), dtype=complex)  # (p, m, len ω)
+    return np.ascontiguousarray(np.moveaxis(G, -1, 0))
 
 
 def circle_condition(lp: LureLoop, omegas: ArrayLike) -> np.ndarray:
