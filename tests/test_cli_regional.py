@@ -61,3 +61,36 @@ def test_directions_of_the_wrong_size_exit_2(system, tmp_path, capsys):
     assert main(["design", str(system), "--regional", "--objective", "directions",
                  "--directions", str(points), "--out", str(out)]) == 2
     assert "directions must be" in capsys.readouterr().err and not out.exists()
+
+
+def test_energy_gives_the_regional_l2_bound(system, tmp_path, capsys):
+    """--energy: the regional L2 bound of aw.core.regional.regional_performance, in the
+    design and for a given L; for a small energy it is the linear loop's gain (0.5 here)."""
+    from aw.core.regional import regional_performance
+    from aw.io.files import read_system
+
+    out = tmp_path / "DESIGN.json"
+    assert main(["design", str(system), "--regional", "--energy", "0.3", "--out",
+                 str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    record = json.loads(out.read_text())
+    perf = record["performance"]
+    assert record["verified"] and summary["verified"] and record["method"] == "regional L2"
+    ref = regional_performance(read_system(str(system), stable_plant=False), energy=0.3,
+                               design=True)
+    assert perf["gain"] == pytest.approx(ref.gain, rel=1e-6) and perf["energy"] == 0.3
+    assert main(["margin", str(system), "--gain", str(out), "--regional", "--energy",
+                 "1e-6"]) == 0
+    small = json.loads(capsys.readouterr().out)["performance"]
+    assert small["verified"] and small["gain"] == pytest.approx(0.5, rel=2e-3)
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--regional", "--energy", "0"], "--energy must be a positive"),
+    (["--energy", "0.1"], "--energy needs --regional"),
+    (["--regional", "--energy", "0.1", "--objective", "axes"], "does not combine"),
+])
+def test_bad_energy_exits_2(system, tmp_path, capsys, extra, needle):
+    out = tmp_path / "DESIGN.json"
+    assert main(["design", str(system), *extra, "--out", str(out)]) == 2
+    assert needle in capsys.readouterr().err and not out.exists()

@@ -316,7 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _no_regional_options(args: argparse.Namespace) -> None:
-    given = [f"--{k}" for k in ("objective", "directions") if getattr(args, k) is not None]
+    given = [f"--{k}" for k in ("objective", "directions", "energy")
+             if getattr(args, k) is not None]
     if given:
         raise AWInputError(f"{', '.join(given)} needs --regional")
 
@@ -330,6 +331,9 @@ def _regional_arguments(p: argparse.ArgumentParser, what: str) -> None:
                    "the plant-state unit box with controller state 0)")
     p.add_argument("--directions", help="with --regional --objective directions: "
                    "POINTS.json, a list of points [x_plant, x_controller]")
+    p.add_argument("--energy", type=float, help="with --regional: the regional L2 bound for "
+                   "disturbances at the plant input of energy ‖d‖² ≤ ENERGY, to the plant "
+                   "output (aw.core.regional.regional_performance)")
 
 
 def _add_more_commands(sub: argparse._SubParsersAction) -> None:
