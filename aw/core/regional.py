@@ -175,6 +175,51 @@ def _points(loop: AWLoop, objective: str, directions: ArrayLike | None) -> np.nd
     return np.vstack([signs, np.zeros((n - n_p, signs.shape[1]))])
 
 
+def _sector_problem(name: str, work: AWLoop, ls: float, L: np.ndarray | None):
+    """The variables every regional problem shares, on the balanced loop ``work``: W,
+    S = diag(s), Y (and N = L S / ``ls`` when ``L`` is ``None``, the design). Returns the
+    problem and ``BS(v, o)``, the product ``B(L) S``, linear in the variables."""
+    m, n_c = work.m, work.n_controller
+    prob = LMIProblem(name)
+    prob.symmetric("W", work.n)
+    prob.vector("s", m)
+    prob.matrix("Y", (m, work.n))
+    if L is None:
+        prob.matrix("N", (n_c, m))
+
+    def BS(v, o):
+        S = o.diag(v.s)
+        if L is None:
+            return work.Bw @ S + ls * (work.BL @ v.N)
+        return work.B(L) @ S
+
+    return prob, BS
+
+
+def _add_inclusion(prob: LMIProblem, work: AWLoop, u0: np.ndarray, delta: float = 1.0) -> None:
+    """``E(W⁻¹, δ)`` inside the set of the generalised sector condition, channel by channel,
+    and S ≻ 0."""
+    for i in range(work.m):
+        prob.add(f"E(P) inside the sector's set, channel {i + 1}",
+                 lambda v, o, i=i: o.bmat([[v.W, (work.C[i:i + 1] @ v.W - v.Y[i:i + 1]).T],
+                                           [work.C[i:i + 1] @ v.W - v.Y[i:i + 1],
+                                            np.array([[u0[i] ** 2 / delta]])]]),
+                 ">0", strict=False)
+    prob.add("S > 0", lambda v, o: o.diag(v.s), ">0")
+
+
+def _sector_values(vals, bal, ls: float, Lfix: np.ndarray | None,
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """W, G (in the loop's coordinates) and L from the solved variables."""
+    Ti = np.linalg.inv(bal.T)
+    Wb = np.asarray(vals.W, dtype=float)
+    W = bal.T @ Wb @ bal.T.T
+    S = np.diag(np.asarray(vals.s, dtype=float))
+    G = np.asarray(vals.Y, dtype=float) @ np.linalg.inv(Wb) @ Ti
+    L = ls * np.asarray(vals.N, dtype=float) @ np.linalg.inv(S) if Lfix is None else Lfix
+    return (W + W.T) / 2, G, L
+
+
 def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
             directions: ArrayLike | None, options: SolverOptions | None) -> Region:
     if loop.saturation is None:
@@ -184,34 +229,14 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     bal = loop.balanced
     work = bal.scaled  # ξ = T ξ̃, time τ = ω t: the same W up to the change of coordinates
     Ti = np.linalg.inv(bal.T)
-    n, m, n_c = work.n, work.m, work.n_controller
     ls = bal.gain_scale
-    prob = LMIProblem("regional AW design" if design else "regional analysis")
-    prob.symmetric("W", n)
-    prob.vector("s", m)
-    prob.matrix("Y", (m, n))
-    if design:
-        prob.matrix("N", (n_c, m))
-        Lfix = None
-    else:
-        Lfix = loop.gain(L)
-
-    def BS(v, o):  # B(L) S, linear in the variables
-        S = o.diag(v.s)
-        if design:
-            return work.Bw @ S + ls * (work.BL @ v.N)
-        return work.B(Lfix) @ S
-
+    Lfix = None if design else loop.gain(L)
+    prob, BS = _sector_problem("regional AW design" if design else "regional analysis", work,
+                               ls, Lfix)
     prob.add("decrease (generalised sector condition)",
              lambda v, o: o.bmat([[work.A @ v.W + v.W @ work.A.T, BS(v, o) + v.Y.T],
                                   [(BS(v, o) + v.Y.T).T, -2.0 * o.diag(v.s)]]))
-    for i in range(m):
-        prob.add(f"E(P) inside the sector's set, channel {i + 1}",
-                 lambda v, o, i=i: o.bmat([[v.W, (work.C[i:i + 1] @ v.W - v.Y[i:i + 1]).T],
-                                           [work.C[i:i + 1] @ v.W - v.Y[i:i + 1],
-                                            np.array([[u0[i] ** 2]])]]),
-                 ">0", strict=False)
-    prob.add("S > 0", lambda v, o: o.diag(v.s), ">0")
+    _add_inclusion(prob, work, u0)
     if points is None:
         prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
         prob.bound(lambda v, d: [cp.trace(v.W) <= TRACE_CAP])
@@ -231,11 +256,7 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
         prob.minimise(lambda v: v.eta)
     sol = solve_on(loop, prob, options)
     vals = sol.values
-    W = bal.T @ np.asarray(vals.W, dtype=float) @ bal.T.T
-    W = (W + W.T) / 2
-    S = np.diag(np.asarray(vals.s, dtype=float))
-    G = np.asarray(vals.Y, dtype=float) @ np.linalg.inv(np.asarray(vals.W, dtype=float)) @ Ti
-    Lv = ls * np.asarray(vals.N, dtype=float) @ np.linalg.inv(S) if design else Lfix
+    W, G, Lv = _sector_values(vals, bal, ls, Lfix)
     if points is None:
         beta, capped = None, bool(np.trace(np.asarray(vals.W, dtype=float)) > 0.99 * TRACE_CAP)
     else:
@@ -442,30 +463,19 @@ def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: fl
         raise AWInputError(f"output must be a finite matrix with {n} columns, got {Cz.shape}")
     u0 = np.minimum(-loop.saturation.lower, loop.saturation.upper)
     bal = loop.balanced  # ξ = T ξ̃ (original time: the energy of d is in seconds)
-    work, Tm = bal.loop, bal.T
-    Ti = np.linalg.inv(Tm)
-    Eb, Czb = Ti @ E, Cz @ Tm
+    work = bal.loop
+    Eb, Czb = np.linalg.inv(bal.T) @ E, Cz @ bal.T
     # d and z at unit scale for the solver (γ scales back by the product of the two norms²)
     se, sz = max(np.linalg.norm(Eb, 2), 1e-300), max(np.linalg.norm(Czb, 2), 1e-300)
     Eb, Czb = Eb / se, Czb / sz
-    m, n_c, k, q = work.m, work.n_controller, Eb.shape[1], Czb.shape[0]
+    m, k, q = work.m, Eb.shape[1], Czb.shape[0]
     ls = bal.gain_scale
-    prob = LMIProblem("regional L2 bound" + (", AW design" if design else ""))
-    prob.symmetric("W", n)
-    prob.vector("s", m)
-    prob.matrix("Y", (m, n))
+    Lfix = None if design else loop.gain(L)
+    # the energy of d, in the scaled units of Eb: ‖d̂‖² = se² ‖d‖² ≤ se² δ
+    delta = float(energy) * se ** 2
+    prob, BS = _sector_problem("regional L2 bound" + (", AW design" if design else ""), work,
+                               ls, Lfix)
     prob.scalar("g")
-    if design:
-        prob.matrix("N", (n_c, m))
-        Lfix = None
-    else:
-        Lfix = loop.gain(L)
-
-    def BS(v, o):
-        S = o.diag(v.s)
-        if design:
-            return work.Bw @ S + ls * (work.BL @ v.N)
-        return work.B(Lfix) @ S
 
     def decrease(v, o):
         top = BS(v, o) + v.Y.T
@@ -475,25 +485,12 @@ def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: fl
                        [Czb @ v.W, np.zeros((q, m)), np.zeros((q, k)), -v.g * np.eye(q)]])
 
     prob.add("dissipation on the sector's set (V' + z'z/γ − d'd < 0)", decrease)
-    # the energy of d, in the scaled units of Eb: ‖d̂‖² = se² ‖d‖² ≤ se² δ
-    delta = float(energy) * se ** 2
-    for i in range(m):
-        prob.add(f"E(P, δ) inside the sector's set, channel {i + 1}",
-                 lambda v, o, i=i: o.bmat([[v.W, (work.C[i:i + 1] @ v.W - v.Y[i:i + 1]).T],
-                                           [work.C[i:i + 1] @ v.W - v.Y[i:i + 1],
-                                            np.array([[u0[i] ** 2 / delta]])]]),
-                 ">0", strict=False)
-    prob.add("S > 0", lambda v, o: o.diag(v.s), ">0")
+    _add_inclusion(prob, work, u0, delta)
     prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
     prob.minimise(lambda v: v.g)
     sol = solve_on(loop, prob, options)
     vals = sol.values
-    Wb = np.asarray(vals.W, dtype=float)
-    W = Tm @ Wb @ Tm.T
-    W = (W + W.T) / 2
-    S = np.diag(np.asarray(vals.s, dtype=float))
-    G = np.asarray(vals.Y, dtype=float) @ np.linalg.inv(Wb) @ Ti
-    Lv = ls * np.asarray(vals.N, dtype=float) @ np.linalg.inv(S) if design else Lfix
+    W, G, Lv = _sector_values(vals, bal, ls, Lfix)
     # the solver's d̂ = se d and ẑ = z / sz: ‖z‖² ≤ sz² ĝ se² ‖d‖², and
     # {ξᵀ W⁻¹ ξ ≤ se² δ} = E(P, δ) with P = W⁻¹ / se²
     P = np.linalg.inv(W) / se ** 2
