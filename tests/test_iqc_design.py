@@ -46,7 +46,7 @@ def test_l2_design_bound_is_reproduced_by_the_analysis(loop, design) -> None:
     worst = 0.0
     for kappa in np.linspace(0.0, 1.0, 6):
         Acl = chan.A + kappa * p["Bw"] @ p["Cv"]
-        T = control.ss(Acl, kappa * p["Bw"], p["Cz"], np.zeros((chan.n_z, chan.n_f)))
+        T = control.ss(Acl, kappa * p["Bw"], p["Cz"], np.zeros((chan.m1, chan.n_f)))
         worst = max(worst, float(control.linfnorm(T)[0]))
     assert design.l2_bound >= worst * (1 - 1e-6)
 

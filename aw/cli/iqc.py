@@ -72,7 +72,7 @@ def run_iqc(args: argparse.Namespace) -> int:
     performance = args.performance == "l2"
     if performance and system.n_f == 0:
         raise AWInputError("--performance l2 needs inputs f (B has only n_w columns)")
-    if performance and system.n_z == 0:
+    if performance and system.m1 == 0:
         raise AWInputError("--performance l2 needs outputs z (C has only n_w rows)")
     mult.check(system, performance)
     try:

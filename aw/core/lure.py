@@ -50,7 +50,8 @@ class LureLoop:
         (the dead-zone of symmetric limits), one function repeated on every channel.
 
     The IQC analysis reads the same loop as ``M: [w; f] → [v; z]`` with the nonlinearity
-    channel ``w = w2`` → ``v`` and the performance channel ``f = w1`` → ``z = z1``: ``Bw, Bf,
+    channel ``w = w2`` → ``v`` (``m`` channels, the n_w of LURE.json) and the performance
+    channel ``f = w1`` (``n_f``) → ``z = z1`` (``m1``): ``Bw, Bf,
     Cv, Cz = B2, B1, C2, C1`` and ``Dvw, Dvf, Dzw, Dzf = D22, D21, D12, D11``
     (``aw.iqc.lure.lure_system`` builds a loop from that form, ``aw.iqc.lure.io_blocks``
     returns it).
@@ -73,16 +74,6 @@ class LureLoop:
     repeated: bool = False
 
     @property
-    def n_w(self) -> int:
-        """Number of nonlinearity channels (the IQC analysis's name for ``m``).
-
-        Returns
-        -------
-        int
-        """
-        return self.m
-
-    @property
     def n_f(self) -> int:
         """Number of performance inputs f = w1 (columns of B1).
 
@@ -91,16 +82,6 @@ class LureLoop:
         int
         """
         return int(np.shape(self.B1)[1])
-
-    @property
-    def n_z(self) -> int:
-        """Number of performance outputs z = z1 (rows of C1).
-
-        Returns
-        -------
-        int
-        """
-        return self.m1
 
     @property
     def k(self) -> float:

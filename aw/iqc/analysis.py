@@ -110,11 +110,12 @@ def kyp_maps(sys: LureLoop, mult: Multiplier, performance: bool) -> SimpleNamesp
         ``nx = n + 2 n_w · len(poles)`` and ``nu = n_w (+ n_f)``, and the (nx, nx)
         transformation ``T``.
     """
-    B, _, D = io_blocks(sys)
+    B, _, _ = io_blocks(sys)
+    D11, D12 = sys.direct()
     pt = {"Cv": np.asarray(sys.C2, dtype=float), "Cz": np.asarray(sys.C1, dtype=float),
-          "Dvw": D[:sys.n_w, :sys.n_w], "Dvf": D[:sys.n_w, sys.n_w:],
-          "Dzw": D[sys.n_w:, :sys.n_w], "Dzf": D[sys.n_w:, sys.n_w:]}
-    n, nw = sys.n, sys.n_w
+          "Dvw": np.asarray(sys.D22, dtype=float), "Dvf": np.asarray(sys.D21, dtype=float),
+          "Dzw": np.asarray(D12, dtype=float), "Dzf": np.asarray(D11, dtype=float)}
+    n, nw = sys.n, sys.m
     nf = sys.n_f if performance else 0
     k = mult.k(sys)
     Aps, Bps = mult.filter(nw)
@@ -137,7 +138,7 @@ def kyp_maps(sys: LureLoop, mult: Multiplier, performance: bool) -> SimpleNamesp
         LHp.append(S[:nw])
         LHq.append(S[nw:])
     Lvdot = np.hstack([pt["Cv"] @ sys.A, zx, pt["Cv"] @ Bu])
-    Lz = np.hstack([pt["Cz"], np.zeros((sys.n_z, nps)), pt["Dzw"], pt["Dzf"][:, :nf]])
+    Lz = np.hstack([pt["Cz"], np.zeros((sys.m1, nps)), pt["Dzw"], pt["Dzf"][:, :nf]])
     Lf = np.hstack([np.zeros((nf, N - nf)), np.eye(nf)])
     # X = T X̃ in balanced coordinates: a congruence of the LMI, which leaves its feasibility
     # and γ unchanged and keeps the solver's data well scaled
@@ -219,7 +220,7 @@ def iqc_problem(sys: LureLoop, mult: Multiplier, performance: bool = False,
                 return cp.sum(v.m0)
             return cp.sum(v.t) + (cp.sum(v.lam) if mult.kind == "popov" else 0)
 
-        prob.bound(lambda v, d: [scale(v) == sys.n_w, v.s >= -1.0])
+        prob.bound(lambda v, d: [scale(v) == sys.m, v.s >= -1.0])
         prob.minimise(lambda v: v.s)
     return prob
 

@@ -96,7 +96,7 @@ def frequency_condition(sys: LureLoop, mult: Multiplier, values: SimpleNamespace
         without performance).
     """
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
-    nw = sys.n_w
+    nw = sys.m
     B, C, D = io_blocks(sys)
     ncols = B.shape[1] if performance else nw
     G = frequency_response(sys.A, B[:, :ncols], C, omegas) + D[:, :ncols]

@@ -62,7 +62,8 @@ def lure_system(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, n_w: int
     Returns
     -------
     LureLoop
-        With ``n_w``, ``n_f``, ``n_z`` and ``k`` of the IQC analysis.
+        ``m`` = n_w nonlinearity channels, ``n_f`` performance inputs, ``m1`` performance
+        outputs and the sector bound ``k``.
 
     Raises
     ------
@@ -74,7 +75,7 @@ def lure_system(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, n_w: int
     Examples
     --------
     >>> sys = lure_system([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 1)
-    >>> sys.n_w, sys.n_f, sys.n_z, sys.k
+    >>> sys.m, sys.n_f, sys.m1, sys.k
     (1, 0, 0, 1.0)
     """
     mats = {}
@@ -170,7 +171,7 @@ def lure_to_dict(sys: LureLoop) -> dict[str, Any]:
     B, C, D = io_blocks(sys)
     kappa = float(np.asarray(sys.sector)[0, 0])
     return {"A": np.asarray(sys.A).tolist(), "B": B.tolist(), "C": C.tolist(),
-            "D": D.tolist(), "n_w": sys.n_w, "sector": [0.0, kappa],
+            "D": D.tolist(), "n_w": sys.m, "sector": [0.0, kappa],
             "slope": None if sys.slope is None else [0.0, float(sys.slope)],
             "odd": sys.odd, "repeated": sys.repeated}
 
@@ -236,7 +237,7 @@ def lure_from_dict(data: Any, where: str = "LURE.json") -> LureLoop:
     ...         "D": [[0.0, 0.0], [0.0, 0.0]], "n_w": 1, "sector": [0, 1],
     ...         "slope": None, "odd": True, "repeated": False}
     >>> sys = lure_from_dict(data)
-    >>> sys.n_f, sys.n_z, sys.k
+    >>> sys.n_f, sys.m1, sys.k
     (1, 1, 1.0)
     """
     if not isinstance(data, dict):

@@ -203,7 +203,7 @@ class Multiplier:
         sys : LureLoop
             The Lur'e system (its n_w, and ``odd`` for the sign constraints).
         """
-        n_w = sys.n_w
+        n_w = sys.m
         if self.kind in ("sector", "popov"):
             prob.vector("t", n_w)
             prob.bound(lambda v, d: [v.t >= 0])
@@ -304,7 +304,7 @@ class Multiplier:
         m0 = np.asarray(values.m0, dtype=float)
         scale = max(1.0, float(np.max(np.abs(m0))))
         slack = []
-        total = np.zeros((sys.n_w, sys.n_w))
+        total = np.zeros((sys.m, sys.m))
         for name in self._names():
             c = np.asarray(getattr(values, name), dtype=float)
             c = c if self.structure == "full" else np.diag(c)
