@@ -221,18 +221,17 @@ class LureLoop:
         check_hurwitz(Aw, "the uncertainty weight W(s)", AWInputError)
         nw, n = Aw.shape[0], self.n
         A = np.block([[self.A, np.zeros((n, nw))], [Bw @ self.C1, Aw]])
-        if self.has_feedthrough:
+        if self.has_feedthrough:  # the weight's states see z1's direct terms too
             D11, D12 = self.direct()
-            return replace(self, A=A, B1=_stack(self.B1, Bw @ D11), B2=_stack(self.B2, Bw @ D12),
-                           C1=np.hstack([Dw @ self.C1, Cw]), D11=Dw @ D11, D12=Dw @ D12,
-                           C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
-                           Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
-                           states=self.states + (("weight", nw),))
-        return replace(self, A=A, B1=_pad_rows(self.B1, nw), B2=_pad_rows(self.B2, nw),
-                       C1=np.hstack([Dw @ self.C1, Cw]),
+            direct = {"B1": _stack(self.B1, Bw @ D11), "B2": _stack(self.B2, Bw @ D12),
+                      "D11": Dw @ D11, "D12": Dw @ D12}
+        else:  # driven by x only: B1 and B2 padded with zeros
+            direct = {"B1": _stack(self.B1, np.zeros((nw, self.B1.shape[1]))),
+                      "B2": _stack(self.B2, np.zeros((nw, self.B2.shape[1])))}
+        return replace(self, A=A, C1=np.hstack([Dw @ self.C1, Cw]),
                        C2=np.hstack([self.C2, np.zeros((self.C2.shape[0], nw))]),
                        Cz=np.hstack([self.Cz, np.zeros((self.Cz.shape[0], nw))]),
-                       states=self.states + (("weight", nw),))
+                       states=self.states + (("weight", nw),), **direct)
 
     def balanced(self, Bb: np.ndarray | None = None, Cb: np.ndarray | None = None,
                  ) -> tuple[LureLoop, np.ndarray, str]:
@@ -266,21 +265,12 @@ class LureLoop:
 
 
 def _stack(B, lower):
-    """``[B; lower]`` for numpy arrays and cvxpy expressions."""
+    """``[B; lower]`` for numpy arrays and cvxpy expressions (B itself when ``lower`` has no
+    rows)."""
+    if np.shape(lower)[0] == 0:
+        return B
     if hasattr(B, "curvature") or hasattr(lower, "curvature"):
         import cvxpy as cp
 
         return cp.vstack([B, lower])
     return np.vstack([B, lower])
-
-
-def _pad_rows(B, rows: int):
-    """``[B; 0]`` with ``rows`` zero rows, for numpy arrays and cvxpy expressions."""
-    if rows == 0:
-        return B
-    zeros = np.zeros((rows, B.shape[1]))
-    if hasattr(B, "curvature"):
-        import cvxpy as cp
-
-        return cp.vstack([B, zeros])
-    return np.vstack([B, zeros])
