@@ -81,7 +81,8 @@ def _as_ss(w: control.StateSpace | control.TransferFunction | np.ndarray, n: int
 
 def generalised_plant(G: control.StateSpace, W1: control.StateSpace, W2: control.StateSpace,
                       Wd: np.ndarray) -> control.StateSpace:
-    """The generalised plant of the module docstring (states [x_G, x_W1, x_W2]).
+    """The generalised plant of the module docstring (states [x_G, x_W1, x_W2]), wired by
+    ``control.interconnect`` from G, W1, W2, Wd and the junctions e = r − y, v = u + Wd d.
 
     Parameters
     ----------
@@ -111,33 +112,26 @@ def generalised_plant(G: control.StateSpace, W1: control.StateSpace, W2: control
     W1, W2 = _as_ss(W1, p), _as_ss(W2, m)
     if (W1.ninputs, W2.ninputs) != (p, m):
         raise AWInputError("generalised_plant: W1 must be p×p and W2 m×m")
-    Ag, Bg, Cg = (np.asarray(M) for M in (G.A, G.B, G.C))
-    A1, B1, C1, D1 = (np.asarray(M) for M in (W1.A, W1.B, W1.C, W1.D))
-    A2, B2, C2, D2 = (np.asarray(M) for M in (W2.A, W2.B, W2.C, W2.D))
     Wd = np.asarray(Wd, dtype=float).reshape(m, m)
-    ng, n1, n2 = Ag.shape[0], A1.shape[0], A2.shape[0]
-    n = ng + n1 + n2
+
+    def names(base: str, k: int) -> list[str]:
+        return [f"{base}[{i}]" for i in range(k)]
+
     q1, q2 = W1.noutputs, W2.noutputs
-    A = np.zeros((n, n))
-    A[:ng, :ng] = Ag
-    A[ng:ng + n1, :ng] = -B1 @ Cg
-    A[ng:ng + n1, ng:ng + n1] = A1
-    A[ng + n1:, ng + n1:] = A2
-    B = np.zeros((n, p + 2 * m))
-    B[ng:ng + n1, :p] = B1
-    B[:ng, p:p + m] = Bg @ Wd
-    B[:ng, p + m:] = Bg
-    B[ng + n1:, p + m:] = B2
-    C = np.zeros((q1 + q2 + p, n))
-    C[:q1, :ng] = -D1 @ Cg
-    C[:q1, ng:ng + n1] = C1
-    C[q1:q1 + q2, ng + n1:] = C2
-    C[q1 + q2:, :ng] = -Cg
-    D = np.zeros((q1 + q2 + p, p + 2 * m))
-    D[:q1, :p] = D1
-    D[q1:q1 + q2, p + m:] = D2
-    D[q1 + q2:, :p] = np.eye(p)
-    return control.ss(A, B, C, D)
+    blocks = [
+        control.ss(G.A, G.B, G.C, G.D, inputs=names("v", m), outputs=names("y", p), name="G"),
+        control.ss(W1.A, W1.B, W1.C, W1.D, inputs=names("e", p), outputs=names("z1", q1),
+                   name="W1"),
+        control.ss(W2.A, W2.B, W2.C, W2.D, inputs=names("u", m), outputs=names("z2", q2),
+                   name="W2"),
+        control.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((m, 0)), Wd,
+                   inputs=names("d", m), outputs=names("dw", m), name="Wd"),
+        control.summing_junction(inputs=["r", "-y"], outputs="e", dimension=p, name="e=r-y"),
+        control.summing_junction(inputs=["u", "dw"], outputs="v", dimension=m, name="v=u+Wd d"),
+    ]
+    P = control.interconnect(blocks, inplist=names("r", p) + names("d", m) + names("u", m),
+                             outlist=names("z1", q1) + names("z2", q2) + names("e", p))
+    return control.ss(P.A, P.B, P.C, P.D)
 
 
 def _sb10fd(P: control.StateSpace, nmeas: int, ncon: int, gamma: float):

@@ -19,6 +19,7 @@ and refined by a bounded scalar search around the best grid points.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -46,10 +47,21 @@ __all__ = [
 
 @dataclass(frozen=True)
 class FrequencyResult:
-    """An extreme value over frequency and where it is attained (rad/s)."""
+    """An extreme value over frequency and where it is attained (rad/s).
+
+    Attributes
+    ----------
+    value : float
+        The extreme value found.
+    omega : float
+        Where it is attained [rad/s].
+    refined : int
+        How many local extrema of the samples the scalar search refined.
+    """
 
     value: float
     omega: float
+    refined: int = 0
 
 
 def frequency_grid(A: np.ndarray, points: int = 1500) -> np.ndarray:
@@ -212,11 +224,14 @@ def sup_over_frequency(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, 
 
     ``f`` is sampled on the grid; then each of the ``peaks`` largest local maxima of the
     samples (an end point counts where ``f`` rises towards it; a point of a plateau, equal to
-    both neighbours, does not) is refined by a bounded scalar search between its two
-    neighbours. A narrow peak between grid points is found as long as the grid point nearest
-    to it is a local maximum of the samples: a lightly damped resonance of damping ratio
-    1e-4 is found to 1e-10 relative on a log grid of 100 points per decade. ``nan`` samples
-    are ignored.
+    both neighbours, does not) is refined by a bounded scalar search
+    (``scipy.optimize.minimize_scalar``) between its two neighbours, in the offset from the
+    grid point (of log ω where the bracket is positive, of ω on a bracket from 0): Brent's
+    tolerance, √eps times the variable, is then √eps times a grid step, not times log ω. A
+    narrow peak between grid points is found as long as the grid point nearest to it is a
+    local maximum of the samples: a lightly damped resonance of damping ratio 1e-4 is found
+    to 1e-10 relative on a log grid of 100 points per decade, and a kink (the maximum of a
+    non-smooth envelope) to about 1e-10 relative. ``nan`` samples are ignored.
 
     Parameters
     ----------
@@ -278,7 +293,7 @@ def _extremum(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, sign: flo
     k = int(np.argmax(s))
     best, at = float(s[k]), float(w[k])
     if not np.isfinite(best) or w.size < 2:
-        return FrequencyResult(sign * best, at)
+        return FrequencyResult(sign * best, at, 0)
     left = np.r_[-np.inf, s[:-1]]
     right = np.r_[s[1:], -np.inf]
     local = (s >= left) & (s >= right) & ((s > left) | (s > right)) & np.isfinite(s)
@@ -288,13 +303,22 @@ def _extremum(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, sign: flo
         lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
         if not hi > lo:
             continue
+        x0 = w[i]
+        if lo > 0.0:                       # offset of log ω from the grid point
+            def omega(u: float, x0: float = x0) -> float:
+                return x0 * math.exp(u)
+            a, b = math.log(lo / x0), math.log(hi / x0)
+        else:                              # offset of ω, on the bracket [0, ω1]
+            def omega(u: float, x0: float = x0) -> float:
+                return x0 + u
+            a, b = lo - x0, hi - x0
         res = scipy.optimize.minimize_scalar(
-            lambda x: -sign * float(f(np.array([x]))[0]), bounds=(lo, hi), method="bounded",
-            options={"xatol": 1e-10 * max(hi, 1.0), "maxiter": 200})
+            lambda u: -sign * float(f(np.array([omega(u)]))[0]), bounds=(a, b),
+            method="bounded", options={"xatol": 1e-13 * max(b - a, 1e-300), "maxiter": 200})
         value = -float(res.fun)
         if value > best:
-            best, at = value, float(res.x)
-    return FrequencyResult(sign * best, at)
+            best, at = value, float(omega(float(res.x)))
+    return FrequencyResult(sign * best, at, int(cand.size))
 
 
 def circle_margin_frequency(lp: LureLoop, grid: np.ndarray | None = None) -> FrequencyResult:

@@ -13,8 +13,8 @@ independent of ω_n, and 1 at high frequency.
 * ``fit_weight``, ``fit_family_weight``, ``fit_actuator_weight`` — a low-order stable,
   minimum-phase high-pass W with a zero at s = 0 that covers a target as tightly as the
   order allows.
-* ``cover_check`` — the worst ratio deviation/|W| on a dense grid, refined at every local
-  maximum by a bounded scalar search (peaks between grid points are found);
+* ``cover_check`` — the worst ratio deviation/|W| on a dense grid, its largest local maxima
+  refined by the package's one ``sup_over_frequency`` (peaks between grid points are found);
   ``actuator_cover`` and ``family_cover`` add rigorous bounds on the two tails beyond the
   grid, so their verdict holds for all ω; ``covers`` — "is this actuator covered at k?".
 * ``bench_families`` — the family bounds of the bench's parameter file.
@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike
 from aw.bench.parameters import entry
 from aw.bench.uncertainty import lowpass_deviation_peak
 from aw.core.channels import Channel, Channels
+from aw.core.frequency import sup_over_frequency
 from aw.errors import AWInputError
 
 __all__ = [
@@ -66,10 +67,6 @@ BENCH_FAMILY_KEYS: tuple[tuple[str, str, str], ...] = (
 
 #: relative width, in decades either side of the corner frequencies, of the grids.
 _DECADES = 6.0
-#: relative rise below which a local maximum of a sampled ratio counts as flat (rounding).
-_FLAT = 1e-10
-#: the largest local maxima refined in any case.
-_ALWAYS_REFINE = 8
 
 
 # ----------------------------------------------------------------------------- the family
@@ -259,15 +256,12 @@ def cover_check(weight: Channel | Channels | Callable, deviation: Callable,
                 omega_range: tuple[float, float], *, points: int = 4000) -> CoverCheck:
     """The worst ratio ``deviation(ω)/|W(jω)|`` over ``omega_range``, peaks included.
 
-    A log-spaced grid of ``points`` frequencies, then every local maximum of the ratio on
-    the grid (and an end point where the ratio rises towards it) is refined by a bounded
-    scalar search (``scipy.optimize.minimize_scalar``, method ``"bounded"``, in log ω, then
-    a second bounded search in the offset from its result, to 10⁻¹³, for kinks of a
-    non-smooth envelope) between its two
-    neighbours: a narrow peak that falls between grid points is found as long as the grid
-    point nearest to it is a local maximum of the sampled ratio. Local maxima that exceed
-    each neighbour by at most 10⁻¹⁰ (relative; the rounding noise of a flat ratio) are
-    refined only if among the eight largest.
+    ``aw.core.frequency.sup_over_frequency`` of the ratio on a log-spaced grid of
+    ``points`` frequencies: its largest local maxima (and an end point where the ratio rises
+    towards it) are refined by a bounded scalar search between their neighbours, so a narrow
+    peak that falls between grid points is found as long as the grid point nearest to it is
+    a local maximum of the sampled ratio, and the kink of a non-smooth envelope to about
+    1e-10 relative.
 
     Parameters
     ----------
@@ -298,50 +292,11 @@ def cover_check(weight: Channel | Channels | Callable, deviation: Callable,
             r = np.where(d == 0.0, 0.0, d / m)
         return np.where(np.isnan(r), np.inf, r)
 
-    x = np.linspace(math.log(lo), math.log(hi), points)
-    r = ratio(np.exp(x))
-    best = int(np.argmax(r))
-    worst, where = float(r[best]), float(np.exp(x[best]))
-    if not np.isfinite(worst):
-        return CoverCheck(math.inf, where, 0, (lo, hi))
-    interior = np.flatnonzero((r[1:-1] > r[:-2]) & (r[1:-1] >= r[2:])) + 1
-    # a local maximum whose two neighbours agree with it to rounding (a flat ratio) hides no
-    # peak worth a search; the largest few are refined regardless
-    rise = np.maximum(r[interior] - r[interior - 1], r[interior] - r[interior + 1])
-    keep = rise > _FLAT * r[interior]
-    top = interior[np.argsort(r[interior])[::-1][:_ALWAYS_REFINE]]
-    interior = np.union1d(interior[keep], top)
-    cands = [(i - 1, i + 1) for i in interior]
-    if r[0] > r[1]:
-        cands.append((0, 1))
-    if r[-1] > r[-2]:
-        cands.append((points - 2, points - 1))
-    def at(t: float) -> float:
-        return float(ratio(np.array([math.exp(t)]))[0])
-
-    for i0, i1 in cands:
-        res = scipy.optimize.minimize_scalar(lambda t: -at(t), bounds=(x[i0], x[i1]),
-                                             method="bounded", options={"xatol": 1e-13})
-        # Brent stops within √eps·|log ω| of the maximiser, which costs O(1e-8) at a kink
-        # (a non-smooth envelope): polish in the offset from it, to 1e-13 in log ω
-        t, val = _golden_max(at, float(res.x), x[i0], x[i1])
-        if val > worst:
-            worst, where = val, math.exp(t)
-    return CoverCheck(worst, where, len(cands), (lo, hi))
-
-
-def _golden_max(fn: Callable[[float], float], t0: float, lo: float, hi: float,
-                tol: float = 1e-13) -> tuple[float, float]:
-    """A maximum of ``fn`` near ``t0`` within [lo, hi] to ``tol``: the bounded scalar search
-    (``scipy.optimize.minimize_scalar``) on a bracket of ±1e-6 around ``t0`` (clipped), in the
-    offset u = t − t0, where its tolerance ``√eps·|u| + tol/3`` is ``tol`` itself (in t it
-    would be √eps·|t|); then the best of that and ``fn(t0)``."""
-    a, b = max(lo, t0 - 1e-6), min(hi, t0 + 1e-6)
-    if b <= a:
-        return t0, fn(t0)
-    res = scipy.optimize.minimize_scalar(lambda u: -fn(t0 + u), bounds=(a - t0, b - t0),
-                                         method="bounded", options={"xatol": tol})
-    return max(((t0, fn(t0)), (t0 + float(res.x), -float(res.fun))), key=lambda p: p[1])
+    grid = np.geomspace(lo, hi, points)
+    peak = sup_over_frequency(ratio, grid)
+    if not np.isfinite(peak.value):
+        return CoverCheck(math.inf, peak.omega, 0, (lo, hi))
+    return CoverCheck(peak.value, peak.omega, peak.refined, (lo, hi))
 
 
 def _poly_factors(p: np.ndarray) -> tuple[float, int, np.ndarray]:
