@@ -1,4 +1,4 @@
-"""The one interface to every synthesis method of the static anti-windup gain.
+"""The one interface to every synthesis method of the anti-windup gain or compensator.
 
 ``design(loop, method, ...)`` takes the method as a parameter and the settings once, and
 returns the one result type ``aw.core.synthesis.Design`` (L, the optional feedthrough L̃, the
@@ -10,12 +10,15 @@ certificate, the certified bounds), whatever the method:
 ``robust``      eq. (22): α1 γ_Δ + α2 γ_p (``aw.core.synthesis.robust_design``)
 ``structured``  (22) for a diagonal Δ̃ by D–L iteration over constant D-scales
                 (``aw.core.structured.structured_design``)
-``l2``          the sector-certified L2 gain of the mismatch channel
-                (``aw.iqc.design.l2_design``)
+``l2``          the sector-certified L2 gain of the mismatch channel, or of the deviation
+                y_unc − y (``output``; ``aw.iqc.design.l2_design``)
 ``regional``    the largest certified region of attraction, for plants unstable at trim
                 (``aw.core.regional.regional_design``; the ``region`` of the result)
 ``small_gain``  the largest small-gain margin any static gain reaches
                 (``aw.core.synthesis.best_small_gain``; ``gamma_certified``)
+``full_order``  a dynamic compensator of the plant's order (model recovery), minimising
+                the L2 gain u_lin → [y_unc − y; ρ u_d] (``aw.iqc.dynamic``; the
+                ``compensator`` of the result, ``L`` zero)
 ==============  ==========================================================================
 
 A setting a method does not use is refused (``AWInputError``), never ignored.
@@ -35,6 +38,7 @@ from aw.core.structured import structured_design
 from aw.core.synthesis import Design, best_small_gain, nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.iqc.design import l2_design
+from aw.iqc.dynamic import full_order_design
 
 __all__ = ["METHODS", "design"]
 
@@ -43,9 +47,10 @@ METHODS: dict[str, tuple[str, ...]] = {
     "nominal": ("Qc", "Rc", "h2_form", "feedthrough"),
     "robust": ("Qc", "Rc", "alpha", "h2_form", "weight", "dscale", "feedthrough"),
     "structured": ("Qc", "Rc", "alpha", "h2_form", "weight"),
-    "l2": ("Qc",),
+    "l2": ("Qc", "output"),
     "regional": ("objective", "directions"),
     "small_gain": (),
+    "full_order": ("effort",),
 }
 
 
@@ -54,6 +59,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
            h2_form: str | None = None, weight: control.StateSpace | None = None,
            dscale: ArrayLike | None = None, feedthrough: str | None = None,
            objective: str | None = None, directions: ArrayLike | None = None,
+           output: str | None = None, effort: float | None = None,
            options: SolverOptions | None = None) -> Design:
     """The AW gain of ``loop`` by ``method``, certified (module docstring).
 
@@ -62,8 +68,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     loop : AWLoop
         The loop of eq. (9).
     method : str, optional
-        ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"`` or
-        ``"small_gain"`` (``METHODS``).
+        ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"``,
+        ``"small_gain"`` or ``"full_order"`` (``METHODS``).
     Qc, Rc : array_like, optional
         Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
         only.
@@ -83,6 +89,10 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         ``"box"``).
     directions : array_like, optional
         (k, n) points for the ``"directions"`` objective (``regional``).
+    output : str, optional
+        ``"mismatch"`` (default) or ``"deviation"`` (``l2``).
+    effort : float, optional
+        ρ ≥ 0, the weight of the compensator's control signal (``full_order``; default 1).
     options : SolverOptions, optional
         Solver settings, for every method (``None``: the defaults).
 
@@ -90,7 +100,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     -------
     Design
         The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
-        for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2``;
+        for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2`` and
+        ``full_order``; ``compensator`` for ``full_order``;
         ``region`` for ``regional``; ``L_tilde`` with ``feedthrough``).
 
     Raises
@@ -110,20 +121,23 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     >>> design(loop, "l2", Rc=[1.0, 2.0])
     Traceback (most recent call last):
     ...
-    aw.errors.AWInputError: method 'l2' does not take Rc (it takes Qc)
+    aw.errors.AWInputError: method 'l2' does not take Rc (it takes Qc, output)
     """
     if method not in METHODS:
         raise AWInputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     given: dict[str, Any] = {k: v for k, v in (
         ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
         ("dscale", dscale), ("feedthrough", feedthrough), ("objective", objective),
-        ("directions", directions)) if v is not None}
+        ("directions", directions), ("output", output), ("effort", effort)) if v is not None}
     unknown = [k for k in given if k not in METHODS[method]]
     if unknown:
         raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "
                            f"{', '.join(METHODS[method])})")
     if method == "l2":
-        return l2_design(loop, Qc, options=options)
+        return l2_design(loop, Qc, output=output or "mismatch", options=options)
+    if method == "full_order":
+        return full_order_design(loop, effort=1.0 if effort is None else effort,
+                                 options=options)
     if method == "regional":
         region = regional_design(loop, objective=objective or "box", directions=directions,
                                  options=options)

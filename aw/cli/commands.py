@@ -34,6 +34,7 @@ import numpy as np
 
 from aw.core.analysis import Margin, allowable_uncertainty, analyse, known_actuator
 from aw.core.channels import Channels
+from aw.core.compensator import Compensator
 from aw.core.lmi import SOLVERS, SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.synthesis import Design
@@ -49,12 +50,14 @@ from aw.errors import (
 )
 from aw.io import (
     check_output,
+    load_json,
     read_channels,
     read_design_feedthrough,
     read_design_gain,
     read_system,
     write_json,
 )
+from aw.iqc.dynamic import deviation_gain
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -131,6 +134,7 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
                        options=options, known_h2=own, known_gamma=gam)
     verified = bool(design.verified and analysis.sector_margin.verified
                     and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
+    deviation, note = _deviation_bound(loop, design, options)
     return {
         "L": design.L.tolist(),
         "h2_bound": design.h2_bound,
@@ -144,6 +148,8 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
         "sector_margin": analysis.sector_margin.value,
         "circle_certified": analysis.circle_certified,
         "h2_norm": analysis.h2_norm,
+        "deviation_l2_bound": deviation,
+        **({} if note is None else {"deviation_l2_note": note}),
         "solver": options.solver,
         "certificate": design.certificate.as_dict(),
         "analysis": analysis.as_dict()["certificates"],
@@ -153,6 +159,21 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
             "well_posed": design.well_posedness.well_posed,
             "min_principal_minor": design.well_posedness.min_minor}),
     }
+
+
+def _deviation_bound(loop: AWLoop, design: Design, options: SolverOptions,
+                     ) -> tuple[float | None, str | None]:
+    """The certified L2 gain u_lin → y_unc − y of a static design (the measure of the
+    dynamic designs, ``aw.iqc.dynamic.deviation_gain``), or ``None`` and why."""
+    if design.L_tilde is not None:
+        return None, "not defined with the feedthrough L̃ (an algebraic loop)"
+    try:
+        res = deviation_gain(loop, Compensator.static(design.L), options=options)
+    except (LMIInfeasibleError, NumericalTroubleError) as exc:
+        return None, f"not certified: {_first_line(exc)}"
+    if not res.verified:
+        return None, "not certified: the re-check or the frequency twin failed"
+    return res.l2_gain, None
 
 
 def _regional_hint(fn):
@@ -176,6 +197,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
         return regional.design(args)
     _no_regional_options(args)
+    if args.order is not None:
+        return _dynamic_design(args)
+    if args.effort is not None:
+        raise AWInputError("--effort needs --order")
     feedthrough = getattr(args, "feedthrough", None)
     if feedthrough is not None and args.weight is not None:
         raise AWInputError("--feedthrough does not combine with --weight")
@@ -210,6 +235,55 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dynamic_design(args: argparse.Namespace) -> int:
+    """``design --order full``: the full-order compensator, its L2 bound and certificates."""
+    taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
+                                      ("--robust", args.robust), ("--alpha", args.alpha),
+                                      ("--weight", args.weight),
+                                      ("--feedthrough", args.feedthrough)) if value]
+    if taken:
+        raise AWInputError(f"--order does not combine with {', '.join(taken)} (the "
+                           "full-order design has one criterion, the L2 gain)")
+    loop = read_system(args.system)
+    options = SolverOptions(args.solver)
+    effort = 1.0 if args.effort is None else args.effort
+    design = synthesise(loop, "full_order", effort=effort, options=options)
+    dev = design.deviation
+    record = {
+        "compensator": design.compensator.as_dict(),
+        "order": design.compensator.order,
+        "l2_bound": design.l2_bound,
+        "deviation_l2_bound": dev.l2_gain,
+        "verified": design.verified,
+        "method": design.method,
+        "effort": effort,
+        "solver": options.solver,
+        "certificate": design.certificate.as_dict(),
+        "deviation": dev.as_dict(),
+    }
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in ("order", "l2_bound", "deviation_l2_bound",
+                                             "verified")}))
+    return 0
+
+
+def _compensator_margin(args: argparse.Namespace, loop: AWLoop, data: dict) -> int:
+    """``margin`` of a dynamic compensator: its certified L2 gain u_lin → y_unc − y."""
+    taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
+                                      ("--relaxed", args.relaxed),
+                                      ("--actuator", args.actuator),
+                                      ("--weight", args.weight)) if value]
+    if taken:
+        raise AWInputError(f"{', '.join(taken)}: not available for a dynamic compensator "
+                           "(margin reports its L2 gain u_lin → y_unc − y)")
+    comp = Compensator.from_dict(data["compensator"], loop, str(args.gain))
+    res = deviation_gain(loop, comp, options=SolverOptions(args.solver))
+    out = {"order": comp.order, "deviation_l2_bound": res.l2_gain, "verified": res.verified,
+           "deviation": res.as_dict()}
+    print(json.dumps(out, indent=2, allow_nan=False))
+    return 0
+
+
 @_regional_hint
 def _cmd_margin(args: argparse.Namespace) -> int:
     if args.regional:
@@ -218,6 +292,9 @@ def _cmd_margin(args: argparse.Namespace) -> int:
         return regional.margin(args)
     _no_regional_options(args)
     loop = read_system(args.system)
+    raw = load_json(args.gain, "DESIGN")
+    if isinstance(raw, dict) and "compensator" in raw and "L" not in raw:
+        return _compensator_margin(args, loop, raw)
     L, data = read_design_gain(args.gain, loop)
     Qc = _numbers(args.qc, "--qc", loop.n_controller)
     Rc = _numbers(args.rc, "--rc", loop.m)
@@ -290,6 +367,14 @@ def build_parser() -> argparse.ArgumentParser:
     _regional_arguments(d, "design L for the largest certified region of attraction "
                         "(the plant may be unstable at its operating point); DESIGN.json then "
                         "holds \"region\"")
+    d.add_argument("--order", choices=("full",),
+                   help="a dynamic AW compensator instead of the static L: 'full', the "
+                   "plant's order (model recovery), minimising the L2 gain from the "
+                   "unconstrained controller output to [y_unc − y; effort · u_d]; DESIGN.json "
+                   "then holds \"compensator\" (README, the compensator's interface)")
+    d.add_argument("--effort", type=float,
+                   help="with --order: the weight of the compensator's own control signal "
+                   "(default 1)")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
     d.set_defaults(func=_cmd_design, inputs=("system", "weight", "directions"),

@@ -67,6 +67,12 @@ class Design:
     l2_bound : the certified L2 bound of the mismatch channel (the L2 design), else ``None``.
     region : the certified region of attraction (``aw.core.regional.Region``) of the
         regional design, else ``None``.
+    compensator : the dynamic AW compensator (``aw.core.compensator.Compensator``) of a
+        dynamic design (``L`` is then zero and ``l2_bound`` the L2 gain u_lin → y_unc − y),
+        else ``None``: the compensator of a static design is ``Compensator.static(L)``.
+    deviation : the independent analysis (``aw.iqc.dynamic.deviation_gain``) of a dynamic
+        design's compensator, and ``deviation_agrees`` whether its gain is within the
+        design's bound (``aw.iqc.dynamic.GAIN_RTOL``).
 
     Every synthesis method returns this type (``aw.designs.design`` is the one interface).
     """
@@ -85,11 +91,15 @@ class Design:
     well_posedness: WellPosedness | None = None
     l2_bound: float | None = None
     region: Any = None
+    compensator: Any = None
+    deviation: Any = None
+    deviation_agrees: bool = True
 
     @property
     def verified(self) -> bool:
         """Whether the design's certificate, and its H2 certificate if any, passed the
-        re-check (and, with a feedthrough, whether its algebraic loop is well posed).
+        re-check (with a feedthrough, whether its algebraic loop is well posed; for a dynamic
+        design, whether the independent analysis of its compensator passed and agrees).
 
         Returns
         -------
@@ -97,7 +107,9 @@ class Design:
         """
         return bool(self.certificate.verified
                     and (self.h2_certificate is None or self.h2_certificate.verified)
-                    and (self.well_posedness is None or self.well_posedness.well_posed))
+                    and (self.well_posedness is None or self.well_posedness.well_posed)
+                    and (self.deviation is None or (self.deviation.verified
+                                                    and self.deviation_agrees)))
 
 
 def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,

@@ -195,6 +195,9 @@ def system_dict(plant: control.StateSpace, controller: control.StateSpace,
 def read_design_gain(path: str | Path, loop: AWLoop) -> tuple[np.ndarray, dict]:
     """The AW gain ``"L"`` of a DESIGN.json (checked against the loop) and the whole object."""
     data = load_json(path, "DESIGN")
+    if isinstance(data, dict) and "L" not in data and "compensator" in data:
+        raise AWInputError(f"DESIGN file '{path}' holds a dynamic compensator "
+                           "(\"compensator\"): this command takes a static \"L\"")
     if not isinstance(data, dict) or "L" not in data:
         raise AWInputError(f"DESIGN file '{path}' must be a JSON object with an \"L\" entry")
     L = _matrix(data["L"], "DESIGN L")

@@ -8,12 +8,13 @@ mismatch ``z = Qc Cp_c ξ̄``, with ``B(L) = Bw + BL L`` the only place where L 
 * ``l2_design`` (sector class, the L2 counterpart of (14)): with ``X = P⁻¹``,
   ``V = T⁻¹`` (diagonal) and ``N = L V``::
 
-      [[A X + X Aᵀ, Bw V + BL N + X Cᵀ, 0,    X Czᵀ Qcᵀ],
-       [    *     ,      −2V        ,   I,     0      ],
+      [[A X + X Aᵀ, Bw V + BL N + X Cᵀ K, 0,    X Czᵀ Qcᵀ],
+       [    *     ,      −2V          ,   K,     0      ],
        [    *     ,       *         , −γ² I,   0      ],
        [    *     ,       *         ,   *,    −I      ]] ≺ 0
 
-  jointly linear in (X, V, N, γ²), from the sector IQC by the congruence diag(X, V, I, I) and
+  (K the loop's sector, I by default), jointly linear in (X, V, N, γ²), from the sector IQC
+  by the congruence diag(X, V, I, I) and
   a Schur complement; ``L = N V⁻¹``.
 * ``zf_alternation``: the multiplier step is ``aw.iqc.iqc_analysis`` with L fixed; the L-step
   keeps the multiplier and the Lyapunov matrix of the last step and minimises γ² over
@@ -36,7 +37,7 @@ from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import NUMPY_OPS, LMIProblem
 from aw.core.loop import AWLoop
 from aw.core.synthesis import Design
-from aw.errors import LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
 from aw.iqc.loops import mismatch_channel
 from aw.iqc.multipliers import Multiplier
@@ -44,7 +45,7 @@ from aw.iqc.multipliers import Multiplier
 __all__ = ["Alternation", "AlternationStep", "l2_design", "zf_alternation"]
 
 
-def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
+def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "mismatch",
               options: SolverOptions | None = None) -> Design:
     """The AW gain minimising the sector-certified L2 bound of the mismatch channel (module
     docstring), in the loop's balanced coordinates.
@@ -55,35 +56,55 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
         The loop of eq. (9).
     Qc : array_like or None, default None
         Weight of the controller states, (n_c, n_c) symmetric positive definite (``None``:
-        I; a vector: its diagonal).
+        I; a vector: its diagonal). Only with ``output="mismatch"``.
+    output : str, default "mismatch"
+        ``"mismatch"``: the weighted controller-state mismatch of eqs. (12)–(13);
+        ``"deviation"``: ``y_unc − y``, the measure of the dynamic compensators
+        (``aw.iqc.dynamic``; ``Cz`` is then the plant output ``[Cp 0]``), so that the best
+        static gain and the full-order compensator are compared on one gain.
     options : SolverOptions or None, default None
         Solver settings (``None``: the defaults).
 
     Returns
     -------
     Design
-        The gain L (n_c, m), its bound γ for the weight ``Qc`` (``l2_bound``; ``h2_bound``
-        ``None``) and a verified certificate.
+        The gain L (n_c, m), its bound γ (``l2_bound``; ``h2_bound`` ``None``) and a
+        verified certificate.
 
     Raises
     ------
     AWInputError
-        ``Qc`` has the wrong shape or is not symmetric positive definite.
+        ``Qc`` has the wrong shape or is not symmetric positive definite, or is given with
+        ``output="deviation"``; an unknown ``output``.
     LMIInfeasibleError
         No static L certifies a finite bound (or the re-check failed).
     """
-    work = loop.balanced.loop
-    Qm = weight_matrix(Qc, loop.n_controller, "Qc")
-    # the bound is homogeneous of degree one in Qc and L does not depend on its scale: the
-    # solver sees the unit-norm weight
-    Qn, sq = unit_scale(Qm)
+    if output not in ("mismatch", "deviation"):
+        raise AWInputError(f"l2_design: output must be 'mismatch' or 'deviation', got "
+                           f"{output!r}")
+    if output == "deviation" and Qc is not None:
+        raise AWInputError("l2_design: Qc weights the controller-state mismatch; the "
+                           "deviation y_unc − y takes none")
+    bal = loop.balanced
+    work = bal.loop
     n, m, nc = work.n, work.m, work.n_controller
     lp0 = work.lure(np.zeros((nc, m)))
     Bw = np.asarray(lp0.B2)
     Cv = np.asarray(lp0.C2)
-    Cz = Qn @ np.asarray(lp0.Cz)
+    K = np.asarray(loop.sector, dtype=float)  # the dead-zone's sector [0, K]
+    if output == "mismatch":
+        Qm = weight_matrix(Qc, loop.n_controller, "Qc")
+        # the bound is homogeneous of degree one in Qc and L does not depend on its scale:
+        # the solver sees the unit-norm weight
+        Qn, sq = unit_scale(Qm)
+        Cz = Qn @ np.asarray(lp0.Cz)
+    else:
+        Qm, sq = None, 1.0
+        Cz = np.hstack([loop.Cp, np.zeros((loop.p, nc))]) @ bal.T
     nz = Cz.shape[0]
-    prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)")
+    prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)"
+                      if output == "mismatch" else
+                      "L2 AW design, sector multiplier (deviation y_unc − y)")
     prob.symmetric("X", n)
     prob.vector("v", m)
     prob.matrix("N", (nc, m))
@@ -92,12 +113,12 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
     def lmi(val: SimpleNamespace, ops: SimpleNamespace):
         V = ops.diag(val.v)
         BV = Bw @ V + (work.B(val.N) - Bw)  # Bw V + BL N
-        off = BV + val.X @ Cv.T
+        off = BV + val.X @ Cv.T @ K
         XC = val.X @ Cz.T
         Zmz = np.zeros((m, nz))
         return ops.bmat([[work.A @ val.X + val.X @ work.A.T, off, np.zeros((n, m)), XC],
-                         [off.T, -2.0 * V, np.eye(m), Zmz],
-                         [np.zeros((m, n)), np.eye(m), -val.g * np.eye(m), Zmz],
+                         [off.T, -2.0 * V, K, Zmz],
+                         [np.zeros((m, n)), K, -val.g * np.eye(m), Zmz],
                          [XC.T, Zmz.T, Zmz.T, -np.eye(nz)]])
 
     prob.add("L2 design LMI (sector)", lmi)
@@ -106,7 +127,8 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *,
     prob.minimise(lambda val: val.g)
     sol = prob.solve(options)
     L = sol.values.N @ np.diag(1.0 / sol.values.v)
-    return Design(L=L, h2_bound=None, gamma_certified=None, method="L2 (sector)", Qc=Qm,
+    method = "L2 (sector)" if output == "mismatch" else "L2 (sector, deviation y_unc − y)"
+    return Design(L=L, h2_bound=None, gamma_certified=None, method=method, Qc=Qm,
                   Rc=None, alpha=None, certificate=sol.certificate,
                   l2_bound=float(np.sqrt(sol.values.g)) * sq)
 

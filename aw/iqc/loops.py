@@ -19,6 +19,7 @@ from dataclasses import replace
 import control
 import numpy as np
 
+from aw.core.compensator import Compensator, deviation_loop
 from aw.core.loop import AWLoop
 from aw.core.lure import LureLoop
 from aw.errors import AWInputError
@@ -95,10 +96,11 @@ def kothare_morari() -> LureLoop:
 
 
 def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) -> LureLoop:
-    """The Lur'e system of the controller-state mismatch of eqs. (12)–(13) (balanced
-    realisation): with ``ξ̄`` the difference between the saturated and the unsaturated loop's
-    states and ``f = û_c`` the unsaturated controller output (what the reference or a
-    disturbance produces without saturation)::
+    """The Lur'e system of the controller-state mismatch of eqs. (12)–(13)
+    (``aw.core.compensator.deviation_loop`` of the static gain with the weight ``Qc``): with
+    ``ξ̄`` the difference between the unsaturated and the saturated loop's states and
+    ``f = û_c`` the unsaturated controller output (what the reference or a disturbance
+    produces without saturation)::
 
         dξ̄/dt = A ξ̄ + B(L) w,   v = C ξ̄ + f,   w = dz(v),   z = Qc Cp_c ξ̄,
 
@@ -126,14 +128,5 @@ def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) 
     AWInputError
         ``L`` has the wrong shape.
     """
-    work = loop.balanced.loop
-    lp = work.lure(work.gain(L))
-    Qm = np.eye(work.n_controller) if Qc is None else np.asarray(Qc, dtype=float)
-    m = lp.m
-    sat = loop.saturation
-    odd = bool(sat is not None and np.allclose(sat.lower, -sat.upper))
-    B = np.hstack([np.asarray(lp.B2), np.zeros((lp.n, m))])
-    C = np.vstack([np.asarray(lp.C2), Qm @ np.asarray(lp.Cz)])
-    D = np.block([[np.zeros((m, m)), np.eye(m)], [np.zeros((Qm.shape[0], 2 * m))]])
-    return lure_system(np.asarray(lp.A), B, C, D, m, sector=1.0, slope=1.0, odd=odd,
-                       repeated=False)
+    Qm = np.eye(loop.n_controller) if Qc is None else np.asarray(Qc, dtype=float)
+    return deviation_loop(loop, Compensator.static(loop.gain(L)), Qm)

@@ -1,0 +1,274 @@
+"""The linear anti-windup compensator of any order, and the deviation loop it leaves.
+
+The interface (book appendix, :ref:`app-dynamic-aw`): the compensator is driven by the
+dead-zone of the signal entering the saturation, ``q = u − sat(u)``, and its outputs enter
+the controller's state equation and its output::
+
+    ẋ_aw = A_aw x_aw + B_aw q,     [v1; v2] = C_aw x_aw + D_aw q
+    ẋc = Ac xc + Bc e + v1,        u = Cc xc + Dc e + v2,      e = r − y
+
+* order 0, ``D_aw = [−L; 0]``: the paper's static observer gain, ``ẋc = … + L (u_p − u)``;
+* the full-order (model-recovery, Weston–Postlethwaite) form ``full_order(loop, F)``: the
+  compensator is a copy of the plant driven by ``q`` and stabilised by a state feedback F,
+  ``ẋ_aw = (Ap + Bp F) x_aw + Bp q``, ``y_d = Cp x_aw``, ``u_d = −F x_aw``; the controller
+  sees ``y + y_d`` and adds ``u_d`` to its output: ``v1 = −Bc Cp x_aw``,
+  ``v2 = −(Dc Cp + F) x_aw``, ``D_aw = 0``. Then ``x_aw`` is exactly the plant's deviation
+  from the unconstrained run and the controller runs as if unconstrained (its state equals
+  the unconstrained controller's): the deviation ``y_unc − y = y_d``.
+
+``deviation_loop`` is the loop whose L2 gain measures a compensator: the deviation of the
+saturated loop from the unconstrained one, driven by the unconstrained controller output
+``u_lin`` through the dead-zone (the performance measure of the modern anti-windup
+literature). It is a ``LureLoop`` (``aw.iqc.lure.lure_system`` form), so the IQC analysis of
+``aw.iqc`` bounds its gain with any multiplier class.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aw.core.linalg import check_hurwitz
+from aw.core.loop import AWLoop
+from aw.core.lure import LureLoop
+from aw.errors import AWInputError, DimensionError, NonFiniteError
+
+__all__ = ["Compensator", "deviation_loop", "full_order"]
+
+
+def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
+    M = np.asarray(value, dtype=float)
+    if M.size == 0:
+        M = M.reshape(shape)
+    if M.ndim != 2 or M.shape != shape:
+        raise DimensionError(f"compensator {name} must be {shape[0]} × {shape[1]}, got "
+                             f"{M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise NonFiniteError(f"compensator {name} has a non-finite entry")
+    return M
+
+
+@dataclass(frozen=True, eq=False)
+class Compensator:
+    """A linear AW compensator (module docstring): ``(A, B, C, D)`` with input ``q`` (m),
+    outputs ``[v1 (n_c); v2 (m)]``.
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        (n_aw, n_aw), Hurwitz (or empty: order 0).
+    B : numpy.ndarray
+        (n_aw, m).
+    C : numpy.ndarray
+        (n_c + m, n_aw).
+    D : numpy.ndarray
+        (n_c + m, m); its v2 rows must be zero (no algebraic loop through the saturation;
+        the direct feedthrough L̃ of ``aw.core.loop.AWLoop.lure`` is that case).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    @property
+    def order(self) -> int:
+        """The number of compensator states n_aw (0: a static gain).
+
+        Returns
+        -------
+        int
+        """
+        return self.A.shape[0]
+
+    @classmethod
+    def static(cls, L: ArrayLike) -> Compensator:
+        """The order-0 compensator of the observer gain L (n_c × m): ``D = [−L; 0]``.
+
+        Parameters
+        ----------
+        L : array_like
+            (n_c, m) AW gain of eq. (2).
+
+        Returns
+        -------
+        Compensator
+
+        Examples
+        --------
+        >>> Compensator.static([[0.5]]).D.tolist()
+        [[-0.5], [0.0]]
+        """
+        Lm = np.atleast_2d(np.asarray(L, dtype=float))
+        nc, m = Lm.shape
+        return cls(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((nc + m, 0)),
+                   np.vstack([-Lm, np.zeros((m, m))]))
+
+    def checked(self, loop: AWLoop) -> Compensator:
+        """This compensator validated for ``loop``: sizes, finite entries, A Hurwitz, no
+        direct term into the controller output.
+
+        Parameters
+        ----------
+        loop : AWLoop
+            The loop of eq. (9) it is for.
+
+        Returns
+        -------
+        Compensator
+            The same compensator with float matrices.
+
+        Raises
+        ------
+        AWInputError
+            (``DimensionError``, ``NonFiniteError``) naming the matrix; A not Hurwitz; a
+            nonzero v2 row of D.
+        """
+        A = np.asarray(self.A, dtype=float)
+        k = A.shape[0] if A.ndim == 2 else -1
+        nc, m = loop.n_controller, loop.m
+        A = _matrix("A", A, (k, k))
+        B = _matrix("B", self.B, (k, m))
+        C = _matrix("C", self.C, (nc + m, k))
+        D = _matrix("D", self.D, (nc + m, m))
+        if k:
+            check_hurwitz(A, "compensator A")
+        if np.any(D[nc:] != 0.0):
+            raise AWInputError("compensator D: its rows into the controller output (v2) must "
+                               "be zero (an algebraic loop through the saturation)")
+        return Compensator(A, B, C, D)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The ``"compensator"`` object of DESIGN.json.
+
+        Returns
+        -------
+        dict
+            ``A``, ``B``, ``C``, ``D`` as nested lists and ``order``.
+        """
+        return {"A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(),
+                "D": self.D.tolist(), "order": self.order}
+
+    @classmethod
+    def from_dict(cls, data: Any, loop: AWLoop, where: str = "DESIGN.json") -> Compensator:
+        """The compensator of a DESIGN.json ``"compensator"`` object, checked for ``loop``.
+
+        Parameters
+        ----------
+        data : Any
+            The parsed object.
+        loop : AWLoop
+            The loop it is for.
+        where : str
+            The file, for the messages.
+
+        Returns
+        -------
+        Compensator
+
+        Raises
+        ------
+        AWInputError
+            Not an object with ``A``, ``B``, ``C``, ``D``, or ``checked`` fails.
+        """
+        if not isinstance(data, dict) or not {"A", "B", "C", "D"} <= set(data):
+            raise AWInputError(f"{where}: \"compensator\" must be an object with A, B, C, D")
+        try:
+            mats = [np.asarray(data[k], dtype=float) for k in "ABCD"]
+        except (TypeError, ValueError) as exc:
+            raise AWInputError(f"{where}: compensator matrices must be numbers ({exc})") from None
+        return cls(*mats).checked(loop)
+
+
+def full_order(loop: AWLoop, F: ArrayLike) -> Compensator:
+    """The full-order (model-recovery) compensator of the module docstring for the state
+    feedback F (m × n_p), ``Ap + Bp F`` Hurwitz.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    F : array_like
+        (m, n_p) state feedback of the compensator's plant copy.
+
+    Returns
+    -------
+    Compensator
+        Order n_p, ``D = 0``.
+
+    Raises
+    ------
+    AWInputError
+        F of the wrong shape, or ``Ap + Bp F`` not Hurwitz.
+    """
+    F = _matrix("F", F, (loop.m, loop.n_plant))
+    A = loop.Ap + loop.Bp @ F
+    C = np.vstack([-loop.Bc @ loop.Cp, -(loop.Dc @ loop.Cp + F)])
+    comp = Compensator(A, loop.Bp.copy(), C, np.zeros((loop.n_controller + loop.m, loop.m)))
+    return comp.checked(loop)
+
+
+def deviation_loop(loop: AWLoop, comp: Compensator, Qc: ArrayLike | None = None) -> LureLoop:
+    """The deviation of the saturated loop with ``comp`` from the unconstrained loop, as a
+    Lur'e loop from ``u_lin`` (the unconstrained controller output) to ``y_unc − y`` (or,
+    with ``Qc``, to the weighted controller-state mismatch of eqs. 12–13).
+
+    With δ = [x_p,unc − x_p; x_c,unc − x_c] and the compensator state ``x_aw`` (zero in the
+    unconstrained run), ``ξ = [δ; x_aw]``::
+
+        δ̇_p = (Ap − Bp Dc Cp) δ_p + Bp Cc δ_c − Bp C_v2 x_aw + Bp q
+        δ̇_c = −Bc Cp δ_p + Ac δ_c − C_v1 x_aw − D_v1 q
+        ẋ_aw = A_aw x_aw + B_aw q
+        u = u_lin + Dc Cp δ_p − Cc δ_c + C_v2 x_aw,    q = dz(u)
+        z = Cp δ_p = y_unc − y        (or z = Qc δ_c with Qc)
+
+    ``A`` is block triangular with the closed loop of eq. (9) and ``A_aw`` on its diagonal,
+    so it is Hurwitz whenever both are.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) (its sector and saturation: odd when the limits are symmetric).
+    comp : Compensator
+        The AW compensator (``Compensator.static(L)`` for an observer gain).
+    Qc : array_like or None, default None
+        (k, n_c) weight of the controller-state mismatch (used as given): the output is then
+        ``Qc δ_c``, the mismatch channel of eqs. (12)–(13) (``aw.iqc.loops.mismatch_channel``);
+        ``None``: ``y_unc − y``.
+
+    Returns
+    -------
+    LureLoop
+        Dead-zone channel ``w2 = q`` → ``v = u`` (m); the IQC analysis's performance
+        channel (``w1 = u_lin``, m, → ``z1 = y_unc − y``, p); ``states`` names the
+        partition; the dead-zone's slopes in [0, 1], odd for symmetric limits.
+    """
+    comp = comp.checked(loop)
+    Ap, Bp, Cp = loop.Ap, loop.Bp, loop.Cp
+    Ac, Bc, Cc, Dc = loop.Ac, loop.Bc, loop.Cc, loop.Dc
+    n_p, nc, m, p, k = loop.n_plant, loop.n_controller, loop.m, loop.p, comp.order
+    Cv1, Cv2 = comp.C[:nc], comp.C[nc:]
+    Dv1 = comp.D[:nc]
+    A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc, -Bp @ Cv2],
+                  [-Bc @ Cp, Ac, -Cv1],
+                  [np.zeros((k, n_p + nc)), comp.A]])
+    Bq = np.vstack([Bp, -Dv1, comp.B])
+    Cu = np.hstack([Dc @ Cp, -Cc, Cv2])
+    if Qc is None:
+        Cz = np.hstack([Cp, np.zeros((p, nc + k))])
+    else:
+        Qm = np.asarray(Qc, dtype=float)
+        Cz = np.hstack([np.zeros((Qm.shape[0], n_p)), Qm, np.zeros((Qm.shape[0], k))])
+    nz = Cz.shape[0]
+    check_hurwitz(A, "the deviation loop's A (the closed loop of eq. 9 and the compensator)")
+    sat = loop.saturation
+    odd = bool(sat is not None and np.allclose(sat.lower, -sat.upper))
+    n = A.shape[0]
+    return LureLoop(A=A, B1=np.zeros((n, m)), B2=Bq, C1=Cz, C2=Cu, D21=np.eye(m),
+                    D22=np.zeros((m, m)), sector=np.asarray(loop.sector, dtype=float),
+                    Cz=np.zeros((0, n)), D11=np.zeros((nz, m)), D12=np.zeros((nz, m)),
+                    states=(("plant deviation", n_p), ("controller deviation", nc),
+                            ("compensator", k)), slope=1.0, odd=odd)

@@ -1,0 +1,176 @@
+"""Dynamic anti-windup: the L2 gain of any compensator's deviation loop, and the full-order
+compensator that minimises it.
+
+* ``deviation_gain`` — the certified L2 gain from the unconstrained controller output
+  ``u_lin`` to the deviation ``y_unc − y`` (``aw.core.compensator.deviation_loop``) of a
+  compensator of any order, the static observer gain included (``Compensator.static``):
+  ``aw.iqc.iqc_analysis`` with performance, so any multiplier class, the numpy re-check and
+  the frequency twin. The one measure on which static and dynamic designs are compared.
+* ``full_order_design`` — the full-order (model-recovery) compensator of
+  ``aw.core.compensator.full_order`` whose state feedback F minimises the sector-certified L2
+  gain from u_lin to ``[y_d; ρ u_d]`` (``y_d = y_unc − y``, the compensator's own control
+  signal ``u_d`` weighted by ``effort`` ρ; Turner & Postlethwaite's weighting, which makes
+  the optimum a well-defined F). With ``x_aw`` the plant's deviation, ``u_d = −F x_aw``,
+  ``v = u_lin − F x_aw`` at the dead-zone of the sector [0, K], ``V = x_awᵀ Q⁻¹ x_aw``, the
+  sector inequality ``2 qᵀ U⁻¹ (K v − q) ≥ 0`` and the congruence ``diag(Q, U, I, I)``
+  give, with ``Y = F Q``::
+
+      [[Ap Q + Q Apᵀ + Bp Y + Yᵀ Bpᵀ,  Bp U − Yᵀ K,   0,     Q Cpᵀ,  −ρ Yᵀ],
+       [           *               ,     −2U    ,   K,      0,      0  ],
+       [           *               ,      *     , −γ I,     0,      0  ],
+       [           *               ,      *     ,   *,    −γ I,     0  ],
+       [           *               ,      *     ,   *,      *,    −γ I ]] ≺ 0,
+
+  ``Q ≻ 0``, ``U ≻ 0`` diagonal, jointly linear in (Q, U, Y, γ): the L2 gain is below γ.
+  Feasible whenever the plant is stable (F = 0, the IMC compensator, and a large U), and
+  for the global sector (K = I) no compensator, static or dynamic, certifies less than
+  ‖G‖∞ (a large u_lin saturates the plant, whose response is then G's to q ≈ u_lin), which
+  F = 0 attains: the L2 gain measures the structure only where the sector is local
+  (K < I) or the weighting (``effort``) makes F = 0 suboptimal. ``F = Y Q⁻¹``. The SDP is
+  solved in the plant's balanced coordinates and unit time; its certificate is re-checked
+  in numpy, and the compensator it returns is certified again, independently, by
+  ``deviation_gain`` (its own LMI, re-check and frequency twin) on the whole deviation
+  loop. Book appendix, :ref:`app-dynamic-aw`.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from aw.core.compensator import Compensator, deviation_loop, full_order
+from aw.core.linalg import balancing_transformation, check_hurwitz
+from aw.core.lmi.options import SolverOptions
+from aw.core.lmi.problem import LMIProblem
+from aw.core.loop import AWLoop
+from aw.core.scaling import time_scale
+from aw.core.synthesis import Design
+from aw.errors import AWInputError, LMIInfeasibleError
+from aw.iqc.analysis import IQCResult, iqc_analysis
+from aw.iqc.multipliers import Multiplier
+
+__all__ = ["GAIN_RTOL", "deviation_gain", "full_order_design"]
+
+#: relative amount by which the independent analysis of a designed compensator may exceed
+#: the design's own bound: both are interior-point optima of LMIs of the same gain (the
+#: design's on the plant copy, the analysis's on the whole, non-minimal deviation loop),
+#: each to the solver's accuracy (about 1e-7 relative at the default tolerances).
+GAIN_RTOL = 1e-4
+
+
+def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str = "sector",
+                   *, options: SolverOptions | None = None) -> IQCResult:
+    """The certified L2 gain ``u_lin → y_unc − y`` of the loop with ``comp``.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) with its saturation.
+    comp : Compensator
+        Any order; ``Compensator.static(L)`` for the observer gain L.
+    multiplier : Multiplier or str, default "sector"
+        The IQC class (``aw.iqc.iqc_analysis``).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    IQCResult
+        ``l2_gain`` the certified bound, ``verified`` its re-check and twin.
+
+    Raises
+    ------
+    LMIInfeasibleError
+        No multiplier of the class certifies a finite gain (e.g. no AW on a loop the
+        circle criterion does not cover).
+    """
+    return iqc_analysis(deviation_loop(loop, comp), multiplier, performance=True,
+                        options=options)
+
+
+def full_order_design(loop: AWLoop, *, effort: float = 1.0,
+                      options: SolverOptions | None = None) -> Design:
+    """The full-order compensator minimising the sector-certified L2 gain u_lin →
+    ``[y_unc − y; ρ u_d]`` (module docstring).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9), a stable plant; its sector K (``loop.sector``).
+    effort : float, default 1.0
+        ρ ≥ 0, the weight of the compensator's control signal u_d against the deviation
+        (both in the loop's units; 0: the deviation alone, whose optimum is degenerate).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    Design
+        ``compensator`` (order n_p, ``D = 0``), ``L`` zero (no static part), ``l2_bound``
+        the design's certified γ (a bound of the gain u_lin → y_unc − y too), ``deviation``
+        the independent analysis of u_lin → y_unc − y, method ``"full-order AW"``;
+        ``verified`` when the design's re-check, the analysis's re-check and twin pass and
+        the analysis's gain is within ``GAIN_RTOL`` of γ.
+
+    Raises
+    ------
+    AWInputError
+        ``effort`` not a finite number ≥ 0.
+    UnstablePlantError
+        The plant is not Hurwitz (the full-order synthesis needs a stable plant).
+    LMIInfeasibleError
+        The solver found no certificate (or its re-check failed), or the analysis of the
+        returned compensator certifies no gain.
+    """
+    if isinstance(effort, bool) or not isinstance(effort, int | float) \
+            or not math.isfinite(effort) or effort < 0:
+        raise AWInputError(f"full_order_design: effort must be a finite number ≥ 0, got "
+                           f"{effort!r}")
+    check_hurwitz(loop.Ap, "plant A")
+    Ap, Bp, Cp = loop.Ap, loop.Bp, loop.Cp
+    n, m, p = loop.n_plant, loop.m, loop.p
+    K = np.asarray(loop.sector, dtype=float)
+    rho = float(effort)
+    # balanced plant coordinates x = T x̃ in unit time τ = ω t: the gain is invariant
+    omega = time_scale(Ap)
+    T, _ = balancing_transformation(Ap / omega, Bp / omega, Cp)
+    Ti = np.linalg.inv(T)
+    A, B, C = Ti @ Ap @ T / omega, Ti @ Bp / omega, Cp @ T
+    prob = LMIProblem("full-order AW design (L2 gain u_lin → [y_unc − y; ρ u_d], sector)")
+    prob.symmetric("Q", n)
+    prob.vector("u", m)
+    prob.matrix("Y", (m, n))
+    prob.scalar("g")
+
+    def lmi(val: SimpleNamespace, ops: SimpleNamespace):
+        U = ops.diag(val.u)
+        BY = B @ val.Y
+        QC = val.Q @ C.T
+        BUY = B @ U - val.Y.T @ K
+        Znm, Zmp, Zmm = np.zeros((n, m)), np.zeros((m, p)), np.zeros((m, m))
+        return ops.bmat([[A @ val.Q + val.Q @ A.T + BY + BY.T, BUY, Znm, QC, -rho * val.Y.T],
+                         [BUY.T, -2.0 * U, K, Zmp, Zmm],
+                         [Znm.T, K, -val.g * np.eye(m), Zmp, Zmm],
+                         [QC.T, Zmp.T, Zmp.T, -val.g * np.eye(p), Zmp.T],
+                         [-rho * val.Y, Zmm, Zmm, Zmp, -val.g * np.eye(m)]])
+
+    prob.add("full-order AW LMI (sector)", lmi)
+    prob.add("Q > 0", lambda val, ops: val.Q, ">0")
+    prob.add("U > 0", lambda val, ops: ops.diag(val.u), ">0")
+    prob.minimise(lambda val: val.g)
+    sol = prob.solve(options)
+    F = sol.values.Y @ np.linalg.inv(sol.values.Q) @ Ti
+    gamma = float(sol.values.g)
+    comp = full_order(loop, F)
+    try:
+        check = deviation_gain(loop, comp, options=options)
+    except LMIInfeasibleError as exc:
+        raise LMIInfeasibleError(f"full-order AW design: the analysis of the returned "
+                                 f"compensator certifies no gain ({exc})") from None
+    agrees = check.l2_gain is not None and check.l2_gain <= gamma * (1.0 + GAIN_RTOL)
+    return Design(L=np.zeros((loop.n_controller, m)), h2_bound=None, gamma_certified=None,
+                  method="full-order AW", Qc=None, Rc=None, alpha=None,
+                  certificate=sol.certificate, l2_bound=gamma, compensator=comp,
+                  deviation=check, deviation_agrees=bool(agrees))

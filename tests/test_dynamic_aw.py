@@ -1,0 +1,226 @@
+"""Dynamic anti-windup (aw.core.compensator, aw.iqc.dynamic, ``aw design --order full``).
+
+Independent reasons for the expected values:
+
+* the deviation loop's A is block triangular: its eigenvalues are those of the closed loop
+  of eq. (9) and of the compensator (linear algebra, not the code's assembly);
+* the full-order (model-recovery) compensator decouples: opened at the dead-zone, the map
+  q → controller deviation is zero and q → y_unc − y is Cp (sI − Ap − Bp F)⁻¹ Bp, a closed
+  form from the plant alone;
+* for the global sector no compensator can certify less than ‖G‖∞ (a large u_lin saturates
+  the plant, whose response is then G's to q ≈ u_lin), and F = 0 (IMC) attains it:
+  ‖G‖∞ comes from SLICOT's AB13DD (``control.linfnorm``), not from an LMI;
+* the IMC compensator is a feasible point of the full-order design LMI (u_d = 0), so the
+  design's γ is at most its gain; the analysis of the returned compensator is a second,
+  independent LMI with its own frequency twin;
+* a simulated run of the deviation loop (scipy's LSODA on the Lur'e ODE) obeys the bound.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+import scipy.integrate
+
+from aw.cli import main
+from aw.core.compensator import Compensator, deviation_loop, full_order
+from aw.errors import AWInputError, DimensionError
+from aw.examples import servo_loop
+from aw.iqc.design import l2_design
+from aw.iqc.dynamic import GAIN_RTOL, deviation_gain, full_order_design
+
+REPO = Path(__file__).resolve().parents[1]
+#: relative accuracy of an interior-point optimum at the default tolerances (the design's γ
+#: against a value it must reach or exceed)
+SOLVER_RTOL = 1e-5
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return servo_loop()
+
+
+@pytest.fixture(scope="module")
+def hinf(loop) -> float:
+    G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    return float(control.linfnorm(G)[0])
+
+
+@pytest.fixture(scope="module")
+def local(loop):
+    """The servo loop judged in the local sector [0, 0.5] of the dead-zone."""
+    return replace(loop, sector=0.5 * np.eye(loop.m))
+
+
+@pytest.fixture(scope="module")
+def local_design(local):
+    return full_order_design(local)
+
+
+def test_static_compensator_is_the_observer_gain(loop) -> None:
+    L = np.arange(loop.n_controller * loop.m, dtype=float).reshape(loop.n_controller, loop.m)
+    comp = Compensator.static(L)
+    assert comp.order == 0
+    np.testing.assert_array_equal(comp.D, np.vstack([-L, np.zeros((loop.m, loop.m))]))
+    lp = deviation_loop(loop, comp)
+    # eq. (9)'s closed loop with B(L) = −[Bp; L]: the deviation runs on −ξ̄ of eq. (12)
+    np.testing.assert_allclose(lp.A, loop.A, atol=1e-14)
+    np.testing.assert_allclose(lp.B2, -loop.B(L), atol=1e-14)
+
+
+def test_deviation_loop_eigenvalues_are_the_loop_and_the_compensator(loop) -> None:
+    F = -0.3 * np.ones((loop.m, loop.n_plant))
+    comp = full_order(loop, F)
+    lp = deviation_loop(loop, comp)
+    got = np.sort_complex(np.linalg.eigvals(lp.A))
+    want = np.sort_complex(np.concatenate([np.linalg.eigvals(loop.A),
+                                           np.linalg.eigvals(loop.Ap + loop.Bp @ F)]))
+    np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_full_order_compensator_decouples(loop) -> None:
+    F = np.array([[0.4, -0.2, 0.1, 0.0], [0.0, 0.3, -0.5, 0.2]])[:, :loop.n_plant]
+    lp = deviation_loop(loop, full_order(loop, F))
+    n_p, nc = loop.n_plant, loop.n_controller
+    for w in (0.1, 1.0, 7.0):
+        R = np.linalg.solve(1j * w * np.eye(lp.n) - lp.A, lp.B2)  # q → ξ, dead-zone opened
+        np.testing.assert_allclose(R[n_p:n_p + nc], 0.0, atol=1e-12)
+        closed = loop.Cp @ np.linalg.solve(1j * w * np.eye(n_p) - loop.Ap - loop.Bp @ F,
+                                           loop.Bp)
+        np.testing.assert_allclose(lp.C1 @ R, closed, rtol=1e-10, atol=1e-12)
+
+
+def test_no_compensator_certifies_less_than_the_plant_norm(loop, hinf) -> None:
+    imc = deviation_gain(loop, full_order(loop, np.zeros((loop.m, loop.n_plant))))
+    assert imc.verified
+    assert imc.l2_gain == pytest.approx(hinf, rel=1e-4)
+    design = full_order_design(loop)
+    assert design.verified
+    assert design.l2_bound >= hinf * (1 - SOLVER_RTOL)
+    best_static = l2_design(loop, output="deviation")
+    assert best_static.verified and best_static.l2_bound >= hinf * (1 - SOLVER_RTOL)
+
+
+def test_local_sector_design_is_checked_twice(local, local_design) -> None:
+    d = local_design
+    assert d.verified and d.compensator.order == local.n_plant
+    assert d.deviation.verified
+    assert d.deviation.l2_gain <= d.l2_bound * (1 + GAIN_RTOL)
+    # F = 0 is feasible for the design LMI (u_d = 0): the optimum is at most its gain
+    imc = deviation_gain(local, full_order(local, np.zeros((local.m, local.n_plant))))
+    assert d.l2_bound <= imc.l2_gain * (1 + SOLVER_RTOL)
+    assert np.all(np.linalg.eigvals(d.compensator.A).real < 0)
+
+
+def test_a_simulated_run_obeys_the_bound(loop) -> None:
+    """The deviation loop driven by an unconstrained control pulse that saturates:
+    ‖y_unc − y‖₂ ≤ γ ‖u_lin‖₂ for the full-order design (global sector)."""
+    d = full_order_design(loop)
+    lp = deviation_loop(loop, d.compensator)
+    lo, hi = loop.saturation.lower, loop.saturation.upper
+
+    def u_lin(t: float) -> np.ndarray:
+        return np.array([4.0, -3.0])[:loop.m] * (1.0 if t < 2.0 else 0.0)
+
+    def rhs(t, x):
+        v = lp.C2 @ x + u_lin(t)
+        q = v - np.clip(v, lo, hi)
+        return lp.A @ x + lp.B2 @ q
+
+    t = np.linspace(0.0, 40.0, 8001)
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, 40.0), np.zeros(lp.n), t_eval=t,
+                                    method="LSODA", rtol=1e-9, atol=1e-12, max_step=0.01)
+    z = (lp.C1 @ sol.y).T
+    energy_z = scipy.integrate.trapezoid(np.sum(z ** 2, axis=1), t)
+    energy_u = 2.0 * float(np.sum(u_lin(0.0) ** 2))
+    assert energy_z > 0.01 * energy_u  # the pulse does saturate
+    assert np.sqrt(energy_z) <= d.l2_bound * np.sqrt(energy_u)
+
+
+def test_compensator_validation(loop) -> None:
+    with pytest.raises(DimensionError, match="compensator B"):
+        Compensator(np.eye(2) * -1, np.zeros((3, loop.m)), np.zeros((loop.n_controller
+                                                                      + loop.m, 2)),
+                    np.zeros((loop.n_controller + loop.m, loop.m))).checked(loop)
+    with pytest.raises(AWInputError, match="Hurwitz"):
+        full_order(loop, np.zeros((loop.m, loop.n_plant)) + 50.0)
+    D = np.zeros((loop.n_controller + loop.m, loop.m))
+    D[-1, 0] = 1.0
+    with pytest.raises(AWInputError, match="v2"):
+        Compensator.static(np.zeros((loop.n_controller, loop.m))).__class__(
+            np.zeros((0, 0)), np.zeros((0, loop.m)), np.zeros((loop.n_controller + loop.m, 0)),
+            D).checked(loop)
+    with pytest.raises(AWInputError, match="compensator"):
+        Compensator.from_dict({"A": []}, loop)
+    with pytest.raises(AWInputError, match="effort"):
+        full_order_design(loop, effort=-1.0)
+
+
+def _servo_system(tmp_path: Path) -> Path:
+    loop = servo_loop()
+    obj = {"plant": {k: np.asarray(v).tolist() for k, v in zip(
+        "ABCD", (loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m))), strict=True)},
+        "controller": {k: np.asarray(v).tolist() for k, v in zip(
+            "ABCD", (loop.Ac, loop.Bc, loop.Cc, loop.Dc), strict=True)},
+        "saturation": {"lower": loop.saturation.lower.tolist(),
+                       "upper": loop.saturation.upper.tolist()}}
+    path = tmp_path / "servo.json"
+    path.write_text(json.dumps(obj))
+    return path
+
+
+def test_cli_full_order_design(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "design.json"
+    assert main(["design", str(system), "--order", "full", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    rec = json.loads(out.read_text())
+    assert summary["verified"] and rec["verified"]
+    loop = servo_loop()
+    comp = Compensator.from_dict(rec["compensator"], loop)
+    assert comp.order == loop.n_plant == rec["order"]
+    assert rec["deviation_l2_bound"] <= rec["l2_bound"] * (1 + GAIN_RTOL)
+    again = deviation_gain(loop, comp)  # the file's compensator, analysed anew
+    assert again.l2_gain == pytest.approx(rec["deviation_l2_bound"], rel=1e-4)
+
+
+def test_cli_order_refuses_static_options(tmp_path: Path) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "design.json"
+    for extra in (["--order", "full", "--robust"], ["--order", "3"], ["--effort", "2"]):
+        proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), *extra,
+                               "--out", str(out)], capture_output=True, text=True, cwd=REPO,
+                              check=False)
+        assert proc.returncode == 2, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+        assert not out.exists()
+
+
+def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsys,
+                                                           hinf: float) -> None:
+    system = _servo_system(tmp_path)
+    dyn = tmp_path / "dynamic.json"
+    assert main(["design", str(system), "--order", "full", "--out", str(dyn)]) == 0
+    capsys.readouterr()
+    assert main(["margin", str(system), "--gain", str(dyn)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verified"] and out["order"] == servo_loop().n_plant
+    assert out["deviation_l2_bound"] == pytest.approx(
+        json.loads(dyn.read_text())["deviation_l2_bound"], rel=1e-4)
+    assert main(["margin", str(system), "--gain", str(dyn), "--relaxed"]) == 2
+    # a static design reports the same measure, or null with the reason
+    static = tmp_path / "static.json"
+    assert main(["design", str(system), "--out", str(static)]) == 0
+    rec = json.loads(static.read_text())
+    assert "deviation_l2_bound" in rec
+    if rec["deviation_l2_bound"] is None:
+        assert rec["deviation_l2_note"].startswith("not")
+    else:
+        assert rec["deviation_l2_bound"] >= hinf * (1 - SOLVER_RTOL)  # no AW certifies less
