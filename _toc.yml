@@ -12,7 +12,9 @@ chapters:
   - file: book/07_claims_family
   - file: book/08_multipliers
   - file: book/09_feedthrough
+  - file: book/10_dynamic_aw
   - file: book/appendix
   - file: book/appendix_multipliers
   - file: book/appendix_feedthrough
+  - file: book/appendix_dynamic
   - file: book/references
