@@ -224,3 +224,27 @@ def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsy
         assert rec["deviation_l2_note"].startswith("not")
     else:
         assert rec["deviation_l2_bound"] >= hinf * (1 - SOLVER_RTOL)  # no AW certifies less
+
+
+def test_simulated_full_order_compensator_decouples(loop) -> None:
+    """On the linear servo loop the model-recovery compensator keeps the controller on its
+    unconstrained trajectory, and y_unc − y = Cp x_aw: the runs agree to the integrator's
+    accuracy (switching errors O(h²), aw.sim.model: about 1e-6 of each signal's range)."""
+    from aw.sim import simulate
+
+    F = np.array([[-0.5, -0.3, 0.0, 0.1], [0.2, -0.4, -0.6, -0.2]])[:, :loop.n_plant]
+    comp = full_order(loop, F)
+    kw = {"reference": np.array([3.0, -2.0])[:loop.p], "duration": 20.0, "output_dt": 0.01}
+    unc = simulate(loop, None, saturated=False, **kw)
+    run = simulate(loop, compensator=comp, **kw)
+    nc = loop.n_controller
+    assert np.max(np.abs(run.u_p - run.u_c)) > 0.5  # it saturates
+    scale = np.max(np.abs(unc.x_c))
+    assert np.max(np.abs(run.x_c[:, :nc] - unc.x_c)) <= 1e-5 * scale
+    y_d = run.x_c[:, nc:] @ loop.Cp.T
+    assert np.max(np.abs((unc.y - run.y) - y_d)) <= 1e-5 * np.max(np.abs(unc.y))
+    static = simulate(loop, np.ones((nc, loop.m)), **kw)
+    same = simulate(loop, compensator=Compensator.static(np.ones((nc, loop.m))), **kw)
+    np.testing.assert_array_equal(static.y, same.y)  # order 0 is the observer gain
+    with pytest.raises(AWInputError, match="not both"):
+        simulate(loop, np.ones((nc, loop.m)), compensator=comp, **kw)

@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import control
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -36,7 +37,7 @@ from aw.core.loop import AWLoop
 from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
-__all__ = ["Compensator", "deviation_loop", "full_order"]
+__all__ = ["Compensator", "augmented_controller", "deviation_loop", "full_order"]
 
 
 def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
@@ -183,6 +184,38 @@ class Compensator:
         return cls(*mats).checked(loop)
 
 
+def augmented_controller(loop: AWLoop, comp: Compensator) -> tuple[control.StateSpace,
+                                                                    np.ndarray]:
+    """The controller with the compensator's states appended, and the static gain that
+    closes the compensator's input: a dynamic compensator is a static AW gain on this
+    controller, so every simulation and analysis of a static gain takes it.
+
+    With ``x̂ = [x_c; x_aw]`` and ``q = u − u_p``::
+
+        dx̂/dt = [[Ac, C_v1], [0, A_aw]] x̂ + [Bc; 0] e + L̂ (u_p − u),   L̂ = −[D_v1; B_aw]
+        u = [Cc, C_v2] x̂ + Dc e
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    comp : Compensator
+        The compensator (checked for the loop).
+
+    Returns
+    -------
+    (controller, L) : tuple of (control.StateSpace, numpy.ndarray)
+        The (n_c + n_aw)-state controller and the (n_c + n_aw, m) gain L̂.
+    """
+    comp = comp.checked(loop)
+    nc, k = loop.n_controller, comp.order
+    Cv1, Cv2, Dv1 = comp.C[:nc], comp.C[nc:], comp.D[:nc]
+    A = np.block([[loop.Ac, Cv1], [np.zeros((k, nc)), comp.A]])
+    B = np.vstack([loop.Bc, np.zeros((k, loop.p))])
+    C = np.hstack([loop.Cc, Cv2])
+    return control.ss(A, B, C, loop.Dc), -np.vstack([Dv1, comp.B])
+
+
 def full_order(loop: AWLoop, F: ArrayLike) -> Compensator:
     """The full-order (model-recovery) compensator of the module docstring for the state
     feedback F (m × n_p), ``Ap + Bp F`` Hurwitz.
@@ -270,5 +303,5 @@ def deviation_loop(loop: AWLoop, comp: Compensator, Qc: ArrayLike | None = None)
     return LureLoop(A=A, B1=np.zeros((n, m)), B2=Bq, C1=Cz, C2=Cu, D21=np.eye(m),
                     D22=np.zeros((m, m)), sector=np.asarray(loop.sector, dtype=float),
                     Cz=np.zeros((0, n)), D11=np.zeros((nz, m)), D12=np.zeros((nz, m)),
-                    states=(("plant deviation", n_p), ("controller deviation", nc),
+                    states=(("plant", n_p), ("controller", nc),
                             ("compensator", k)), slope=1.0, odd=odd)

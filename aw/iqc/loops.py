@@ -97,8 +97,9 @@ def kothare_morari() -> LureLoop:
 
 def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) -> LureLoop:
     """The Lur'e system of the controller-state mismatch of eqs. (12)–(13)
-    (``aw.core.compensator.deviation_loop`` of the static gain with the weight ``Qc``): with
-    ``ξ̄`` the difference between the unsaturated and the saturated loop's states and
+    (``aw.core.compensator.deviation_loop`` of the static gain with the weight ``Qc``, in the
+    loop's balanced coordinates): with ``ξ̄`` the difference between the saturated and the
+    unsaturated loop's states and
     ``f = û_c`` the unsaturated controller output (what the reference or a disturbance
     produces without saturation)::
 
@@ -129,4 +130,7 @@ def mismatch_channel(loop: AWLoop, L: np.ndarray, Qc: np.ndarray | None = None) 
         ``L`` has the wrong shape.
     """
     Qm = np.eye(loop.n_controller) if Qc is None else np.asarray(Qc, dtype=float)
-    return deviation_loop(loop, Compensator.static(loop.gain(L)), Qm)
+    # in the loop's balanced coordinates ξ̄ = −δ = T x̃ (those of ``AWLoop.balanced``, which
+    # the L-step of ``zf_alternation`` shares)
+    dev = deviation_loop(loop, Compensator.static(loop.gain(L)), Qm)
+    return dev.transform(-loop.balanced.T)

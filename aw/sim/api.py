@@ -10,6 +10,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.compensator import Compensator, augmented_controller
 from aw.core.loop import AWLoop
 from aw.errors import AWInputError, NonFiniteError
 from aw.sim import validate
@@ -39,8 +40,10 @@ def simulate(
     x0_estimator: ArrayLike | None = None,
     labels: dict[str, list[str]] | None = None,
     L_tilde: ArrayLike | None = None,
+    compensator: Compensator | None = None,
 ) -> SimulationResult:
-    """Simulate the AW loop ``loop`` with the gain ``L`` (eq. 2, Fig. 1, Fig. 4, Fig. 5).
+    """Simulate the AW loop ``loop`` with the gain ``L`` (eq. 2, Fig. 1, Fig. 4, Fig. 5), or
+    with a dynamic compensator.
 
     The same loop object the LMIs take: its plant (Ap, Bp, Cp), controller (Ac, Bc, Cc, Dc)
     and saturation. A thin wrapper over :func:`simulate_system`.
@@ -59,6 +62,11 @@ def simulate(
         without saturation limits is simulated unsaturated either way.
     actuator, delay, estimator, dt, output_dt, x0_plant, x0_estimator, labels, L_tilde :
         as in :func:`simulate_system`.
+    compensator : a dynamic AW compensator (``aw.core.compensator.Compensator``) instead of
+        ``L`` (which must then be ``None``): simulated as the static gain of
+        ``aw.core.compensator.augmented_controller`` on the controller with the
+        compensator's states appended, so ``x_c`` holds the controller's states followed by
+        the compensator's. Not with ``L_tilde``.
 
     Returns
     -------
@@ -84,7 +92,12 @@ def simulate(
     if not isinstance(loop, AWLoop):
         raise AWInputError(f"loop must be an aw.core.loop.AWLoop (aw.core.loop.assemble_loop), got "
                            f"{type(loop).__name__}")
-    gain = loop.gain(L)
+    if compensator is not None:
+        if L is not None or L_tilde is not None:
+            raise AWInputError("simulate: give L (and L_tilde) or a compensator, not both")
+        controller, gain = augmented_controller(loop, compensator)
+    else:
+        controller, gain = loop.controller, loop.gain(L)
     if plant is None:
         sys: control.StateSpace | NonlinearPlant = loop.plant
     elif isinstance(plant, NonlinearPlant):
@@ -100,7 +113,7 @@ def simulate(
                            f"linear plant, or None; got {type(plant).__name__}")
     sat = loop.saturation
     limits = (sat.lower, sat.upper) if saturated and sat is not None else None
-    return simulate_system(sys, loop.controller, limits, reference=reference,
+    return simulate_system(sys, controller, limits, reference=reference,
                            duration=duration, L=gain, actuator=actuator, delay=delay,
                            estimator=estimator, dt=dt, output_dt=output_dt, x0_plant=x0_plant,
                            labels=labels, x0_estimator=x0_estimator, L_tilde=L_tilde)
