@@ -248,3 +248,22 @@ def test_simulated_full_order_compensator_decouples(loop) -> None:
     np.testing.assert_array_equal(static.y, same.y)  # order 0 is the observer gain
     with pytest.raises(AWInputError, match="not both"):
         simulate(loop, np.ones((nc, loop.m)), compensator=comp, **kw)
+
+
+def test_cli_simulate_takes_a_compensator(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    dyn = tmp_path / "dynamic.json"
+    assert main(["design", str(system), "--order", "full", "--out", str(dyn)]) == 0
+    csv = tmp_path / "run.csv"
+    capsys.readouterr()
+    assert main(["simulate", str(system), "--gain", str(dyn), "--step", "3,-2",
+                 "--duration", "10", "--csv", str(csv)]) == 0
+    from aw.sim import simulate
+
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    loop = servo_loop()
+    comp = Compensator.from_dict(json.loads(dyn.read_text())["compensator"], loop)
+    ref = simulate(loop, compensator=comp, reference=np.array([3.0, -2.0]), duration=10.0)
+    y = data[:, 1 + loop.p:1 + 2 * loop.p]
+    np.testing.assert_allclose(y, ref.y, rtol=1e-9, atol=1e-9)  # the CSV's 10 digits
+    assert np.max(np.abs(ref.u_p - ref.u_c)) > 0.5  # a run that saturates

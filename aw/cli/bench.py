@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
+from aw.core.compensator import Compensator
 from aw.errors import AWInputError, SimulationDivergedError
-from aw.io import read_design_feedthrough, read_design_gain, read_system, write_csv
+from aw.io import load_json, read_design_feedthrough, read_design_gain, read_system, write_csv
 from aw.sim.traces import SimulationResult
 
 
@@ -68,15 +69,21 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from aw.sim import simulate
 
     loop = read_system(args.system)
-    L, L_tilde = None, None
+    L, L_tilde, comp = None, None, None
     if args.gain:
-        L, data = read_design_gain(args.gain, loop)
-        L_tilde = read_design_feedthrough(data, loop)  # absent: L̃ = 0
+        raw = load_json(args.gain, "DESIGN")
+        if isinstance(raw, dict) and "compensator" in raw and "L" not in raw:
+            # a dynamic compensator: x_c holds the controller's states, then the compensator's
+            comp = Compensator.from_dict(raw["compensator"], loop, str(args.gain))
+        else:
+            L, data = read_design_gain(args.gain, loop)
+            L_tilde = read_design_feedthrough(data, loop)  # absent: L̃ = 0
     step = _step(args.step, loop.p)
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise AWInputError(f"--duration must be a positive number of seconds, got "
                            f"{args.duration}")
-    result = simulate(loop, L, reference=step, duration=args.duration, L_tilde=L_tilde)
+    result = simulate(loop, L, reference=step, duration=args.duration, L_tilde=L_tilde,
+                      compensator=comp)
     _require_finite(result)
     if args.csv:
         write_csv(result, args.csv)
