@@ -42,7 +42,47 @@ from aw.iqc.analysis import IQCResult, iqc_analysis, kyp_maps
 from aw.iqc.loops import mismatch_channel
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["Alternation", "AlternationStep", "l2_design", "zf_alternation"]
+__all__ = ["Alternation", "AlternationStep", "l2_design", "sector_l2_lmi", "zf_alternation"]
+
+
+def sector_l2_lmi(ops: SimpleNamespace, AX, BV, XCvK, XCz, V, K: np.ndarray, g):
+    """The sector-multiplier L2 LMI of the module docstring from its blocks, stated once for
+    every synthesis that uses it (the static gain here, the full-order compensator of
+    ``aw.iqc.dynamic``): for ``ẋ = A x + B w``, ``v = Cv x + f``, ``w = dz(v)`` in the sector
+    [0, K], ``z = Cz x``, with ``X = P⁻¹`` and ``V = T⁻¹``::
+
+        [[AX + AXᵀ, BV + XCvK, 0,    XCz],
+         [   *    ,   −2V    , K,     0 ],
+         [   *    ,    *     , −g I,  0 ],
+         [   *    ,    *     ,  *,   −I ]] ≺ 0     ⇒  ‖z‖₂ ≤ √g ‖f‖₂.
+
+    Parameters
+    ----------
+    ops : SimpleNamespace
+        The operations of ``LMIProblem`` (cvxpy or numpy).
+    AX, BV, XCvK, XCz : matrix or expression
+        ``A X`` (n × n), ``B V`` (n × m), ``X Cvᵀ K`` (n × m) and ``X Czᵀ`` (n × n_z), each
+        affine in the decision variables (a synthesis changes variables there).
+    V : matrix or expression
+        The diagonal m × m ``T⁻¹``.
+    K : numpy.ndarray
+        The sector, m × m diagonal.
+    g : scalar or expression
+        γ².
+
+    Returns
+    -------
+    matrix or expression
+        The symmetric (n + 2m + n_z) block matrix.
+    """
+    n, m = np.shape(BV)
+    nz = np.shape(XCz)[1]
+    off = BV + XCvK
+    Zmz = np.zeros((m, nz))
+    return ops.bmat([[AX + AX.T, off, np.zeros((n, m)), XCz],
+                     [off.T, -2.0 * V, K, Zmz],
+                     [np.zeros((m, n)), K, -g * np.eye(m), Zmz],
+                     [XCz.T, Zmz.T, Zmz.T, -np.eye(nz)]])
 
 
 def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "mismatch",
@@ -101,7 +141,6 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
     else:
         Qm, sq = None, 1.0
         Cz = np.hstack([loop.Cp, np.zeros((loop.p, nc))]) @ bal.T
-    nz = Cz.shape[0]
     prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)"
                       if output == "mismatch" else
                       "L2 AW design, sector multiplier (deviation y_unc − y)")
@@ -113,13 +152,8 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
     def lmi(val: SimpleNamespace, ops: SimpleNamespace):
         V = ops.diag(val.v)
         BV = Bw @ V + (work.B(val.N) - Bw)  # Bw V + BL N
-        off = BV + val.X @ Cv.T @ K
-        XC = val.X @ Cz.T
-        Zmz = np.zeros((m, nz))
-        return ops.bmat([[work.A @ val.X + val.X @ work.A.T, off, np.zeros((n, m)), XC],
-                         [off.T, -2.0 * V, K, Zmz],
-                         [np.zeros((m, n)), K, -val.g * np.eye(m), Zmz],
-                         [XC.T, Zmz.T, Zmz.T, -np.eye(nz)]])
+        return sector_l2_lmi(ops, work.A @ val.X, BV, val.X @ Cv.T @ K, val.X @ Cz.T, V, K,
+                             val.g)
 
     prob.add("L2 design LMI (sector)", lmi)
     prob.add("X > 0", lambda val, ops: val.X, ">0")

@@ -17,11 +17,12 @@ compensator that minimises it.
 
       [[Ap Q + Q Apᵀ + Bp Y + Yᵀ Bpᵀ,  Bp U − Yᵀ K,   0,     Q Cpᵀ,  −ρ Yᵀ],
        [           *               ,     −2U    ,   K,      0,      0  ],
-       [           *               ,      *     , −γ I,     0,      0  ],
-       [           *               ,      *     ,   *,    −γ I,     0  ],
-       [           *               ,      *     ,   *,      *,    −γ I ]] ≺ 0,
+       [           *               ,      *     , −γ² I,    0,      0  ],
+       [           *               ,      *     ,   *,     −I,      0  ],
+       [           *               ,      *     ,   *,      *,     −I  ]] ≺ 0,
 
-  ``Q ≻ 0``, ``U ≻ 0`` diagonal, jointly linear in (Q, U, Y, γ): the L2 gain is below γ.
+  (``aw.iqc.design.sector_l2_lmi`` of the plant copy, the one statement of this LMI),
+  ``Q ≻ 0``, ``U ≻ 0`` diagonal, jointly linear in (Q, U, Y, γ²): the L2 gain is below γ.
   Feasible whenever the plant is stable (F = 0, the IMC compensator, and a large U), and
   for the global sector (K = I) no compensator, static or dynamic, certifies less than
   ‖G‖∞ (a large u_lin saturates the plant, whose response is then G's to q ≈ u_lin), which
@@ -49,6 +50,7 @@ from aw.core.scaling import time_scale
 from aw.core.synthesis import Design
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
+from aw.iqc.design import sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
 __all__ = ["GAIN_RTOL", "deviation_gain", "full_order_design"]
@@ -130,7 +132,7 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
                            f"{effort!r}")
     check_hurwitz(loop.Ap, "plant A")
     Ap, Bp, Cp = loop.Ap, loop.Bp, loop.Cp
-    n, m, p = loop.n_plant, loop.m, loop.p
+    n, m = loop.n_plant, loop.m
     K = np.asarray(loop.sector, dtype=float)
     rho = float(effort)
     # balanced plant coordinates x = T x̃ in unit time τ = ω t: the gain is invariant
@@ -145,16 +147,11 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     prob.scalar("g")
 
     def lmi(val: SimpleNamespace, ops: SimpleNamespace):
-        U = ops.diag(val.u)
-        BY = B @ val.Y
-        QC = val.Q @ C.T
-        BUY = B @ U - val.Y.T @ K
-        Znm, Zmp, Zmm = np.zeros((n, m)), np.zeros((m, p)), np.zeros((m, m))
-        return ops.bmat([[A @ val.Q + val.Q @ A.T + BY + BY.T, BUY, Znm, QC, -rho * val.Y.T],
-                         [BUY.T, -2.0 * U, K, Zmp, Zmm],
-                         [Znm.T, K, -val.g * np.eye(m), Zmp, Zmm],
-                         [QC.T, Zmp.T, Zmp.T, -val.g * np.eye(p), Zmp.T],
-                         [-rho * val.Y, Zmm, Zmm, Zmp, -val.g * np.eye(m)]])
+        # the sector L2 LMI of the plant copy ẋ = (A + B F) x + B q, v = u_lin − F x,
+        # z = [C x; −ρ F x], with X = Q and Y = F Q
+        XCz = ops.bmat([[val.Q @ C.T, -rho * val.Y.T]])
+        return sector_l2_lmi(ops, A @ val.Q + B @ val.Y, B @ ops.diag(val.u), -val.Y.T @ K,
+                             XCz, ops.diag(val.u), K, val.g)
 
     prob.add("full-order AW LMI (sector)", lmi)
     prob.add("Q > 0", lambda val, ops: val.Q, ">0")
@@ -162,7 +159,7 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     prob.minimise(lambda val: val.g)
     sol = prob.solve(options)
     F = sol.values.Y @ np.linalg.inv(sol.values.Q) @ Ti
-    gamma = float(sol.values.g)
+    gamma = float(np.sqrt(sol.values.g))
     comp = full_order(loop, F)
     try:
         check = deviation_gain(loop, comp, options=options)
