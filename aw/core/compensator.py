@@ -33,11 +33,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.linalg import check_hurwitz
-from aw.core.loop import AWLoop
+from aw.core.loop import AWLoop, assemble_loop
 from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
-__all__ = ["Compensator", "augmented_controller", "deviation_loop", "full_order"]
+__all__ = ["Compensator", "augmented_controller", "augmented_loop", "deviation_loop", "full_order",
+           "plant_gain"]
 
 
 def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
@@ -214,6 +215,59 @@ def augmented_controller(loop: AWLoop, comp: Compensator) -> tuple[control.State
     B = np.vstack([loop.Bc, np.zeros((k, loop.p))])
     C = np.hstack([loop.Cc, Cv2])
     return control.ss(A, B, C, loop.Dc), -np.vstack([Dv1, comp.B])
+
+
+def augmented_loop(loop: AWLoop, comp: Compensator) -> tuple[AWLoop, np.ndarray]:
+    """The loop of eq. (9) on the augmented controller of ``augmented_controller``, and its
+    static gain: every analysis of a static gain (the circle criterion, Table I's γ, the
+    known actuator) then applies to the compensator.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9), with its saturation and sector.
+    comp : Compensator
+        The compensator.
+
+    Returns
+    -------
+    (loop, L) : tuple of (AWLoop, numpy.ndarray)
+        The loop with n_c + n_aw controller states and the gain L̂ (for order 0, ``loop``'s
+        own controller and ``L``).
+
+    Raises
+    ------
+    AWInputError
+        As ``assemble_loop`` (the augmented closed loop is the original one and the
+        compensator's A, block triangular, so it is Hurwitz when both are).
+    """
+    controller, L = augmented_controller(loop, comp)
+    if comp.order == 0:
+        return loop, L
+    sat = loop.saturation
+    aug = assemble_loop(loop.plant, controller, sector=loop.sector,
+                        saturation=None if sat is None else (sat.lower, sat.upper))
+    return aug, L
+
+
+def plant_gain(loop: AWLoop) -> float:
+    """‖G‖∞ of the loop's plant ``Cp (sI − Ap)⁻¹ Bp`` (SLICOT's AB13DD through
+    ``control.linfnorm``): the floor of every compensator's L2 gain u_lin → y_unc − y in the
+    global sector (book appendix, :ref:`app-dynamic-floor`), and the unit in which the
+    syntheses state that gain.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9), a stable plant.
+
+    Returns
+    -------
+    float
+        The H∞ norm (> 0).
+    """
+    G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    return float(control.linfnorm(G)[0])
 
 
 def full_order(loop: AWLoop, F: ArrayLike) -> Compensator:

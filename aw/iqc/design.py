@@ -32,6 +32,7 @@ from types import SimpleNamespace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.compensator import plant_gain
 from aw.core.linalg import unit_scale, weight_matrix
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import NUMPY_OPS, LMIProblem
@@ -139,8 +140,9 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
         Qn, sq = unit_scale(Qm)
         Cz = Qn @ np.asarray(lp0.Cz)
     else:
-        Qm, sq = None, 1.0
-        Cz = np.hstack([loop.Cp, np.zeros((loop.p, nc))]) @ bal.T
+        # the output in units of ‖G‖∞, the floor of this gain: the solver's γ is about 1
+        Qm, sq = None, plant_gain(loop)
+        Cz = np.hstack([loop.Cp, np.zeros((loop.p, nc))]) @ bal.T / sq
     prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)"
                       if output == "mismatch" else
                       "L2 AW design, sector multiplier (deviation y_unc − y)")

@@ -8,9 +8,9 @@ compensator that minimises it.
   the frequency twin. The one measure on which static and dynamic designs are compared.
 * ``full_order_design`` — the full-order (model-recovery) compensator of
   ``aw.core.compensator.full_order`` whose state feedback F minimises the sector-certified L2
-  gain from u_lin to ``[y_d; ρ u_d]`` (``y_d = y_unc − y``, the compensator's own control
-  signal ``u_d`` weighted by ``effort`` ρ; Turner & Postlethwaite's weighting, which makes
-  the optimum a well-defined F). With ``x_aw`` the plant's deviation, ``u_d = −F x_aw``,
+  gain from u_lin to ``[y_d; ρ ‖G‖∞ u_d]`` (``y_d = y_unc − y``, the compensator's own
+  control signal ``u_d`` weighted by ``effort`` ρ in units of the plant's gain; Turner &
+  Postlethwaite's weighting). With ``x_aw`` the plant's deviation, ``u_d = −F x_aw``,
   ``v = u_lin − F x_aw`` at the dead-zone of the sector [0, K], ``V = x_awᵀ Q⁻¹ x_aw``, the
   sector inequality ``2 qᵀ U⁻¹ (K v − q) ≥ 0`` and the congruence ``diag(Q, U, I, I)``
   give, with ``Y = F Q``::
@@ -23,6 +23,9 @@ compensator that minimises it.
 
   (``aw.iqc.design.sector_l2_lmi`` of the plant copy, the one statement of this LMI),
   ``Q ≻ 0``, ``U ≻ 0`` diagonal, jointly linear in (Q, U, Y, γ²): the L2 gain is below γ.
+  The optimum is often a face (below: every F near 0 attains the floor), so a second SDP
+  takes, among the F within ``GAIN_RTOL`` of the least γ, the least ``F Q Fᵀ``
+  (``[[s I, Y], [Yᵀ, Q]] ⪰ 0``, s minimised): F = 0 where the IMC compensator is optimal.
   Feasible whenever the plant is stable (F = 0, the IMC compensator, and a large U), and
   for the global sector (K = I) no compensator, static or dynamic, certifies less than
   ‖G‖∞ (a large u_lin saturates the plant, whose response is then G's to q ≈ u_lin), which
@@ -41,7 +44,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from aw.core.compensator import Compensator, deviation_loop, full_order
+from aw.core.compensator import Compensator, deviation_loop, full_order, plant_gain
 from aw.core.linalg import balancing_transformation, check_hurwitz
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem
@@ -95,15 +98,17 @@ def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str
 def full_order_design(loop: AWLoop, *, effort: float = 1.0,
                       options: SolverOptions | None = None) -> Design:
     """The full-order compensator minimising the sector-certified L2 gain u_lin →
-    ``[y_unc − y; ρ u_d]`` (module docstring).
+    ``[y_unc − y; ρ ‖G‖∞ u_d]`` (module docstring).
 
     Parameters
     ----------
     loop : AWLoop
         The loop of eq. (9), a stable plant; its sector K (``loop.sector``).
     effort : float, default 1.0
-        ρ ≥ 0, the weight of the compensator's control signal u_d against the deviation
-        (both in the loop's units; 0: the deviation alone, whose optimum is degenerate).
+        ρ ≥ 0, the weight of the compensator's control signal u_d against the deviation, in
+        units of ‖G‖∞ (``plant_gain``; the output is ``[y_d; ρ ‖G‖∞ u_d]``, so ρ = 1 charges
+        u_d as much as the deviation it would cause through the plant's gain, free of the
+        loop's units; 0: the deviation alone, whose optimum is degenerate).
     options : SolverOptions or None, default None
         Solver settings.
 
@@ -139,27 +144,47 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     omega = time_scale(Ap)
     T, _ = balancing_transformation(Ap / omega, Bp / omega, Cp)
     Ti = np.linalg.inv(T)
-    A, B, C = Ti @ Ap @ T / omega, Ti @ Bp / omega, Cp @ T
-    prob = LMIProblem("full-order AW design (L2 gain u_lin → [y_unc − y; ρ u_d], sector)")
-    prob.symmetric("Q", n)
-    prob.vector("u", m)
-    prob.matrix("Y", (m, n))
-    prob.scalar("g")
+    # and the output in units of ‖G‖∞ (the floor of the gain, appendix): γ/s is about 1
+    scale = plant_gain(loop)
+    A, B, C = Ti @ Ap @ T / omega, Ti @ Bp / omega, Cp @ T / scale
 
-    def lmi(val: SimpleNamespace, ops: SimpleNamespace):
-        # the sector L2 LMI of the plant copy ẋ = (A + B F) x + B q, v = u_lin − F x,
-        # z = [C x; −ρ F x], with X = Q and Y = F Q
-        XCz = ops.bmat([[val.Q @ C.T, -rho * val.Y.T]])
-        return sector_l2_lmi(ops, A @ val.Q + B @ val.Y, B @ ops.diag(val.u), -val.Y.T @ K,
-                             XCz, ops.diag(val.u), K, val.g)
+    def problem(g_cap: float | None) -> LMIProblem:
+        """The LMI with γ² free (``None``: minimised) or capped, F Q Fᵀ ⪯ s I minimised."""
+        prob = LMIProblem("full-order AW design (L2 gain u_lin → [y_unc − y; ρ‖G‖ u_d], "
+                          "sector)" + ("" if g_cap is None else ", least F at the optimum"))
+        prob.symmetric("Q", n)
+        prob.vector("u", m)
+        prob.matrix("Y", (m, n))
+        prob.scalar("g" if g_cap is None else "s")
 
-    prob.add("full-order AW LMI (sector)", lmi)
-    prob.add("Q > 0", lambda val, ops: val.Q, ">0")
-    prob.add("U > 0", lambda val, ops: ops.diag(val.u), ">0")
-    prob.minimise(lambda val: val.g)
-    sol = prob.solve(options)
+        def lmi(val: SimpleNamespace, ops: SimpleNamespace):
+            # the sector L2 LMI of the plant copy ẋ = (A + B F) x + B q, v = u_lin − F x,
+            # z = [C x; −ρ F x], with X = Q and Y = F Q
+            XCz = ops.bmat([[val.Q @ C.T, -rho * val.Y.T]])
+            g = val.g if g_cap is None else g_cap
+            return sector_l2_lmi(ops, A @ val.Q + B @ val.Y, B @ ops.diag(val.u),
+                                 -val.Y.T @ K, XCz, ops.diag(val.u), K, g)
+
+        prob.add("full-order AW LMI (sector)", lmi)
+        prob.add("Q > 0", lambda val, ops: val.Q, ">0")
+        prob.add("U > 0", lambda val, ops: ops.diag(val.u), ">0")
+        if g_cap is None:
+            prob.minimise(lambda val: val.g)
+        else:
+            prob.add("F Q Fᵀ ⪯ s I", lambda val, ops: ops.bmat([[val.s * np.eye(m), val.Y],
+                                                               [val.Y.T, val.Q]]),
+                     ">0", strict=False)
+            prob.minimise(lambda val: val.s)
+        return prob
+
+    best = problem(None).solve(options)
+    # the optimum is often a face (for the global sector every F near 0 attains the floor
+    # ‖G‖∞): among the F within GAIN_RTOL of it, the least F Q Fᵀ, so the compensator is
+    # well defined (F = 0, IMC, where it is optimal)
+    g_cap = float(best.values.g) * (1.0 + GAIN_RTOL) ** 2
+    sol = problem(g_cap).solve(options)
     F = sol.values.Y @ np.linalg.inv(sol.values.Q) @ Ti
-    gamma = float(np.sqrt(sol.values.g))
+    gamma = float(np.sqrt(g_cap)) * scale
     comp = full_order(loop, F)
     try:
         check = deviation_gain(loop, comp, options=options)
