@@ -370,11 +370,11 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--order", choices=("full",),
                    help="a dynamic AW compensator instead of the static L: 'full', the "
                    "plant's order (model recovery), minimising the L2 gain from the "
-                   "unconstrained controller output to [y_unc − y; effort · u_d]; DESIGN.json "
+                   "unconstrained controller output to [y_unc − y; effort·‖G‖∞·u_d]; DESIGN.json "
                    "then holds \"compensator\" (README, the compensator's interface)")
     d.add_argument("--effort", type=float,
-                   help="with --order: the weight of the compensator's own control signal "
-                   "(default 1)")
+                   help="with --order: the weight of the compensator's own control signal, in "
+                   "units of the plant's gain ‖G‖∞ (default 1)")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
     d.set_defaults(func=_cmd_design, inputs=("system", "weight", "directions"),
