@@ -168,9 +168,12 @@ def _deviation_bound(loop: AWLoop, design: Design, options: SolverOptions,
     if design.L_tilde is not None:
         return None, "not defined with the feedthrough L̃ (an algebraic loop)"
     try:
-        res = deviation_gain(loop, Compensator.static(design.L), options=options)
+        # one solve: a design of (14) sits at the circle criterion's boundary (κ* ≈ 1),
+        # where no finite gain is certified and retries at larger margins cost seconds
+        res = deviation_gain(loop, Compensator.static(design.L), options=options,
+                             escalate=False)
     except (LMIInfeasibleError, NumericalTroubleError) as exc:
-        return None, f"not certified: {_first_line(exc)}"
+        return None, f"not certified (one solve at the default strictness): {_first_line(exc)}"
     if not res.verified:
         return None, "not certified: the re-check or the frequency twin failed"
     return res.l2_gain, None

@@ -227,7 +227,7 @@ def iqc_problem(sys: LureLoop, mult: Multiplier, performance: bool = False,
 
 def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
                  performance: bool = False, options: SolverOptions | None = None,
-                 grid: np.ndarray | None = None) -> IQCResult:
+                 grid: np.ndarray | None = None, escalate: bool = True) -> IQCResult:
     """Certify stability (and, with ``performance``, bound the L2 gain f → z) of ``sys``
     under a multiplier class.
 
@@ -244,6 +244,9 @@ def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
         Solver settings (``None``: the defaults).
     grid : numpy.ndarray or None, default None
         Frequencies of the twin in rad/s (``None``: ``aw.iqc.frequency.twin_grid``).
+    escalate : bool, default True
+        Retry at larger strictness margins when the solve or its re-check fails
+        (``LMIProblem.solve``); ``False``: one solve at the default margin.
 
     Returns
     -------
@@ -262,7 +265,7 @@ def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
         re-check failed (``CertificateError``).
     """
     mult = Multiplier(multiplier) if isinstance(multiplier, str) else multiplier
-    sol = iqc_problem(sys, mult, performance).solve(options)
+    sol = iqc_problem(sys, mult, performance).solve(options, escalate=escalate)
     vals = sol.values
     if not performance and not float(vals.s) < -sol.certificate.strictness:
         raise LMIInfeasibleError(

@@ -66,7 +66,8 @@ GAIN_RTOL = 1e-4
 
 
 def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str = "sector",
-                   *, options: SolverOptions | None = None) -> IQCResult:
+                   *, options: SolverOptions | None = None, escalate: bool = True,
+                   ) -> IQCResult:
     """The certified L2 gain ``u_lin → y_unc − y`` of the loop with ``comp``.
 
     Parameters
@@ -79,6 +80,8 @@ def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str
         The IQC class (``aw.iqc.iqc_analysis``).
     options : SolverOptions or None, default None
         Solver settings.
+    escalate : bool, default True
+        As ``aw.iqc.iqc_analysis`` (``False``: one solve at the default strictness).
 
     Returns
     -------
@@ -92,7 +95,7 @@ def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str
         circle criterion does not cover).
     """
     return iqc_analysis(deviation_loop(loop, comp), multiplier, performance=True,
-                        options=options)
+                        options=options, escalate=escalate)
 
 
 def full_order_design(loop: AWLoop, *, effort: float = 1.0,
