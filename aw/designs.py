@@ -17,8 +17,10 @@ certificate, the certified bounds), whatever the method:
 ``small_gain``  the largest small-gain margin any static gain reaches
                 (``aw.core.synthesis.best_small_gain``; ``gamma_certified``)
 ``full_order``  a dynamic compensator of the plant's order (model recovery), minimising
-                the L2 gain u_lin → [y_unc − y; ρ u_d] (``aw.iqc.dynamic``; the
+                the L2 gain u_lin → [y_unc − y; ρ‖G‖∞ u_d] (``aw.iqc.dynamic``; the
                 ``compensator`` of the result, ``L`` zero)
+``robust_dynamic``  the plant's copy as compensator dynamics, its input matrices by
+                (22) on the augmented loop (``aw.iqc.dynamic.robust_compensator``)
 ==============  ==========================================================================
 
 A setting a method does not use is refused (``AWInputError``), never ignored.
@@ -29,8 +31,10 @@ from __future__ import annotations
 from typing import Any
 
 import control
+import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.compensator import full_order
 from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.regional import regional_design
@@ -38,7 +42,7 @@ from aw.core.structured import structured_design
 from aw.core.synthesis import Design, best_small_gain, nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design
+from aw.iqc.dynamic import full_order_design, robust_compensator
 
 __all__ = ["METHODS", "design"]
 
@@ -51,6 +55,7 @@ METHODS: dict[str, tuple[str, ...]] = {
     "regional": ("objective", "directions"),
     "small_gain": (),
     "full_order": ("effort",),
+    "robust_dynamic": ("Qc", "Rc", "alpha"),
 }
 
 
@@ -69,7 +74,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         The loop of eq. (9).
     method : str, optional
         ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"``,
-        ``"small_gain"`` or ``"full_order"`` (``METHODS``).
+        ``"small_gain"``, ``"full_order"`` or ``"robust_dynamic"`` (``METHODS``).
     Qc, Rc : array_like, optional
         Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
         only.
@@ -101,7 +106,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     Design
         The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
         for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2`` and
-        ``full_order``; ``compensator`` for ``full_order``;
+        ``full_order``; ``compensator`` for ``full_order`` and ``robust_dynamic``;
         ``region`` for ``regional``; ``L_tilde`` with ``feedthrough``).
 
     Raises
@@ -138,6 +143,10 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     if method == "full_order":
         return full_order_design(loop, effort=1.0 if effort is None else effort,
                                  options=options)
+    if method == "robust_dynamic":
+        copy = full_order(loop, np.zeros((loop.m, loop.n_plant)))
+        return robust_compensator(loop, copy, Qc=Qc, Rc=Rc, alpha=alpha or (1.0, 1.0),
+                                  options=options)
     if method == "regional":
         region = regional_design(loop, objective=objective or "box", directions=directions,
                                  options=options)

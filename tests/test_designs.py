@@ -13,7 +13,8 @@ from aw.designs import METHODS, design
 from aw.errors import AWInputError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design
+from aw.core.compensator import full_order
+from aw.iqc.dynamic import full_order_design, robust_compensator
 
 
 @pytest.fixture(scope="module")
@@ -25,17 +26,22 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
     own = {"nominal": nominal_design(loop, feedthrough="offdiagonal"),
            "robust": robust_design(loop, alpha=(1.0, 0.1)),
            "structured": structured_design(loop, alpha=(1.0, 0.1))[0],
-           "l2": l2_design(loop), "full_order": full_order_design(loop, effort=0.5)}
+           "l2": l2_design(loop), "full_order": full_order_design(loop, effort=0.5),
+           "robust_dynamic": robust_compensator(
+               loop, full_order(loop, np.zeros((loop.m, loop.n_plant))), alpha=(1.0, 0.1))}
     settings = {"nominal": {"feedthrough": "offdiagonal"}, "robust": {"alpha": (1.0, 0.1)},
-                "structured": {"alpha": (1.0, 0.1)}, "l2": {}, "full_order": {"effort": 0.5}}
+                "structured": {"alpha": (1.0, 0.1)}, "l2": {}, "full_order": {"effort": 0.5},
+                "robust_dynamic": {"alpha": (1.0, 0.1)}}
     assert set(own) | {"regional", "small_gain"} == set(METHODS)  # those two: below
     for method, ref in own.items():
         d = design(loop, method, **settings[method])
         assert isinstance(d, Design) and d.verified, method
         assert d.method == ref.method
         assert np.array_equal(d.L, ref.L), method
-    assert np.array_equal(design(loop, "full_order", effort=0.5).compensator.A,
-                          own["full_order"].compensator.A)
+    for method in ("full_order", "robust_dynamic"):
+        got = design(loop, method, **settings[method]).compensator
+        assert np.array_equal(got.A, own[method].compensator.A), method
+        assert np.array_equal(got.B, own[method].compensator.B), method
     assert design(loop, "l2", output="deviation").method.endswith("deviation y_unc − y)")
     assert design(loop, "l2").l2_bound > 0 and design(loop, "l2").h2_bound is None
     assert design(loop, "nominal", feedthrough="offdiagonal").L_tilde is not None

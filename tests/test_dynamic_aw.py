@@ -194,13 +194,16 @@ def test_cli_full_order_design(tmp_path: Path, capsys) -> None:
 def test_cli_order_refuses_static_options(tmp_path: Path) -> None:
     system = _servo_system(tmp_path)
     out = tmp_path / "design.json"
-    for extra in (["--order", "full", "--robust"], ["--order", "3"], ["--effort", "2"]):
-        proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), *extra,
-                               "--out", str(out)], capture_output=True, text=True, cwd=REPO,
-                              check=False)
-        assert proc.returncode == 2, proc.stderr
-        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    for extra in (["--order", "full", "--feedthrough"], ["--effort", "2"],
+                  ["--order", "full", "--qc", "1"]):
+        assert main(["design", str(system), *extra, "--out", str(out)]) == 2, extra
         assert not out.exists()
+    proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--order", "3",
+                           "--out", str(out)], capture_output=True, text=True, cwd=REPO,
+                          check=False)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert not out.exists()
 
 
 def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsys,
@@ -267,3 +270,46 @@ def test_cli_simulate_takes_a_compensator(tmp_path: Path, capsys) -> None:
     y = data[:, 1 + loop.p:1 + 2 * loop.p]
     np.testing.assert_allclose(y, ref.y, rtol=1e-9, atol=1e-9)  # the CSV's 10 digits
     assert np.max(np.abs(ref.u_p - ref.u_c)) > 0.5  # a run that saturates
+
+
+def test_plant_copy_with_the_measured_input_is_robust_to_any_actuator(loop) -> None:
+    """IMC with u_p measured: the controller sees the nominal model driven by its own command,
+    so the loop through the actuator's error is open and the allowable uncertainty of (20)
+    is unbounded (the exact twin, up to rounding), far above any static gain's cap."""
+    from aw.core.compensator import augmented_loop
+    from aw.core.frequency import allowable_uncertainty_frequency
+    from aw.core.synthesis import best_small_gain
+
+    imc = full_order(loop, np.zeros((loop.m, loop.n_plant)))
+    aug, L_hat = augmented_loop(loop, imc)
+    assert aug.n_controller == loop.n_controller + loop.n_plant
+    assert allowable_uncertainty_frequency(aug.lure(L_hat)).value > 1e6
+    assert best_small_gain(loop)[0] < 10.0
+
+
+def test_robust_compensator_keeps_its_dynamics_and_its_twin_agrees(loop) -> None:
+    from aw.core.compensator import augmented_loop
+    from aw.core.frequency import allowable_uncertainty_frequency
+    from aw.iqc.dynamic import robust_compensator
+
+    copy = full_order(loop, np.zeros((loop.m, loop.n_plant)))
+    d = robust_compensator(loop, copy, alpha=(1.0, 1e-3))
+    assert d.verified and d.gamma_certified > 0
+    np.testing.assert_array_equal(d.compensator.A, copy.A)
+    np.testing.assert_array_equal(d.compensator.C, copy.C)
+    aug, L_hat = augmented_loop(loop, d.compensator)
+    # the LMI's γ is a lower bound of its exact frequency-domain twin
+    assert allowable_uncertainty_frequency(aug.lure(L_hat)).value >= \
+        d.gamma_certified * (1 - 1e-6)
+
+
+def test_cli_robust_dynamic_design(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "robust.json"
+    assert main(["design", str(system), "--order", "full", "--robust", "--alpha", "1,1e-3",
+                 "--out", str(out)]) == 0
+    rec = json.loads(out.read_text())
+    assert rec["verified"] and rec["gamma_certified"] > 0 and rec["alpha"] == [1.0, 1e-3]
+    assert Compensator.from_dict(rec["compensator"], servo_loop()).order == rec["order"]
+    assert main(["design", str(system), "--order", "full", "--robust", "--effort", "2",
+                 "--out", str(tmp_path / "x.json")]) == 2

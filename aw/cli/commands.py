@@ -240,13 +240,14 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _dynamic_design(args: argparse.Namespace) -> int:
     """``design --order full``: the full-order compensator, its L2 bound and certificates."""
+    if args.robust:
+        return _robust_dynamic_design(args)
     taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
-                                      ("--robust", args.robust), ("--alpha", args.alpha),
-                                      ("--weight", args.weight),
+                                      ("--alpha", args.alpha), ("--weight", args.weight),
                                       ("--feedthrough", args.feedthrough)) if value]
     if taken:
-        raise AWInputError(f"--order does not combine with {', '.join(taken)} (the "
-                           "full-order design has one criterion, the L2 gain)")
+        raise AWInputError(f"--order does not combine with {', '.join(taken)} without "
+                           "--robust (the full-order design has one criterion, the L2 gain)")
     loop = read_system(args.system)
     options = SolverOptions(args.solver)
     effort = 1.0 if args.effort is None else args.effort
@@ -284,6 +285,39 @@ def _compensator_margin(args: argparse.Namespace, loop: AWLoop, data: dict) -> i
     out = {"order": comp.order, "deviation_l2_bound": res.l2_gain, "verified": res.verified,
            "deviation": res.as_dict()}
     print(json.dumps(out, indent=2, allow_nan=False))
+    return 0
+
+
+def _robust_dynamic_design(args: argparse.Namespace) -> int:
+    """``design --order full --robust``: the plant's copy as dynamics, its input matrices by
+    (22) on the augmented loop."""
+    taken = [flag for flag, value in (("--weight", args.weight),
+                                      ("--feedthrough", args.feedthrough),
+                                      ("--effort", args.effort)) if value is not None]
+    if taken:
+        raise AWInputError(f"--order full --robust does not combine with {', '.join(taken)}")
+    loop = read_system(args.system)
+    k = loop.n_controller + loop.n_plant
+    Qc = _numbers(args.qc, "--qc", k)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    alpha = _alpha(args.alpha)
+    options = SolverOptions(args.solver)
+    design = synthesise(loop, "robust_dynamic", Qc=Qc, Rc=Rc,
+                        alpha=(float(alpha[0]), float(alpha[1])), options=options)
+    record = {
+        "compensator": design.compensator.as_dict(),
+        "order": design.compensator.order,
+        "gamma_certified": design.gamma_certified,
+        "h2_bound": design.h2_bound,
+        "verified": design.verified,
+        "method": design.method,
+        "alpha": list(design.alpha),
+        "solver": options.solver,
+        "certificate": design.certificate.as_dict(),
+    }
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in ("order", "gamma_certified", "h2_bound",
+                                             "verified")}))
     return 0
 
 

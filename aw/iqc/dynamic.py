@@ -35,6 +35,9 @@ compensator that minimises it.
   in numpy, and the compensator it returns is certified again, independently, by
   ``deviation_gain`` (its own LMI, re-check and frequency twin) on the whole deviation
   loop. Book appendix, :ref:`app-dynamic-aw`.
+* ``robust_compensator`` — a compensator of given dynamics (e.g. the plant's copy) whose
+  input matrices are designed by the robust LMI (22) on the augmented loop: robustness to
+  the actuator against the paper's H2 criterion, as (22) trades them for a static gain.
 """
 
 from __future__ import annotations
@@ -43,20 +46,27 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from aw.core.compensator import Compensator, deviation_loop, full_order, plant_gain
+from aw.core.compensator import (
+    Compensator,
+    augmented_loop,
+    deviation_loop,
+    full_order,
+    plant_gain,
+)
 from aw.core.linalg import balancing_transformation, check_hurwitz
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import AWLoop
 from aw.core.scaling import time_scale
-from aw.core.synthesis import Design
+from aw.core.synthesis import Design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
 from aw.iqc.design import sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["GAIN_RTOL", "deviation_gain", "full_order_design"]
+__all__ = ["GAIN_RTOL", "deviation_gain", "full_order_design", "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
@@ -199,3 +209,55 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
                   method="full-order AW", Qc=None, Rc=None, alpha=None,
                   certificate=sol.certificate, l2_bound=gamma, compensator=comp,
                   deviation=check, deviation_agrees=bool(agrees))
+
+
+def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None = None,
+                       Rc: ArrayLike | None = None, alpha: tuple[float, float] = (1.0, 1.0),
+                       options: SolverOptions | None = None) -> Design:
+    """A dynamic compensator with the given dynamics whose input matrices are designed by
+    the robust LMI (22): the compensator is a static gain L̂ = −[D_v1; B_aw] on the
+    controller with its states appended (``aw.core.compensator.augmented_loop``), so (22)
+    designs ``B_aw`` and ``D_v1`` jointly for ``A_aw``, ``C_aw`` fixed, trading the
+    certified allowable uncertainty ‖Δ̃_act‖∞ < γ against the H2 bound of the augmented
+    controller's state mismatch (the paper's criterion, over n_c + n_aw states).
+
+    The static gain is the case ``B_aw = 0``: (22) on the augmented loop can do at least as
+    well as on the loop itself, and where the compensator copies the plant, the measured
+    plant input lets it certify far more than any static gain (book, chapter 10).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    dynamics : Compensator
+        Its ``A`` and ``C`` (and the rows of ``D`` into v2, zero) are kept; e.g.
+        ``full_order(loop, 0)``, the plant's copy.
+    Qc, Rc : array_like or None
+        Weights of (13) over the augmented controller's n_c + n_aw states and the m inputs.
+    alpha : tuple of float, default (1, 1)
+        (α1, α2) of (22).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    Design
+        ``compensator`` (the dynamics with the designed ``B`` and ``D``), ``L`` zero,
+        ``gamma_certified`` and ``h2_bound`` of (22) on the augmented loop, method
+        ``"robust (22), dynamic"``.
+
+    Raises
+    ------
+    LMIInfeasibleError
+        As ``aw.core.synthesis.robust_design``.
+    """
+    dyn = dynamics.checked(loop)
+    aug, _ = augmented_loop(loop, dyn)
+    d = robust_design(aug, Qc, Rc, alpha=alpha, options=options)
+    nc = loop.n_controller
+    D = np.vstack([-d.L[:nc], np.zeros((loop.m, loop.m))])
+    comp = Compensator(dyn.A, -d.L[nc:], dyn.C, D).checked(loop)
+    return Design(L=np.zeros((nc, loop.m)), h2_bound=d.h2_bound,
+                  gamma_certified=d.gamma_certified, method="robust (22), dynamic",
+                  Qc=d.Qc, Rc=d.Rc, alpha=d.alpha, certificate=d.certificate,
+                  h2_certificate=d.h2_certificate, compensator=comp)
