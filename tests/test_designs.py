@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from aw.core.compensator import full_order
 from aw.core.structured import structured_design
 from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.designs import METHODS, design
 from aw.errors import AWInputError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.core.compensator import full_order
 from aw.iqc.dynamic import full_order_design, robust_compensator
 
 
