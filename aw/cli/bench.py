@@ -13,9 +13,15 @@ import math
 
 import numpy as np
 
-from aw.core.compensator import Compensator
 from aw.errors import AWInputError, SimulationDivergedError
-from aw.io import load_json, read_design_feedthrough, read_design_gain, read_system, write_csv
+from aw.io import (
+    load_json,
+    read_design_compensator,
+    read_design_feedthrough,
+    read_design_gain,
+    read_system,
+    write_csv,
+)
 from aw.sim.traces import SimulationResult
 
 
@@ -71,11 +77,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     loop = read_system(args.system)
     L, L_tilde, comp = None, None, None
     if args.gain:
-        raw = load_json(args.gain, "DESIGN")
-        if isinstance(raw, dict) and "compensator" in raw and "L" not in raw:
-            # a dynamic compensator: x_c holds the controller's states, then the compensator's
-            comp = Compensator.from_dict(raw["compensator"], loop, str(args.gain))
-        else:
+        # a dynamic compensator: x_c holds the controller's states, then the compensator's
+        comp = read_design_compensator(load_json(args.gain, "DESIGN"), loop, args.gain)
+        if comp is None:
             L, data = read_design_gain(args.gain, loop)
             L_tilde = read_design_feedthrough(data, loop)  # absent: L̃ = 0
     step = _step(args.step, loop.p)

@@ -52,12 +52,13 @@ from aw.io import (
     check_output,
     load_json,
     read_channels,
+    read_design_compensator,
     read_design_feedthrough,
     read_design_gain,
     read_system,
     write_json,
 )
-from aw.iqc.dynamic import deviation_gain
+from aw.iqc.dynamic import certified_deviation_gain, deviation_gain
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -167,16 +168,11 @@ def _deviation_bound(loop: AWLoop, design: Design, options: SolverOptions,
     dynamic designs, ``aw.iqc.dynamic.deviation_gain``), or ``None`` and why."""
     if design.L_tilde is not None:
         return None, "not defined with the feedthrough L̃ (an algebraic loop)"
-    try:
-        # one solve: a design of (14) sits at the circle criterion's boundary (κ* ≈ 1),
-        # where no finite gain is certified and retries at larger margins cost seconds
-        res = deviation_gain(loop, Compensator.static(design.L), options=options,
-                             escalate=False)
-    except (LMIInfeasibleError, NumericalTroubleError) as exc:
-        return None, f"not certified (one solve at the default strictness): {_first_line(exc)}"
-    if not res.verified:
-        return None, "not certified: the re-check or the frequency twin failed"
-    return res.l2_gain, None
+    # one solve: a design of (14) sits at the circle criterion's boundary (κ* ≈ 1), where no
+    # finite gain is certified and retries at larger margins cost seconds
+    gain, why = certified_deviation_gain(loop, Compensator.static(design.L), options=options,
+                                         escalate=False)
+    return (gain, None) if gain is not None else (None, f"not certified: {why}")
 
 
 def _regional_hint(fn):
@@ -271,7 +267,7 @@ def _dynamic_design(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compensator_margin(args: argparse.Namespace, loop: AWLoop, data: dict) -> int:
+def _compensator_margin(args: argparse.Namespace, loop: AWLoop, comp: Compensator) -> int:
     """``margin`` of a dynamic compensator: its certified L2 gain u_lin → y_unc − y."""
     taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
                                       ("--relaxed", args.relaxed),
@@ -280,7 +276,6 @@ def _compensator_margin(args: argparse.Namespace, loop: AWLoop, data: dict) -> i
     if taken:
         raise AWInputError(f"{', '.join(taken)}: not available for a dynamic compensator "
                            "(margin reports its L2 gain u_lin → y_unc − y)")
-    comp = Compensator.from_dict(data["compensator"], loop, str(args.gain))
     res = deviation_gain(loop, comp, options=SolverOptions(args.solver))
     out = {"order": comp.order, "deviation_l2_bound": res.l2_gain, "verified": res.verified,
            "deviation": res.as_dict()}
@@ -329,9 +324,9 @@ def _cmd_margin(args: argparse.Namespace) -> int:
         return regional.margin(args)
     _no_regional_options(args)
     loop = read_system(args.system)
-    raw = load_json(args.gain, "DESIGN")
-    if isinstance(raw, dict) and "compensator" in raw and "L" not in raw:
-        return _compensator_margin(args, loop, raw)
+    comp = read_design_compensator(load_json(args.gain, "DESIGN"), loop, args.gain)
+    if comp is not None:
+        return _compensator_margin(args, loop, comp)
     L, data = read_design_gain(args.gain, loop)
     Qc = _numbers(args.qc, "--qc", loop.n_controller)
     Rc = _numbers(args.rc, "--rc", loop.m)

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.linalg import check_hurwitz
-from aw.core.loop import AWLoop, assemble_loop
+from aw.core.loop import AWLoop, assemble_loop, closed_loop_matrices
 from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
@@ -334,16 +334,16 @@ def deviation_loop(loop: AWLoop, comp: Compensator, Qc: ArrayLike | None = None)
         partition; the dead-zone's slopes in [0, 1], odd for symmetric limits.
     """
     comp = comp.checked(loop)
-    Ap, Bp, Cp = loop.Ap, loop.Bp, loop.Cp
-    Ac, Bc, Cc, Dc = loop.Ac, loop.Bc, loop.Cc, loop.Dc
+    Bp, Cp = loop.Bp, loop.Cp
     n_p, nc, m, p, k = loop.n_plant, loop.n_controller, loop.m, loop.p, comp.order
     Cv1, Cv2 = comp.C[:nc], comp.C[nc:]
     Dv1 = comp.D[:nc]
-    A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc, -Bp @ Cv2],
-                  [-Bc @ Cp, Ac, -Cv1],
+    # eq. (9)'s closed loop and its output u_c, by the package's one assembly
+    A_cl, C_cl = closed_loop_matrices(loop.Ap, Bp, Cp, loop.Ac, loop.Bc, loop.Cc, loop.Dc)
+    A = np.block([[A_cl, np.vstack([-Bp @ Cv2, -Cv1])],
                   [np.zeros((k, n_p + nc)), comp.A]])
     Bq = np.vstack([Bp, -Dv1, comp.B])
-    Cu = np.hstack([Dc @ Cp, -Cc, Cv2])
+    Cu = np.hstack([-C_cl, Cv2])
     if Qc is None:
         Cz = np.hstack([Cp, np.zeros((p, nc + k))])
     else:

@@ -9,6 +9,7 @@ from aw.io.files import (
     load_json,
     loop_from_system,
     read_channels,
+    read_design_compensator,
     read_design_feedthrough,
     read_design_gain,
     read_lure,
@@ -19,5 +20,5 @@ from aw.io.files import (
 )
 
 __all__ = ["atomic_write", "check_output", "load_json", "loop_from_system", "read_channels",
-           "read_design_feedthrough", "read_design_gain", "read_lure", "read_system",
-           "system_dict", "write_csv", "write_json"]
+           "read_design_compensator", "read_design_feedthrough", "read_design_gain",
+           "read_lure", "read_system", "system_dict", "write_csv", "write_json"]

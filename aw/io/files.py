@@ -33,6 +33,7 @@ import control
 import numpy as np
 
 from aw.core.channels import Channels
+from aw.core.compensator import Compensator
 from aw.core.linalg import as_matrix
 from aw.core.loop import AWLoop, assemble_loop
 from aw.core.lure import LureLoop
@@ -41,8 +42,8 @@ from aw.iqc.lure import lure_from_dict
 from aw.sim.traces import SimulationResult
 
 __all__ = ["atomic_write", "check_output", "load_json", "loop_from_system", "read_channels",
-           "read_design_feedthrough", "read_design_gain", "read_lure", "read_system",
-           "system_dict", "write_csv", "write_json"]
+           "read_design_compensator", "read_design_feedthrough", "read_design_gain",
+           "read_lure", "read_system", "system_dict", "write_csv", "write_json"]
 
 
 #: a float holds integers of at most 309 decimal digits
@@ -202,6 +203,29 @@ def read_design_gain(path: str | Path, loop: AWLoop) -> tuple[np.ndarray, dict]:
         raise AWInputError(f"DESIGN file '{path}' must be a JSON object with an \"L\" entry")
     L = _matrix(data["L"], "DESIGN L")
     return loop.gain(L), data
+
+
+def read_design_compensator(data: Any, loop: AWLoop, path: str | Path = "DESIGN.json",
+                            ) -> Compensator | None:
+    """The dynamic compensator of a DESIGN.json object (``"compensator"`` and no ``"L"``),
+    checked for the loop; ``None`` for a static design.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed DESIGN.json.
+    loop : AWLoop
+        The loop it is for.
+    path : str or Path
+        The file, for the messages.
+
+    Returns
+    -------
+    Compensator or None
+    """
+    if isinstance(data, dict) and "compensator" in data and "L" not in data:
+        return Compensator.from_dict(data["compensator"], loop, str(path))
+    return None
 
 
 def read_design_feedthrough(data: dict, loop: AWLoop) -> np.ndarray | None:

@@ -61,12 +61,13 @@ from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import AWLoop
 from aw.core.scaling import time_scale
 from aw.core.synthesis import Design, robust_design
-from aw.errors import AWInputError, LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
 from aw.iqc.design import sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["GAIN_RTOL", "deviation_gain", "full_order_design", "robust_compensator"]
+__all__ = ["GAIN_RTOL", "certified_deviation_gain", "deviation_gain", "full_order_design",
+           "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
@@ -106,6 +107,32 @@ def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str
     """
     return iqc_analysis(deviation_loop(loop, comp), multiplier, performance=True,
                         options=options, escalate=escalate)
+
+
+def certified_deviation_gain(loop: AWLoop, comp: Compensator, *,
+                             options: SolverOptions | None = None, escalate: bool = True,
+                             ) -> tuple[float | None, str | None]:
+    """``deviation_gain`` as a figure to report: the certified gain, or ``None`` and why
+    (no certificate, or its re-check or frequency twin failed).
+
+    Parameters
+    ----------
+    loop, comp, options, escalate : as for ``deviation_gain`` (sector multiplier).
+
+    Returns
+    -------
+    (gain, reason) : tuple of (float or None, str or None)
+        The gain and ``None``, or ``None`` and a one-line reason.
+    """
+    try:
+        res = deviation_gain(loop, comp, options=options, escalate=escalate)
+    except (LMIInfeasibleError, NumericalTroubleError) as exc:
+        text = str(exc).strip()
+        return None, ("one solve at the default strictness: " if not escalate else "") + (
+            text.splitlines()[0] if text else type(exc).__name__)
+    if not res.verified:
+        return None, "the re-check or the frequency twin failed"
+    return res.l2_gain, None
 
 
 def full_order_design(loop: AWLoop, *, effort: float = 1.0,
