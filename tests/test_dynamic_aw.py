@@ -54,6 +54,12 @@ def hinf(loop) -> float:
 
 
 @pytest.fixture(scope="module")
+def global_design(loop):
+    """The full-order design of the servo loop in the dead-zone's global sector."""
+    return full_order_design(loop)
+
+
+@pytest.fixture(scope="module")
 def local(loop):
     """The servo loop judged in the local sector [0, 0.5] of the dead-zone."""
     return replace(loop, sector=0.5 * np.eye(loop.m))
@@ -97,11 +103,11 @@ def test_full_order_compensator_decouples(loop) -> None:
         np.testing.assert_allclose(lp.C1 @ R, closed, rtol=1e-10, atol=1e-12)
 
 
-def test_no_compensator_certifies_less_than_the_plant_norm(loop, hinf) -> None:
+def test_no_compensator_certifies_less_than_the_plant_norm(loop, hinf, global_design) -> None:
     imc = deviation_gain(loop, full_order(loop, np.zeros((loop.m, loop.n_plant))))
     assert imc.verified
     assert imc.l2_gain == pytest.approx(hinf, rel=1e-4)
-    design = full_order_design(loop)
+    design = global_design
     assert design.verified
     assert design.l2_bound >= hinf * (1 - SOLVER_RTOL)
     best_static = l2_design(loop, output="deviation")
@@ -119,10 +125,10 @@ def test_local_sector_design_is_checked_twice(local, local_design) -> None:
     assert np.all(np.linalg.eigvals(d.compensator.A).real < 0)
 
 
-def test_a_simulated_run_obeys_the_bound(loop) -> None:
+def test_a_simulated_run_obeys_the_bound(loop, global_design) -> None:
     """The deviation loop driven by an unconstrained control pulse that saturates:
     ‖y_unc − y‖₂ ≤ γ ‖u_lin‖₂ for the full-order design (global sector)."""
-    d = full_order_design(loop)
+    d = global_design
     lp = deviation_loop(loop, d.compensator)
     lo, hi = loop.saturation.lower, loop.saturation.upper
 
