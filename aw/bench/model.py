@@ -363,6 +363,8 @@ class ScaledBench:
         """
         xo, xr, uo, _ = self._c
         c, d, iD, iE, pw2, p2zw, dw2, d2zw = self._k
+        # Python floats: the same IEEE arithmetic as numpy's scalars, at a third of the cost
+        x, u = np.asarray(x, dtype=float).tolist(), np.asarray(u, dtype=float).tolist()
         dphi = xo[0] + xr[0] * x[0]
         wD = xo[1] + xr[1] * x[1]
         wE = xo[2] + xr[2] * x[2]
@@ -399,6 +401,7 @@ class ScaledBench:
         """
         xo, xr, _, yo = self._c
         c, d = self._k[0], self._k[1]
+        x = np.asarray(x, dtype=float).tolist()
         dphi = xo[0] + xr[0] * x[0]
         wD = xo[1] + xr[1] * x[1]
         wE = xo[2] + xr[2] * x[2]

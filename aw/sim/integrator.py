@@ -160,18 +160,21 @@ def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
     frac = q_steps - K0
     frac[frac < 1e-9] = 0.0
     n_ring = int(K0.max()) + 3
-    ring = np.zeros(n_ring * m_d)
-    ring_size = ring.size
-    cols = np.arange(m_d)
-    base = np.concatenate([-K0 * m_d + cols, -(K0 + 1) * m_d + cols])
-    Wd = np.hstack([np.diag(1.0 - frac), np.diag(frac)])
+    # plain Python lists and floats: the ring is read and written a few times per step, where
+    # numpy's per-call cost exceeds the arithmetic
+    ring = [0.0] * (n_ring * m_d)
+    channels = delayed.tolist()
+    taps = [(j, int(K0[j]), 1.0 - float(frac[j]), float(frac[j])) for j in range(m_d)]
 
     def store(k: int, up: np.ndarray) -> None:
         s = (k % n_ring) * m_d
-        ring[s : s + m_d] = up[delayed]
+        for j, ch in enumerate(channels):
+            ring[s + j] = float(up[ch])
 
     def at(k: int) -> np.ndarray:
-        return Wd @ ring[(base + k * m_d) % ring_size]
+        return np.array([w0 * ring[((k - k0) % n_ring) * m_d + j]
+                         + w1 * ring[((k - k0 - 1) % n_ring) * m_d + j]
+                         for j, k0, w0, w1 in taps])
 
     return DelayLine(store, at, bool(K0.min() >= 1))
 
@@ -179,10 +182,11 @@ def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
 class Residual(NamedTuple):
     """State-dependent terms of a nonlinear plant."""
 
-    #: signals(z, r) -> (x, δy, vz, v): δy = h(x) − C_p x, vz = Cv z, v = u_act
+    #: signals(z, r) -> (x, δy, vz, v, A_p x): δy = h(x) − C_p x, vz = Cv z, v = u_act
     signals: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
-    #: w(x, δy, u_p, u_d) -> [δy; ν_x], ν_x = f(x, u) − A_p x − B_p u_p (the entries of w)
-    w: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
+    #: w(x, δy, A_p x, u_p, u_d) -> [δy; ν_x], ν_x = f(x, u) − A_p x − B_p u_p (entries of w)
+    w: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None],
+                np.ndarray]
 
 
 def nonlinear_residual(model: LoopModel) -> Residual:
@@ -196,34 +200,43 @@ def nonlinear_residual(model: LoopModel) -> Residual:
     Returns
     -------
     Residual
-        ``signals(z, r) -> (x, δy, vz, v)`` with ``δy = h(x) − C_p x``, ``vz = C_v z`` and
-        the saturation input ``v = vz + D_v (r − δy)``; ``w(x, δy, u_p, u_d) -> [δy; ν_x]``
-        with ``ν_x = f(x, u) − A_p x − B_p u_p`` (the delayed channels of u taken from
-        ``u_d`` when given).
+        ``signals(z, r) -> (x, δy, vz, v, A_p x)`` with ``δy = h(x) − C_p x``,
+        ``vz = C_v z`` and the saturation input ``v = vz + D_v (r − δy)``;
+        ``w(x, δy, A_p x, u_p, u_d) -> [δy; ν_x]`` with ``ν_x = f(x, u) − A_p x − B_p u_p``
+        (the delayed channels of u taken from ``u_d`` when given). The three linear maps
+        of z (C_p x, C_v z, A_p x) are one matrix-vector product: the step loop evaluates
+        them twice per step.
     """
     nl = model.nonlinear
     assert nl is not None
     n_p, dch = model.n_p, model.delayed
-    Cv, Dv = model.Cv, model.Dv
-    Cp, Ap = model.Cp, model.Ap
+    p, m = model.p, model.m
+    Dv = model.Dv
+    S = np.zeros((p + m + n_p, model.n))
+    S[:p, :n_p] = model.Cp
+    S[p:p + m] = model.Cv
+    S[p + m:, :n_p] = model.Ap
     BpND = model.Bp.copy()
     BpND[:, dch] = 0.0
     f, hx = nl.derivative, nl.output
+    pm = p + m
 
     def signals(z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
         x = z[:n_p]
-        dy = np.asarray(hx(x), dtype=float) - Cp @ x
-        vz = Cv @ z
+        s = S @ z
+        dy = np.asarray(hx(x), dtype=float) - s[:p]
+        vz = s[p:pm]
         v = vz + Dv @ (r - dy)
-        return x, dy, vz, v
+        return x, dy, vz, v, s[pm:]
 
-    def w(x: np.ndarray, dy: np.ndarray, up: np.ndarray, ud: np.ndarray | None) -> np.ndarray:
+    def w(x: np.ndarray, dy: np.ndarray, apx: np.ndarray, up: np.ndarray,
+          ud: np.ndarray | None) -> np.ndarray:
         if ud is not None:
             uplant = up.copy()
             uplant[dch] = ud
         else:
             uplant = up
-        nu = np.asarray(f(x, uplant), dtype=float) - Ap @ x - BpND @ up
+        nu = np.asarray(f(x, uplant), dtype=float) - apx - BpND @ up
         return np.concatenate((dy, nu))
 
     return Residual(signals, w)
@@ -327,9 +340,9 @@ def integrate(
         v = vz + Dv @ r_n
         up, key = saturate(v)
     else:
-        x, dy, vz, v = nl_sat(z, r_n)
+        x, dy, vz, v, apx = nl_sat(z, r_n)
         up, key = saturate(v)
-        extra = nl_extra(x, dy, up, ud)
+        extra = nl_extra(x, dy, apx, up, ud)
     if has_delay:
         store(0, up)
 
@@ -387,13 +400,13 @@ def integrate(
                     if not known_ud:
                         ud_end = u_delayed(k + 1)
             else:
-                x, dy, vz_a, v_a = nl_sat(a, r_end)
+                x, dy, vz_a, v_a, apx = nl_sat(a, r_end)
                 up_a, key_a = saturate(v_a)
                 ud_end = None
                 if has_delay:
                     store(k + 1, up_a)  # tentative, for a dead time < h
                     ud_end = u_delayed(k + 1)
-                extra_a = nl_extra(x, dy, up_a, ud_end)
+                extra_a = nl_extra(x, dy, apx, up_a, ud_end)
 
             if skip_ok and key_a == key:
                 z = a
@@ -421,12 +434,12 @@ def integrate(
                         store(k + 1, up)
                         ud = ud_end if known_ud else u_delayed(k + 1)
                 else:
-                    x, dy, vz, v = nl_sat(z, r_1)
+                    x, dy, vz, v, apx = nl_sat(z, r_1)
                     up, key = saturate(v)
                     if has_delay:
                         store(k + 1, up)
                         ud = u_delayed(k + 1)
-                    extra = nl_extra(x, dy, up, ud)
+                    extra = nl_extra(x, dy, apx, up, ud)
             r_n = r_1
             if (k + 1) % every == 0:
                 j = (k + 1) // every
