@@ -32,8 +32,13 @@ needs only ``u0 ≤ upper`` and ``u0 ≤ −lower``; book appendix, :ref:`app-re
 region certified is the one for the tighter side.
 
 **Objective.** The size of E(P) is measured in given points of the state space: the
-largest β with β ξ0 ∈ E(P) for every point ξ0 (``ξ0ᵀ W⁻¹ ξ0 ≤ 1/β²``, the LMI
-``[[η, ξ0ᵀ], [ξ0, W]] ⪰ 0``, η = 1/β² minimised). ``"box"``: the vertices of the plant-state
+largest β with β ξ0 ∈ E(P) for every point ξ0 (``ξ0ᵀ W⁻¹ ξ0 ≤ η = 1/β²``, η minimised).
+With the points written ``ξ0_j = B c_j`` over a basis of few columns (the plant-state axes
+for the box and the axes), one LMI ``[[Z, Bᵀ], [B, W]] ⪰ 0`` (so ``Z ⪰ Bᵀ W⁻¹ B``) and the
+scalar inequalities ``c_jᵀ Z c_j ≤ η`` state it exactly: one LMI of size n + n_p instead of
+one of size n + 1 per point (on the 26-state bench with 11 plant states, 14 times fewer
+entries in the solver's cones). The β reported is that of the certified E(P) itself,
+``1/√(max_j ξ0_jᵀ P ξ0_j)``, computed in numpy. ``"box"``: the vertices of the plant-state
 unit box with controller state 0 (2^n_p points; refused beyond 2^10); ``"axes"``: the plant
 states' unit vectors (n_p points, the same box's inscribed cross); ``"directions"``: given
 points. ``"trace"`` maximises trace(W) instead, ``"volume"`` log det W — the volume of E(P)
@@ -63,11 +68,13 @@ __all__ = ["OBJECTIVES", "Region", "RegionalPerformance", "region_margins", "reg
 
 #: the measures of a region's size (module docstring)
 OBJECTIVES = ("box", "axes", "directions", "trace", "volume")
-#: most vertices of the plant-state box the "box" objective imposes (one LMI each)
+#: most vertices of the plant-state box the "box" objective imposes (one scalar inequality
+#: each, on the Gram matrix of the plant-state axes)
 MAX_BOX_VERTICES = 1024
 #: η = 1/β² is kept above this (β ≤ 10⁴ in the points' units): where the loop is certified
 #: globally the region is unbounded, and the reported β is then this cap (``Region.capped``).
-#: The strictness δ of the point LMIs caps η the same way (η ≥ δ): either cap counts.
+#: The strictness δ of the point inequalities caps η the same way (η ≥ δ (1 + |c|²), with
+#: ξ0 = B c): either cap counts.
 ETA_FLOOR = 1e-8
 #: trace(W) of the balanced loop is kept below this for the "trace" and "volume" objectives
 #: (same reason)
@@ -175,6 +182,19 @@ def _points(loop: AWLoop, objective: str, directions: ArrayLike | None) -> np.nd
     return np.vstack([signs, np.zeros((n - n_p, signs.shape[1]))])
 
 
+def _point_basis(loop: AWLoop, objective: str, points: np.ndarray,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``points = basis @ coef`` with few basis columns: the plant-state axes for "axes" and
+    "box" (coef the identity or the sign vectors), the points themselves for up to n given
+    directions, the identity beyond."""
+    n, n_p = loop.n, loop.n_plant
+    if objective in ("axes", "box"):
+        return np.vstack([np.eye(n_p), np.zeros((n - n_p, n_p))]), points[:n_p]
+    if points.shape[1] <= n:
+        return points, np.eye(points.shape[1])
+    return np.eye(n), points
+
+
 def _sector_problem(name: str, work: AWLoop, ls: float, L: np.ndarray | None):
     """The variables every regional problem shares, on the balanced loop ``work``: W,
     S = diag(s), Y (and N = L S / ``ls`` when ``L`` is ``None``, the design). Returns the
@@ -245,13 +265,20 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
         else:
             prob.minimise(lambda v: -cp.trace(v.W))
     else:
-        tilde = Ti @ points
+        # the points as basis · coefficients, ξ0_j = B c_j: one LMI [[Z, B̃ᵀ], [B̃, W]] ⪰ 0
+        # (Z ⪰ B̃ᵀ W⁻¹ B̃) and the scalar c_jᵀ Z c_j ≤ η per point — the same condition as
+        # one LMI [[η, ξ̃0ᵀ], [ξ̃0, W]] per point, at the cost of one LMI of size n + r
+        basis, coef = _point_basis(loop, objective, points)
+        tilde = Ti @ basis
+        r = tilde.shape[1]
         prob.scalar("eta")
-        for k in range(tilde.shape[1]):
-            x0 = tilde[:, k:k + 1]
+        prob.symmetric("Z", r)
+        prob.add("the points' Gram matrix Z ⪰ B'W⁻¹B",
+                 lambda v, o: o.bmat([[v.Z, tilde.T], [tilde, v.W]]), ">0", strict=False)
+        for k in range(coef.shape[1]):
+            c = coef[:, k]
             prob.add(f"point {k + 1} in beta E(P)",
-                     lambda v, o, x0=x0: o.bmat([[np.reshape(v.eta, (1, 1)), x0.T],
-                                                 [x0, v.W]]), ">0", strict=False)
+                     lambda v, o, c=c: v.eta - c @ v.Z @ c, ">0", strict=False, scalar=True)
         prob.bound(lambda v, d: [v.eta >= ETA_FLOOR])
         prob.minimise(lambda v: v.eta)
     sol = solve_on(loop, prob, options)
@@ -260,8 +287,16 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     if points is None:
         beta, capped = None, bool(np.trace(np.asarray(vals.W, dtype=float)) > 0.99 * TRACE_CAP)
     else:
-        floor = max(ETA_FLOOR, sol.certificate.strictness)
-        beta, capped = float(1.0 / np.sqrt(float(vals.eta))), float(vals.eta) < 1.01 * floor
+        # the strictness δ imposed on the Gram LMI and on each point's inequality keeps
+        # η ≥ level + δ (1 + |c_j|²): that floor caps β as ETA_FLOOR does
+        _, coef = _point_basis(loop, objective, points)
+        floor = max(ETA_FLOOR, sol.certificate.strictness
+                    * (1.0 + float(np.max(np.sum(coef ** 2, axis=0)))))
+        # β of the certified E(P) itself, exactly: 1/√(max_j ξ0_jᵀ P ξ0_j) ≥ 1/√η
+        P = np.linalg.inv(W)
+        level = float(np.max(np.einsum("ij,ik,kj->j", points, P, points)))
+        # capped where the floor, not the region, stopped η: the level is below it
+        beta, capped = float(1.0 / np.sqrt(level)), level < floor
     # in scaled time the LMI holds with S' = ω S: the multiplier of the loop's own time is
     T = bal.omega / np.asarray(vals.s, dtype=float)
     return Region(P=np.linalg.inv(W), beta=beta, objective=objective, L=Lv, G=G, T=T, u0=u0,
