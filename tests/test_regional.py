@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from aw.core.loop import assemble_loop
-from aw.core.regional import regional_analysis, regional_design
+from aw.core.regional import reference_amplitude, regional_analysis, regional_design
 from aw.errors import AWInputError, UnstablePlantError
 from aw.sim import simulate
 
@@ -190,3 +190,37 @@ def test_the_volume_objective_gives_the_largest_ellipsoid():
     assert m["decrease"] < 0 and m["inclusion"] >= -1e-7 and m["positive"] > 0
     with pytest.raises(AWInputError, match="directions are only read"):
         regional_design(loop, objective="volume", directions=[[1.0, 0.0]])
+
+
+@pytest.mark.parametrize("design", [False, True])
+def test_a_reference_within_the_certified_amplitude_keeps_the_state_inside(design):
+    loop = _unstable_loop()
+    region = regional_design(loop) if design else regional_analysis(loop, None)
+    amp = reference_amplitude(loop, region.P, region.L)
+    assert amp.certificate is not None and amp.certificate.verified
+    # a constant reference r needs u = −r at rest and |u| ≤ 1: no region holds |r| ≥ 1
+    assert 0.05 < amp.rho < 1.0
+    # the invariant ellipsoid lies inside the region: Q ⪰ P
+    assert np.linalg.eigvalsh(amp.P - region.P).min() >= -1e-9 * np.abs(amp.P).max()
+    L = region.L if np.any(region.L) else None
+    rho = 0.999 * amp.rho
+
+    def square(t):  # ±ρ, switching every 4 s: |r(t)| ≤ ρ throughout
+        return np.array([rho if int(t // 4.0) % 2 == 0 else -rho])
+
+    run = simulate(loop, L, reference=square, duration=24.0)
+    xi = np.hstack([run.x_p, run.x_c])
+    level = np.einsum("ij,jk,ik->i", xi, amp.P, xi)
+    assert level.max() <= 1.0 + 1e-6
+    assert level.max() > 0.2  # the reference does move the state through the ellipsoid
+    assert np.abs(run.u_c - run.u_p).max() > 0.1  # through the saturation, not beside it
+
+
+def test_the_reference_amplitude_refuses_a_region_of_another_loop():
+    loop = _unstable_loop()
+    region = regional_analysis(loop, None)
+    other = assemble_loop(([[1.0, 0.0], [0.0, -1.0]], [[1.0], [1.0]], [[1.0, 0.0]], [[0.0]]),
+                          ([[0.0]], [[1.0]], [[2.0]], [[3.0]]), saturation=([-1.0], [1.0]),
+                          stable_plant=False)
+    with pytest.raises(AWInputError, match="the region is 2-dimensional"):
+        reference_amplitude(other, region.P, None)

@@ -61,10 +61,11 @@ from numpy.typing import ArrayLike
 
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.loop import AWLoop, solve_on
-from aw.errors import AWInputError
+from aw.errors import AWInputError, LMIInfeasibleError
 
-__all__ = ["OBJECTIVES", "Region", "RegionalPerformance", "region_margins", "regional_analysis",
-           "regional_design", "regional_performance"]
+__all__ = ["OBJECTIVES", "ReferenceAmplitude", "Region", "RegionalPerformance",
+           "reference_amplitude", "region_margins", "regional_analysis", "regional_design",
+           "regional_performance"]
 
 #: the measures of a region's size (module docstring)
 OBJECTIVES = ("box", "axes", "directions", "trace", "volume")
@@ -533,3 +534,132 @@ def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: fl
     return RegionalPerformance(gain=gain, energy=float(energy), P=P, L=Lv, G=G,
                                T=1.0 / np.asarray(vals.s, dtype=float), u0=u0,
                                certificate=sol.certificate)
+
+
+#: the decay rates λ tried by ``reference_amplitude``, as multiples of the balanced loop's
+#: time scale ω (``BalancedLoop.omega``): the certified amplitude is the best over them
+AMPLITUDE_RATES = (1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0)
+
+
+@dataclass(frozen=True)
+class ReferenceAmplitude:
+    """The largest reference amplitude ρ for which a region provably contains the whole
+    trajectory: from ξ(0) = 0, every reference with ‖r(t)‖₂ ≤ ρ at all times keeps the
+    state of the saturated loop in an invariant ellipsoid inside the region (so the
+    generalised sector condition holds along the whole trajectory).
+
+    Attributes
+    ----------
+    rho : float
+        The certified amplitude (0 when no rate certifies any).
+    rate : float or None
+        The decay rate λ [1/s] of the certificate (``None`` when ``rho`` is 0).
+    P : numpy.ndarray or None
+        The invariant ellipsoid ``{ξᵀ P ξ ≤ 1}`` inside the region (loop coordinates).
+    certificate : Certificate or None
+        The numpy re-check of the LMIs at that rate.
+    """
+
+    rho: float
+    rate: float | None
+    P: np.ndarray | None
+    certificate: Certificate | None
+
+
+def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
+                        rates: tuple[float, ...] = AMPLITUDE_RATES,
+                        options: SolverOptions | None = None) -> ReferenceAmplitude:
+    """How large a reference a certified region ``E(P)`` of the loop with the AW gain ``L``
+    provably keeps inside itself.
+
+    The reference enters the loop (9) through the controller, ``e = r − y``:
+    ``ξ̇ = A ξ + B(L) w + E_r r`` with ``E_r = [B_p D_c; B_c]`` and ``v = C ξ + D_c r``.
+    With ``ω = G ξ + D_c r`` in the generalised sector condition, the set where it holds is
+    ``|(C_i − G_i) ξ| ≤ u0_i`` for every r. With ``V = ξᵀ Q ξ`` and
+    ``V̇ + λ V − μ rᵀr − 2 wᵀ T (w − G ξ − D_c r) ≤ 0``, on the boundary V = 1 and for
+    ``rᵀr ≤ λ/μ``, ``V̇ ≤ −λ + μ rᵀr ≤ 0``: E(Q) is invariant and, from ξ(0) = 0, holds the
+    whole trajectory (book appendix, :ref:`app-regional`). The region's own E(P) has no room
+    for a reference (its size is maximal: the decrease LMI is tight there), so the
+    ellipsoid E(Q) is free inside it, ``Q⁻¹ ⪯ P⁻¹``. In X-form, W = Q⁻¹, S = T⁻¹, Y = G W::
+
+        [[A W + W Aᵀ + λ W, B(L) S + Yᵀ, E_r],
+         [       *        ,    −2 S    , D_c],
+         [       *        ,      *     , −μ I]] ≺ 0,
+        [[W, (C_i W − Y_i)ᵀ], [*, u0_i²]] ⪰ 0   for each channel i,    W ⪯ P⁻¹,
+
+    μ minimised for each λ of ``rates`` (× ω); ρ = max over λ of √(λ/μ). Solved on the
+    balanced loop in its own unit of time (ρ does not depend on it), each solution
+    re-checked in numpy.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop (9) the region is certified for.
+    P : array_like
+        (n, n) the region ``{ξᵀ P ξ ≤ 1}`` in the loop's coordinates (``Region.P``).
+    L : array_like or None
+        The AW gain it is certified with (``Region.L``; ``None``: no AW).
+    rates : tuple of float, optional
+        The decay rates λ tried, in multiples of the balanced loop's ω.
+    options : SolverOptions, optional
+        Solver settings.
+
+    Returns
+    -------
+    ReferenceAmplitude
+        ρ in the loop's reference units (those of y), with the certificate of the best rate.
+
+    Raises
+    ------
+    AWInputError
+        A region of another size than the loop, or no saturation.
+    """
+    if loop.saturation is None:
+        raise AWInputError("a reference amplitude needs the saturation's limits")
+    P = np.asarray(P, dtype=float)
+    if P.shape != (loop.n, loop.n) or not np.all(np.isfinite(P)):
+        raise AWInputError(f"the region is {P.shape[0]}-dimensional, the loop has "
+                           f"{loop.n} states")
+    Lg = loop.gain(L)
+    u0 = np.minimum(-loop.saturation.lower, loop.saturation.upper)
+    bal = loop.balanced
+    work = bal.scaled
+    Ti = np.linalg.inv(bal.T)
+    W_region = Ti @ np.linalg.inv(P) @ Ti.T
+    W_region = (W_region + W_region.T) / 2
+    E = Ti @ np.vstack([loop.Bp @ loop.Dc, loop.Bc]) / bal.omega  # in the time τ = ω t
+    D = loop.Dc
+    m, p = loop.m, loop.p
+    BL = work.B(Lg)
+    best = ReferenceAmplitude(0.0, None, None, None)
+    for factor in rates:
+        lam = float(factor)  # in the time τ: λ_t = ω λ
+        prob = LMIProblem(f"reference amplitude of a region, λ = {lam * bal.omega:.3g}/s")
+        prob.symmetric("W", loop.n)
+        prob.vector("s", m)
+        prob.matrix("Y", (m, loop.n))
+        prob.scalar("mu")
+
+        def invariance(v, o, lam=lam):
+            top = BL @ o.diag(v.s) + v.Y.T
+            return o.bmat([[work.A @ v.W + v.W @ work.A.T + lam * v.W, top, E],
+                           [top.T, -2.0 * o.diag(v.s), D],
+                           [E.T, D.T, -v.mu * np.eye(p)]])
+
+        prob.add("invariance of E(Q) for |r| ≤ ρ", invariance)
+        _add_inclusion(prob, work, u0)
+        prob.add("E(Q) inside the region (W ⪯ P⁻¹)", lambda v, o: W_region - v.W, ">0",
+                 strict=False)
+        prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
+        prob.minimise(lambda v: v.mu)
+        try:
+            sol = solve_on(loop, prob, options)
+        except LMIInfeasibleError:  # this rate certifies nothing (or the solver failed)
+            continue
+        mu = float(sol.values.mu)
+        rho = float(np.sqrt(lam / mu)) if mu > 0 else 0.0
+        if rho > best.rho:
+            Wq = bal.T @ np.asarray(sol.values.W, dtype=float) @ bal.T.T
+            best = ReferenceAmplitude(rho, lam * bal.omega, np.linalg.inv((Wq + Wq.T) / 2),
+                                      sol.certificate)
+    return best
