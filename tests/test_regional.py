@@ -214,6 +214,9 @@ def test_a_reference_within_the_certified_amplitude_keeps_the_state_inside(desig
     assert level.max() <= 1.0 + 1e-6
     assert level.max() > 0.2  # the reference does move the state through the ellipsoid
     assert np.abs(run.u_c - run.u_p).max() > 0.1  # through the saturation, not beside it
+    # three times the certified amplitude leaves the basin: ρ is not a vacuous bound
+    big = simulate(loop, L, reference=lambda t: 3.0 * square(t), duration=24.0)
+    assert np.abs(big.x_p).max() > 100.0
 
 
 def test_the_reference_amplitude_refuses_a_region_of_another_loop():
