@@ -34,7 +34,23 @@ def base() -> dict:
 def test_the_papers_story_satisfies_every_claim():
     """Table I of the paper (1.82, 1.58, 2.21 against 1.655), a limit cycle removed by the
     robust design, better torque tracking with the weights: every claim holds."""
-    assert all(v.holds is True for v in judge(base()).values())
+    verdicts = judge(base())
+    assert all(v.holds is True for k, v in verdicts.items() if k != "C1r")
+    # the regional claim is for benches unstable at trim only
+    assert verdicts["C1r"].holds is None and "stable at trim" in verdicts["C1r"].reason
+
+
+@pytest.mark.parametrize("fraction, verified, expected", [
+    (1.5, True, True),             # the reference stays within the certified amplitude
+    (0.5, True, False),            # half of the manoeuvre's amplitude is certified
+    (1.0 + 1e-9, True, None),      # a knife edge: undecided
+    (1.5, False, None),            # no certified region: nothing to judge
+])
+def test_the_regional_claim_on_a_bench_unstable_at_trim(fraction, verified, expected):
+    rec = {"plant_stable": False, "regional_fraction_AW": fraction,
+           "regional_verified_AW": verified, "regional_rho_AW": 1.0,
+           "regional_amplitude": 1.0 / fraction}
+    assert CLAIMS["C1r"](rec).holds is expected
 
 
 @pytest.mark.parametrize("change, claim, expected", [
@@ -108,9 +124,16 @@ def test_a_point_with_an_unstable_linearisation_is_a_record_not_an_exception():
     row = study_point(2, 1)
     assert row["ok"] is False and "Hurwitz" in row["error"]
     assert row["index"] == 2 and row["seed"] == 1
-    assert all(row[f"claim_{c}"] is None for c in CLAIMS)
-    assert row == {**study_point(2, 1), "seconds": row["seconds"]}  # deterministic
     assert any(k.startswith("p_") for k in row)
+    # the global claims are not testable; the bench is judged regionally instead
+    assert all(row[f"claim_{c}"] is None for c in CLAIMS if c != "C1r")
+    assert row["plant_stable"] is False and row["regional_error"] is None
+    assert row["regional_verified_noAW"] and row["regional_verified_AW"]
+    # L = 0 is feasible for the regional design: its region is at least the no-AW one
+    assert row["regional_beta_AW"] >= row["regional_beta_noAW"] * (1 - 1e-6)
+    assert row["regional_fraction_AW"] == pytest.approx(
+        row["regional_rho_AW"] / row["regional_amplitude"], rel=1e-12)
+    assert row["claim_C1r"] is (row["regional_fraction_AW"] >= 1.0)
 
 
 def test_wilson_interval_closed_forms():

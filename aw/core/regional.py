@@ -536,9 +536,10 @@ def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: fl
                                certificate=sol.certificate)
 
 
-#: the decay rates λ tried by ``reference_amplitude``, as multiples of the balanced loop's
-#: time scale ω (``BalancedLoop.omega``): the certified amplitude is the best over them
-AMPLITUDE_RATES = (1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0)
+#: the ladder of decay rates λ ``reference_amplitude`` climbs, as multiples of the balanced
+#: loop's time scale ω (``BalancedLoop.omega``): upwards while ρ grows, then the half-decade
+#: on each side of the best rung
+AMPLITUDE_RATES = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -587,9 +588,12 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
          [       *        ,      *     , −μ I]] ≺ 0,
         [[W, (C_i W − Y_i)ᵀ], [*, u0_i²]] ⪰ 0   for each channel i,    W ⪯ P⁻¹,
 
-    μ minimised for each λ of ``rates`` (× ω); ρ = max over λ of √(λ/μ). Solved on the
-    balanced loop in its own unit of time (ρ does not depend on it), each solution
-    re-checked in numpy.
+    μ minimised for fixed λ; ρ(λ) = √(λ/μ) vanishes for small λ and is infeasible beyond the
+    loop's decay rate, so the rungs of ``rates`` (× ω) are climbed while ρ grows, and the
+    half-decade on each side of the best rung is tried: ρ is the best found (any λ gives a
+    valid certificate). Solved on the balanced loop in its own unit of time (ρ does not
+    depend on it), each solution re-checked in numpy; a rate whose solve fails certifies
+    nothing and is not retried at other strictness levels.
 
     Parameters
     ----------
@@ -600,7 +604,7 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
     L : array_like or None
         The AW gain it is certified with (``Region.L``; ``None``: no AW).
     rates : tuple of float, optional
-        The decay rates λ tried, in multiples of the balanced loop's ω.
+        The ladder of decay rates λ, increasing, in multiples of the balanced loop's ω.
     options : SolverOptions, optional
         Solver settings.
 
@@ -631,8 +635,8 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
     D = loop.Dc
     m, p = loop.m, loop.p
     BL = work.B(Lg)
-    best = ReferenceAmplitude(0.0, None, None, None)
-    for factor in rates:
+
+    def attempt(factor: float) -> ReferenceAmplitude:
         lam = float(factor)  # in the time τ: λ_t = ω λ
         prob = LMIProblem(f"reference amplitude of a region, λ = {lam * bal.omega:.3g}/s")
         prob.symmetric("W", loop.n)
@@ -640,7 +644,7 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
         prob.matrix("Y", (m, loop.n))
         prob.scalar("mu")
 
-        def invariance(v, o, lam=lam):
+        def invariance(v, o):
             top = BL @ o.diag(v.s) + v.Y.T
             return o.bmat([[work.A @ v.W + v.W @ work.A.T + lam * v.W, top, E],
                            [top.T, -2.0 * o.diag(v.s), D],
@@ -653,13 +657,26 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
         prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
         prob.minimise(lambda v: v.mu)
         try:
-            sol = solve_on(loop, prob, options)
+            sol = prob.solve(options, escalate=False)
         except LMIInfeasibleError:  # this rate certifies nothing (or the solver failed)
-            continue
+            return ReferenceAmplitude(0.0, None, None, None)
         mu = float(sol.values.mu)
-        rho = float(np.sqrt(lam / mu)) if mu > 0 else 0.0
-        if rho > best.rho:
-            Wq = bal.T @ np.asarray(sol.values.W, dtype=float) @ bal.T.T
-            best = ReferenceAmplitude(rho, lam * bal.omega, np.linalg.inv((Wq + Wq.T) / 2),
-                                      sol.certificate)
+        if not mu > 0:
+            return ReferenceAmplitude(0.0, None, None, None)
+        Wq = bal.T @ np.asarray(sol.values.W, dtype=float) @ bal.T.T
+        return ReferenceAmplitude(float(np.sqrt(lam / mu)), lam * bal.omega,
+                                  np.linalg.inv((Wq + Wq.T) / 2), sol.certificate)
+
+    tried: dict[float, ReferenceAmplitude] = {}
+    for factor in rates:
+        tried[factor] = attempt(factor)
+        found = [a.rho for a in tried.values()]
+        if len(found) > 1 and found[-1] < max(found):  # past the best rung
+            break
+    top = max(tried, key=lambda f: tried[f].rho)
+    if tried[top].rho > 0:
+        for factor in (top / np.sqrt(10.0), top * np.sqrt(10.0)):
+            if factor not in tried:
+                tried[factor] = attempt(factor)
+    best = max(tried.values(), key=lambda a: a.rho)
     return best

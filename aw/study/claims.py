@@ -42,6 +42,12 @@ saturates for 0.5 s).
   their own certified bounds, ``{description}_gamma_<design>`` against
   ``{description}_needed``, where the record has them.
 
+* **C1r** (the regional counterpart of C1, for benches unstable at trim, where the paper's
+  global results do not apply): the gain designed for the region certifies the scenario —
+  its reference stays within the amplitude that the region provably holds
+  (``aw.study.regional.regional_record``: ``regional_fraction_AW`` ≥ 1); testable only where
+  the plant is unstable at trim (``plant_stable`` false) and the region was certified.
+
 A verdict that turns on a comparison within the reproducibility tolerance of the numbers it
 compares (``aw.study.reproducibility``: what another BLAS kernel may move a recomputed figure by) is
 ``None`` with the reason "undecided": a ratio within ``FIGURE_RTOL`` of its threshold (the
@@ -61,8 +67,8 @@ from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, exceeds
 
 __all__ = ["C2_SPEED_BAND", "C2_TORQUE_GAIN", "C5_BAND", "CLAIMS", "RUN_CLAIMS", "Verdict", "judge",
            "rejudge", "wilson_interval",
-           "claim_C1", "claim_C2", "claim_C2w", "claim_C3", "claim_C4", "claim_C5", "claim_C6",
-           "claim_C7"]
+           "claim_C1", "claim_C1r", "claim_C2", "claim_C2w", "claim_C3", "claim_C4",
+           "claim_C5", "claim_C6", "claim_C7"]
 
 #: C2: "significantly" better shaft-torque tracking: at least this relative IAE reduction.
 C2_TORQUE_GAIN = 0.05
@@ -101,6 +107,19 @@ def claim_C1(rec: Mapping) -> Verdict:
     if vals is None:
         return Verdict("C1", None, reason="a design or its circle test is missing")
     return Verdict("C1", all(bool(v) for v in vals), dict(zip(keys, vals, strict=True)))
+
+
+def claim_C1r(rec: Mapping) -> Verdict:
+    """On a bench unstable at trim, the regional gain's region provably holds the scenario."""
+    if rec.get("plant_stable") is not False:
+        return Verdict("C1r", None, reason="the plant is stable at trim (or its trim failed): "
+                       "the global claim C1 applies")
+    vals = _get(rec, "regional_fraction_AW", "regional_verified_AW")
+    if vals is None or not vals[1]:
+        return Verdict("C1r", None, reason="no certified region for the regional gain")
+    numbers = {"regional_fraction_AW": vals[0], "regional_rho_AW": rec.get("regional_rho_AW"),
+               "regional_amplitude": rec.get("regional_amplitude")}
+    return _verdict("C1r", exceeds(vals[0], 1.0, FIGURE_RTOL), numbers)
 
 
 def _no_windup(rec: Mapping, claim: str) -> Verdict | None:
@@ -265,8 +284,8 @@ def _both(claim: str, a: bool | None, b: bool | None, numbers: dict) -> Verdict:
 #: the claims in order, as the sweep's columns ``claim_C1`` … ``claim_C7`` (and ``claim_C2w``)
 #: use them
 CLAIMS: dict[str, Callable[[Mapping], Verdict]] = {
-    "C1": claim_C1, "C2": claim_C2, "C2w": claim_C2w, "C3": claim_C3, "C4": claim_C4,
-    "C5": claim_C5, "C6": claim_C6, "C7": claim_C7,
+    "C1": claim_C1, "C1r": claim_C1r, "C2": claim_C2, "C2w": claim_C2w, "C3": claim_C3,
+    "C4": claim_C4, "C5": claim_C5, "C6": claim_C6, "C7": claim_C7,
 }
 
 
@@ -319,6 +338,6 @@ def rejudge(row: Mapping) -> dict:
     reaches every stored point.
     """
     out = dict(row)
-    if row.get("ok"):
+    if row.get("ok") or row.get("plant_stable") is False:  # complete, or judged regionally
         out.update({f"claim_{k}": v.holds for k, v in judge(row).items()})
     return out

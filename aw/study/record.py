@@ -32,10 +32,11 @@ from aw.core.frequency import (
     circle_margin_frequency,
     sector_margin_frequency,
 )
-from aw.errors import AWInputError, LMIInfeasibleError
+from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
 from aw.study.bench_study import DESIGNS, Study
 from aw.study.claims import judge
 from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
+from aw.study.regional import regional_record
 from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, negative, within
 from aw.study.windup import measure, saturation_switches, windup_present
 
@@ -66,6 +67,17 @@ def _bench(params: Bench | Mapping, scenario: Mapping | None) -> tuple[Bench, st
     raw.setdefault("references", {}).setdefault("profiles", {})[SCENARIO] = copy.deepcopy(
         dict(scenario))
     return Bench.from_dict(raw, torque_map=tmap), SCENARIO
+
+
+def _regional(bench: Bench, profile: str, options: Any) -> dict:
+    """``aw.study.regional.regional_record`` for a bench unstable at trim, on the scenario."""
+    unstable = bench.allowing_unstable_plant()
+    try:
+        loop = unstable.loop
+    except (AWInputError, LMIInfeasibleError, np.linalg.LinAlgError, ValueError) as exc:
+        return {"regional_error": f"{type(exc).__name__}: {exc}"[:300]}
+    ref = unstable.reference_profile(profile)
+    return regional_record(loop, ref, ref.duration, options)
 
 
 def failed_record(stage: str, exc: BaseException) -> dict:
@@ -157,7 +169,13 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         study = Study(bench, weights_profile=profile,
                       actuator_profile="fig8" if profile == "fig7" else profile, **kwargs)
         stage = "trim and linearisation"
-        loop = study.loop
+        try:
+            loop = study.loop
+        except UnstablePlantError:  # the global results do not apply: judge it regionally
+            rec["plant_stable"] = False
+            rec.update(_regional(bench, profile, study.options))
+            raise
+        rec["plant_stable"] = True
         rep = bench.report
         rec.update(slowest_pole_rad_s=rep["slowest_pole_rad_s"],
                    bandwidth_torque_rad_s=rep["bandwidth_torque_rad_s"],

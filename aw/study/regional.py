@@ -22,18 +22,25 @@ plant mode, once the input saturates, grows without bound); anything between is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
-from aw.errors import AWInputError
+from aw.core.regional import reference_amplitude, regional_analysis, regional_design
+from aw.errors import AWInputError, LMIInfeasibleError
 from aw.sim import simulate
 
-__all__ = ["CONVERGED", "BoundaryRun", "basin_slice", "boundary_runs", "slice_ellipse"]
+__all__ = ["CONVERGED", "REGIONAL_OBJECTIVE", "BoundaryRun", "basin_slice", "boundary_runs",
+           "regional_record", "slice_ellipse"]
 
 #: a run has converged when its state has shrunk by this factor (of its largest entry)
 CONVERGED = 1e-3
+#: the size measure of the sweep's regions: the plant-state axes (the box of the bench's 11
+#: plant states has 2¹¹ vertices)
+REGIONAL_OBJECTIVE = "axes"
 
 
 def _start(loop: AWLoop, axes: tuple[int, int], a: float, b: float) -> np.ndarray:
@@ -206,3 +213,59 @@ def boundary_runs(loop: AWLoop, L: ArrayLike | None, P: ArrayLike, axes: tuple[i
                                 float(np.max(np.diff(V)) / V[0]), float(sat.sum() * dt),
                                 _verdict(run) == 1))
     return runs
+
+
+def regional_record(loop: AWLoop, reference: Any, duration: float,
+                    options: SolverOptions | None = None) -> dict[str, Any]:
+    """The regional part of a study record, for a loop whose plant is unstable at trim.
+
+    The certified region of attraction without AW (L = 0) and with the gain designed for the
+    region (``aw.core.regional``, objective ``REGIONAL_OBJECTIVE``), and for the regional
+    gain the reference amplitude its region provably holds
+    (``aw.core.regional.reference_amplitude``) against the scenario's largest ‖r(t)‖₂: the
+    manoeuvre provably keeps the loop (9) with the saturation inside the region when the
+    fraction ρ / max‖r‖ is at least 1.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop (9) of the bench at its (unstable) operating point.
+    reference : callable
+        The scenario's reference ``r(t)`` in the loop's coordinates; called on an array of
+        times (a ``ReferenceProfile``, piecewise linear: its largest norm is at a breakpoint
+        of ``reference.times``).
+    duration : float
+        The scenario's length [s].
+    options : SolverOptions, optional
+        Solver settings.
+
+    Returns
+    -------
+    dict
+        ``regional_beta_noAW``, ``regional_beta_AW`` (β along the plant-state axes),
+        ``regional_verified_noAW``, ``regional_verified_AW``, ``regional_rho_AW`` (the
+        certified amplitude, scaled units), ``regional_amplitude`` (the scenario's),
+        ``regional_fraction_AW``, ``regional_inside_AW`` (fraction ≥ 1) and
+        ``regional_error`` (``None``, or why a part is missing).
+    """
+    rec: dict[str, Any] = {"regional_error": None}
+    times = np.unique(np.concatenate([np.asarray(getattr(reference, "times", ()), dtype=float),
+                                      np.linspace(0.0, duration, 2001)]))
+    times = times[(times >= 0.0) & (times <= duration)]
+    amplitude = float(np.linalg.norm(np.atleast_2d(reference(times)), axis=1).max())
+    rec["regional_amplitude"] = amplitude
+    try:
+        none = regional_analysis(loop, None, objective=REGIONAL_OBJECTIVE, options=options)
+        rec["regional_beta_noAW"] = none.beta
+        rec["regional_verified_noAW"] = bool(none.certificate.verified)
+        region = regional_design(loop, objective=REGIONAL_OBJECTIVE, options=options)
+        rec["regional_beta_AW"] = region.beta
+        rec["regional_verified_AW"] = bool(region.certificate.verified)
+        amp = reference_amplitude(loop, region.P, region.L, options=options)
+    except (AWInputError, LMIInfeasibleError, np.linalg.LinAlgError) as exc:
+        rec["regional_error"] = f"{type(exc).__name__}: {exc}"[:300]
+        return rec
+    rec["regional_rho_AW"] = amp.rho
+    rec["regional_fraction_AW"] = amp.rho / amplitude if amplitude > 0 else None
+    rec["regional_inside_AW"] = bool(amplitude <= amp.rho)
+    return rec
