@@ -19,8 +19,12 @@ certificate, the certified bounds), whatever the method:
 ``full_order``  a dynamic compensator of the plant's order (model recovery), minimising
                 the L2 gain u_lin → [y_unc − y; ρ‖G‖∞ u_d] (``aw.iqc.dynamic``; the
                 ``compensator`` of the result, ``L`` zero)
-``robust_dynamic``  the plant's copy as compensator dynamics, its input matrices by
-                (22) on the augmented loop (``aw.iqc.dynamic.robust_compensator``)
+``reduced_order``  a compensator of order k on the plant's balanced truncation, its input
+                matrices minimising the L2 gain u_lin → y_unc − y
+                (``aw.iqc.dynamic.reduced_order_design``)
+``robust_dynamic``  the plant's copy (or its truncation to ``order`` states) as
+                compensator dynamics, its input matrices by (22) on the augmented loop
+                (``aw.iqc.dynamic.robust_compensator``)
 ==============  ==========================================================================
 
 A setting a method does not use is refused (``AWInputError``), never ignored.
@@ -31,10 +35,9 @@ from __future__ import annotations
 from typing import Any
 
 import control
-import numpy as np
 from numpy.typing import ArrayLike
 
-from aw.core.compensator import full_order
+from aw.core.compensator import reduced_model
 from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.regional import regional_design
@@ -42,7 +45,7 @@ from aw.core.structured import structured_design
 from aw.core.synthesis import Design, best_small_gain, nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design, robust_compensator
+from aw.iqc.dynamic import full_order_design, reduced_order_design, robust_compensator
 
 __all__ = ["METHODS", "design"]
 
@@ -55,7 +58,8 @@ METHODS: dict[str, tuple[str, ...]] = {
     "regional": ("objective", "directions"),
     "small_gain": (),
     "full_order": ("effort",),
-    "robust_dynamic": ("Qc", "Rc", "alpha"),
+    "reduced_order": ("order",),
+    "robust_dynamic": ("Qc", "Rc", "alpha", "order"),
 }
 
 
@@ -65,7 +69,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
            dscale: ArrayLike | None = None, feedthrough: str | None = None,
            objective: str | None = None, directions: ArrayLike | None = None,
            output: str | None = None, effort: float | None = None,
-           options: SolverOptions | None = None) -> Design:
+           order: int | None = None, options: SolverOptions | None = None) -> Design:
     """The AW gain of ``loop`` by ``method``, certified (module docstring).
 
     Parameters
@@ -74,7 +78,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         The loop of eq. (9).
     method : str, optional
         ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"``,
-        ``"small_gain"``, ``"full_order"`` or ``"robust_dynamic"`` (``METHODS``).
+        ``"small_gain"``, ``"full_order"``, ``"reduced_order"`` or ``"robust_dynamic"``
+        (``METHODS``).
     Qc, Rc : array_like, optional
         Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
         only.
@@ -98,6 +103,9 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         ``"mismatch"`` (default) or ``"deviation"`` (``l2``).
     effort : float, optional
         ρ ≥ 0, the weight of the compensator's control signal (``full_order``; default 1).
+    order : int, optional
+        The compensator's order, 1 … n_p (``reduced_order``, required; ``robust_dynamic``,
+        default n_p, the plant's copy).
     options : SolverOptions, optional
         Solver settings, for every method (``None``: the defaults).
 
@@ -106,7 +114,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     Design
         The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
         for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2`` and
-        ``full_order``; ``compensator`` for ``full_order`` and ``robust_dynamic``;
+        ``full_order`` and ``reduced_order``; ``compensator`` for the dynamic methods;
         ``region`` for ``regional``; ``L_tilde`` with ``feedthrough``).
 
     Raises
@@ -133,7 +141,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     given: dict[str, Any] = {k: v for k, v in (
         ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
         ("dscale", dscale), ("feedthrough", feedthrough), ("objective", objective),
-        ("directions", directions), ("output", output), ("effort", effort)) if v is not None}
+        ("directions", directions), ("output", output), ("effort", effort),
+        ("order", order)) if v is not None}
     unknown = [k for k in given if k not in METHODS[method]]
     if unknown:
         raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "
@@ -143,9 +152,13 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     if method == "full_order":
         return full_order_design(loop, effort=1.0 if effort is None else effort,
                                  options=options)
+    if method == "reduced_order":
+        if order is None:
+            raise AWInputError("method 'reduced_order' needs its order")
+        return reduced_order_design(loop, order, options=options)
     if method == "robust_dynamic":
-        copy = full_order(loop, np.zeros((loop.m, loop.n_plant)))
-        return robust_compensator(loop, copy, Qc=Qc, Rc=Rc, alpha=alpha or (1.0, 1.0),
+        dyn = reduced_model(loop, loop.n_plant if order is None else order)
+        return robust_compensator(loop, dyn, Qc=Qc, Rc=Rc, alpha=alpha or (1.0, 1.0),
                                   options=options)
     if method == "regional":
         region = regional_design(loop, objective=objective or "box", directions=directions,

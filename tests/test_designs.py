@@ -14,7 +14,7 @@ from aw.designs import METHODS, design
 from aw.errors import AWInputError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design, robust_compensator
+from aw.iqc.dynamic import full_order_design, reduced_order_design, robust_compensator
 
 
 @pytest.fixture(scope="module")
@@ -28,23 +28,28 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
            "structured": structured_design(loop, alpha=(1.0, 0.1))[0],
            "l2": l2_design(loop), "full_order": full_order_design(loop, effort=0.5),
            "robust_dynamic": robust_compensator(
-               loop, full_order(loop, np.zeros((loop.m, loop.n_plant))), alpha=(1.0, 0.1))}
+               loop, full_order(loop, np.zeros((loop.m, loop.n_plant))), alpha=(1.0, 0.1)),
+           "reduced_order": reduced_order_design(loop, 2)}
     settings = {"nominal": {"feedthrough": "offdiagonal"}, "robust": {"alpha": (1.0, 0.1)},
                 "structured": {"alpha": (1.0, 0.1)}, "l2": {}, "full_order": {"effort": 0.5},
-                "robust_dynamic": {"alpha": (1.0, 0.1)}}
+                "robust_dynamic": {"alpha": (1.0, 0.1)}, "reduced_order": {"order": 2}}
     assert set(own) | {"regional", "small_gain"} == set(METHODS)  # those two: below
     for method, ref in own.items():
         d = design(loop, method, **settings[method])
         assert isinstance(d, Design) and d.verified, method
         assert d.method == ref.method
         assert np.array_equal(d.L, ref.L), method
-    for method in ("full_order", "robust_dynamic"):
+    for method in ("full_order", "robust_dynamic", "reduced_order"):
         got = design(loop, method, **settings[method]).compensator
         assert np.array_equal(got.A, own[method].compensator.A), method
         assert np.array_equal(got.B, own[method].compensator.B), method
     assert design(loop, "l2", output="deviation").method.endswith("deviation y_unc − y)")
     assert design(loop, "l2").l2_bound > 0 and design(loop, "l2").h2_bound is None
     assert design(loop, "nominal", feedthrough="offdiagonal").L_tilde is not None
+    # the robust dynamic design on a truncation keeps that truncation's dynamics
+    assert design(loop, "robust_dynamic", alpha=(1.0, 0.1), order=2).compensator.order == 2
+    with pytest.raises(AWInputError, match="needs its order"):
+        design(loop, "reduced_order")
 
 
 @pytest.mark.parametrize("method, setting", [("nominal", {"alpha": (1.0, 1.0)}),

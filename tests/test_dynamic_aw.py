@@ -30,11 +30,11 @@ import pytest
 import scipy.integrate
 
 from aw.cli import main
-from aw.core.compensator import Compensator, deviation_loop, full_order
+from aw.core.compensator import Compensator, deviation_loop, full_order, reduced_model
 from aw.errors import AWInputError, DimensionError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import GAIN_RTOL, deviation_gain, full_order_design
+from aw.iqc.dynamic import GAIN_RTOL, deviation_gain, full_order_design, reduced_order_design
 
 REPO = Path(__file__).resolve().parents[1]
 #: relative accuracy of an interior-point optimum at the default tolerances (the design's γ
@@ -204,7 +204,11 @@ def test_cli_order_refuses_static_options(tmp_path: Path) -> None:
                   ["--order", "full", "--qc", "1"]):
         assert main(["design", str(system), *extra, "--out", str(out)]) == 2, extra
         assert not out.exists()
-    proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--order", "3",
+    for bad in (["--order", "0"], ["--order", "5"], ["--order", "two"],
+                ["--order", "2", "--effort", "1"]):  # the servo plant has 4 states
+        assert main(["design", str(system), *bad, "--out", str(out)]) == 2, bad
+        assert not out.exists()
+    proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--order", "7",
                            "--out", str(out)], capture_output=True, text=True, cwd=REPO,
                           check=False)
     assert proc.returncode == 2, proc.stderr
@@ -319,3 +323,60 @@ def test_cli_robust_dynamic_design(tmp_path: Path, capsys) -> None:
     assert Compensator.from_dict(rec["compensator"], servo_loop()).order == rec["order"]
     assert main(["design", str(system), "--order", "full", "--robust", "--effort", "2",
                  "--out", str(tmp_path / "x.json")]) == 2
+
+
+@pytest.fixture(scope="module")
+def local_reduced(local):
+    return {k: reduced_order_design(local, k) for k in range(1, local.n_plant + 1)}
+
+
+def test_reduced_order_designs_are_never_worse_than_the_best_static_gain(local,
+                                                                         local_reduced):
+    """The static gain is the compensator with B = 0 (D_v1 = −L): every reduced-order
+    design's set contains it, so its bound is at most the best static gain's; the returned
+    compensator is certified again by the independent deviation analysis."""
+    static = l2_design(local, output="deviation").l2_bound
+    for k, d in local_reduced.items():
+        assert d.compensator.order == k and d.verified, k
+        assert d.l2_bound <= static * (1 + SOLVER_RTOL), (k, d.l2_bound, static)
+        assert d.deviation.l2_gain <= d.l2_bound * (1 + GAIN_RTOL)
+        # the v2 rows of D are zero: the controller output takes no algebraic term
+        assert not np.any(d.compensator.D[local.n_controller:])
+    # in this local sector the dynamics buy a lower bound than any static gain
+    assert min(d.l2_bound for d in local_reduced.values()) < 0.95 * static
+
+
+def test_reduced_model_keeps_the_plant_for_the_full_order(loop) -> None:
+    full = reduced_model(loop, loop.n_plant)
+    assert np.array_equal(full.A, loop.Ap) and np.array_equal(full.B, loop.Bp)
+    two = reduced_model(loop, 2)
+    G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    Gr = control.ss(two.A, two.B, -np.linalg.pinv(loop.Bc) @ two.C[:loop.n_controller],
+                    np.zeros((loop.p, loop.m)))
+    # balanced truncation: ‖G − G_r‖∞ ≤ 2 × the sum of the discarded Hankel values
+    hsv = control.hankel_singular_values(G)
+    assert control.linfnorm(G - Gr)[0] <= 2 * hsv[2:].sum() * (1 + 1e-6)
+    with pytest.raises(AWInputError, match="order must be an integer from 1"):
+        reduced_model(loop, 0)
+
+
+def test_every_reduced_order_attains_the_floor_in_the_global_sector(loop, hinf) -> None:
+    for k in (1, 2):
+        d = reduced_order_design(loop, k)
+        assert d.verified
+        assert hinf * (1 - SOLVER_RTOL) <= d.l2_bound <= hinf * (1 + 1e-4), (k, d.l2_bound)
+
+
+def test_cli_reduced_order_design_and_its_margin(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "design.json"
+    assert main(["design", str(system), "--order", "2", "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    rec = json.loads(out.read_text())
+    assert printed["order"] == rec["order"] == 2 and rec["verified"]
+    assert np.array(rec["compensator"]["A"]).shape == (2, 2)
+    assert rec["method"] == "reduced-order AW" and rec["effort"] is None
+    assert main(["margin", str(system), "--gain", str(out)]) == 0
+    margin = json.loads(capsys.readouterr().out)
+    assert margin["order"] == 2
+    assert margin["deviation_l2_bound"] == pytest.approx(rec["deviation_l2_bound"], rel=1e-6)

@@ -234,8 +234,23 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _order(value: str, loop: AWLoop) -> int | None:
+    """``--order``: ``None`` for 'full', else the integer K (1 … n_p)."""
+    if value == "full":
+        return None
+    try:
+        k = int(value)
+    except ValueError:
+        k = None
+    if k is None or not 1 <= k <= loop.n_plant:
+        raise AWInputError(f"--order must be 'full' or an integer from 1 to the plant's order "
+                           f"{loop.n_plant}, got {value!r}")
+    return k
+
+
 def _dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full``: the full-order compensator, its L2 bound and certificates."""
+    """``design --order full|K``: the full- or reduced-order compensator, its L2 bound and
+    certificates."""
     if args.robust:
         return _robust_dynamic_design(args)
     taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
@@ -245,9 +260,16 @@ def _dynamic_design(args: argparse.Namespace) -> int:
         raise AWInputError(f"--order does not combine with {', '.join(taken)} without "
                            "--robust (the full-order design has one criterion, the L2 gain)")
     loop = read_system(args.system)
+    order = _order(args.order, loop)
+    if order is not None and args.effort is not None:
+        raise AWInputError("--effort weights the full-order compensator's own control signal: "
+                           "it goes with --order full only")
     options = SolverOptions(args.solver)
     effort = 1.0 if args.effort is None else args.effort
-    design = synthesise(loop, "full_order", effort=effort, options=options)
+    if order is None:
+        design = synthesise(loop, "full_order", effort=effort, options=options)
+    else:
+        design = synthesise(loop, "reduced_order", order=order, options=options)
     dev = design.deviation
     record = {
         "compensator": design.compensator.as_dict(),
@@ -256,7 +278,7 @@ def _dynamic_design(args: argparse.Namespace) -> int:
         "deviation_l2_bound": dev.l2_gain,
         "verified": design.verified,
         "method": design.method,
-        "effort": effort,
+        "effort": effort if order is None else None,
         "solver": options.solver,
         "certificate": design.certificate.as_dict(),
         "deviation": dev.as_dict(),
@@ -284,21 +306,23 @@ def _compensator_margin(args: argparse.Namespace, loop: AWLoop, comp: Compensato
 
 
 def _robust_dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full --robust``: the plant's copy as dynamics, its input matrices by
-    (22) on the augmented loop."""
+    """``design --order full|K --robust``: the plant's copy (or its truncation to K states)
+    as dynamics, its input matrices by (22) on the augmented loop."""
     taken = [flag for flag, value in (("--weight", args.weight),
                                       ("--feedthrough", args.feedthrough),
                                       ("--effort", args.effort)) if value is not None]
     if taken:
-        raise AWInputError(f"--order full --robust does not combine with {', '.join(taken)}")
+        raise AWInputError(f"--order --robust does not combine with {', '.join(taken)}")
     loop = read_system(args.system)
-    k = loop.n_controller + loop.n_plant
+    order = _order(args.order, loop)
+    k = loop.n_controller + (loop.n_plant if order is None else order)
     Qc = _numbers(args.qc, "--qc", k)
     Rc = _numbers(args.rc, "--rc", loop.m)
     alpha = _alpha(args.alpha)
     options = SolverOptions(args.solver)
     design = synthesise(loop, "robust_dynamic", Qc=Qc, Rc=Rc,
-                        alpha=(float(alpha[0]), float(alpha[1])), options=options)
+                        alpha=(float(alpha[0]), float(alpha[1])), order=order,
+                        options=options)
     record = {
         "compensator": design.compensator.as_dict(),
         "order": design.compensator.order,
@@ -399,11 +423,14 @@ def build_parser() -> argparse.ArgumentParser:
     _regional_arguments(d, "design L for the largest certified region of attraction "
                         "(the plant may be unstable at its operating point); DESIGN.json then "
                         "holds \"region\"")
-    d.add_argument("--order", choices=("full",),
+    d.add_argument("--order",
                    help="a dynamic AW compensator instead of the static L: 'full', the "
                    "plant's order (model recovery), minimising the L2 gain from the "
-                   "unconstrained controller output to [y_unc − y; effort·‖G‖∞·u_d]; DESIGN.json "
-                   "then holds \"compensator\" (README, the compensator's interface)")
+                   "unconstrained controller output to [y_unc − y; effort·‖G‖∞·u_d]; or an "
+                   "integer K from 1 to the plant's order, the plant's balanced truncation to "
+                   "K states as dynamics, its input matrices minimising the L2 gain to "
+                   "y_unc − y; DESIGN.json then holds \"compensator\" (README, the "
+                   "compensator's interface)")
     d.add_argument("--effort", type=float,
                    help="with --order: the weight of the compensator's own control signal, in "
                    "units of the plant's gain ‖G‖∞ (default 1)")

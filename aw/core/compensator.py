@@ -38,7 +38,7 @@ from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
 __all__ = ["Compensator", "augmented_controller", "augmented_loop", "deviation_loop", "full_order",
-           "plant_gain"]
+           "plant_gain", "reduced_model"]
 
 
 def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
@@ -296,6 +296,49 @@ def full_order(loop: AWLoop, F: ArrayLike) -> Compensator:
     C = np.vstack([-loop.Bc @ loop.Cp, -(loop.Dc @ loop.Cp + F)])
     comp = Compensator(A, loop.Bp.copy(), C, np.zeros((loop.n_controller + loop.m, loop.m)))
     return comp.checked(loop)
+
+
+def reduced_model(loop: AWLoop, order: int) -> Compensator:
+    """Model-recovery dynamics of a reduced order: the plant's balanced truncation to
+    ``order`` states (``control.balred``, ``method="truncate"``: strictly proper — the
+    singular-perturbation approximation, which keeps the DC gain, adds a direct feedthrough
+    that this wiring cannot take without an algebraic loop), wired like the full-order
+    compensator with F = 0 — the controller sees ``y − y_d`` with ``y_d = C_r x_aw`` — and
+    ``B = B_r``, ``D = 0``. ``order = n_p`` is the plant's own copy, ``full_order(loop, 0)``.
+
+    The reduced-order designs keep ``A`` and ``C`` and design ``B`` and the v1 rows of
+    ``D`` (``aw.iqc.dynamic.reduced_order_design``).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9), a stable plant.
+    order : int
+        1 ≤ order ≤ n_p.
+
+    Returns
+    -------
+    Compensator
+        Of the given order.
+
+    Raises
+    ------
+    AWInputError
+        ``order`` not an integer in [1, n_p]; the plant is not Hurwitz.
+    """
+    n_p = loop.n_plant
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) \
+            or not 1 <= order <= n_p:
+        raise AWInputError(f"the compensator's order must be an integer from 1 to the plant's "
+                           f"order {n_p} (or 'full'), got {order!r}")
+    check_hurwitz(loop.Ap, "plant A")
+    if order == n_p:
+        return full_order(loop, np.zeros((loop.m, n_p)))
+    G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    red = control.balred(G, int(order), method="truncate")
+    Ar, Br, Cr = (np.asarray(M, dtype=float) for M in (red.A, red.B, red.C))
+    C = np.vstack([-loop.Bc @ Cr, -loop.Dc @ Cr])
+    return Compensator(Ar, Br, C, np.zeros((loop.n_controller + loop.m, loop.m))).checked(loop)
 
 
 def deviation_loop(loop: AWLoop, comp: Compensator, Qc: ArrayLike | None = None) -> LureLoop:

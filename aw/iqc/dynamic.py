@@ -35,6 +35,15 @@ compensator that minimises it.
   in numpy, and the compensator it returns is certified again, independently, by
   ``deviation_gain`` (its own LMI, re-check and frequency twin) on the whole deviation
   loop. Book appendix, :ref:`app-dynamic-aw`.
+* ``reduced_order_design`` — a compensator of reduced order k: the plant's balanced
+  truncation to k states as its dynamics (``aw.core.compensator.reduced_model``), its input
+  matrices ``B`` and the v1 rows of ``D`` designed by the static L2 design of the deviation
+  (``aw.iqc.design.l2_design``, ``output="deviation"``) on the augmented loop, where the
+  compensator is a static gain: with A and C fixed the closed loop is affine in them, so the
+  design is one SDP. The static gain is the case B = 0, so the bound is never above the
+  best static gain's (to the solver's accuracy); with k = n_p the dynamics are the plant's
+  copy, whose IMC choice attains the floor ‖G‖∞ in the global sector. Checked again by
+  ``deviation_gain``.
 * ``robust_compensator`` — a compensator of given dynamics (e.g. the plant's copy) whose
   input matrices are designed by the robust LMI (22) on the augmented loop: robustness to
   the actuator against the paper's H2 criterion, as (22) trades them for a static gain.
@@ -54,6 +63,7 @@ from aw.core.compensator import (
     deviation_loop,
     full_order,
     plant_gain,
+    reduced_model,
 )
 from aw.core.linalg import balancing_transformation, check_hurwitz
 from aw.core.lmi.options import SolverOptions
@@ -63,11 +73,11 @@ from aw.core.scaling import time_scale
 from aw.core.synthesis import Design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
-from aw.iqc.design import sector_l2_lmi
+from aw.iqc.design import l2_design, sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
 __all__ = ["GAIN_RTOL", "certified_deviation_gain", "deviation_gain", "full_order_design",
-           "robust_compensator"]
+           "reduced_order_design", "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
@@ -235,6 +245,54 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     return Design(L=np.zeros((loop.n_controller, m)), h2_bound=None, gamma_certified=None,
                   method="full-order AW", Qc=None, Rc=None, alpha=None,
                   certificate=sol.certificate, l2_bound=gamma, compensator=comp,
+                  deviation=check, deviation_agrees=bool(agrees))
+
+
+def reduced_order_design(loop: AWLoop, order: int, *,
+                         options: SolverOptions | None = None) -> Design:
+    """The compensator of order ``order`` on the plant's balanced truncation whose input
+    matrices minimise the sector-certified L2 gain u_lin → y_unc − y (module docstring).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9), a stable plant; its sector K.
+    order : int
+        1 ≤ order ≤ n_p (``aw.core.compensator.reduced_model``).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    Design
+        ``compensator`` (order ``order``; ``A`` and ``C`` of the truncation, ``B`` and the
+        v1 rows of ``D`` designed, the v2 rows zero, so the loop stays well posed), ``L``
+        zero, ``l2_bound`` the design's certified γ, ``deviation`` the independent analysis,
+        method ``"reduced-order AW"``; ``verified`` as for ``full_order_design``.
+
+    Raises
+    ------
+    AWInputError
+        ``order`` out of range, the plant not Hurwitz.
+    LMIInfeasibleError
+        No certificate, or the analysis of the returned compensator certifies no gain.
+    """
+    dyn = reduced_model(loop, order)
+    aug, _ = augmented_loop(loop, dyn)
+    d = l2_design(aug, output="deviation", options=options)
+    nc, m = loop.n_controller, loop.m
+    D = np.vstack([-d.L[:nc], np.zeros((m, m))])
+    comp = Compensator(dyn.A, -d.L[nc:], dyn.C, D).checked(loop)
+    try:
+        check = deviation_gain(loop, comp, options=options)
+    except LMIInfeasibleError as exc:
+        raise LMIInfeasibleError(f"reduced-order AW design: the analysis of the returned "
+                                 f"compensator certifies no gain ({exc})") from None
+    gamma = float(d.l2_bound)
+    agrees = check.l2_gain is not None and check.l2_gain <= gamma * (1.0 + GAIN_RTOL)
+    return Design(L=np.zeros((nc, m)), h2_bound=None, gamma_certified=None,
+                  method="reduced-order AW", Qc=None, Rc=None, alpha=None,
+                  certificate=d.certificate, l2_bound=gamma, compensator=comp,
                   deviation=check, deviation_agrees=bool(agrees))
 
 
