@@ -13,7 +13,6 @@ its reference, scaled as the controller sees it) that does is ρ over that ampli
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -21,7 +20,8 @@ import numpy as np
 
 from aw.bench import Bench
 from aw.core.regional import reference_amplitude
-from aw.io import loop_from_system, write_json
+from aw.io import write_json
+from aw.study.regional import read_regional_bench
 from aw.study.sweep.store import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,8 +44,7 @@ def main() -> None:
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    reg = json.loads((ROOT / "data" / "regional_bench.json").read_text())
-    loop = loop_from_system(reg["system"], "data/regional_bench.json", stable_plant=False)
+    reg, loop = read_regional_bench(ROOT / "data" / "regional_bench.json")
     t, r = manoeuvre(reg["speed_rpm"])
     amplitude = float(np.linalg.norm(r, axis=1).max())
     out = {"code_version": code_version(), "regions_of": "data/regional_bench.json",

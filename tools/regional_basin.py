@@ -17,14 +17,13 @@ unstable mode.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from aw.io import loop_from_system, write_json
-from aw.study.regional import basin_slice, slice_ellipse
+from aw.io import write_json
+from aw.study.regional import basin_slice, read_regional_bench, slice_ellipse
 from aw.study.sweep.store import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,8 +40,7 @@ def main() -> None:
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    reg = json.loads((ROOT / "data" / "regional_bench.json").read_text())
-    loop = loop_from_system(reg["system"], "data/regional_bench.json", stable_plant=False)
+    reg, loop = read_regional_bench(ROOT / "data" / "regional_bench.json")
     reach = np.max([1.0 / np.sqrt(np.diag(slice_ellipse(r["P"], AXES)))
                     for r in reg["regions"].values()], axis=0)
     a = np.linspace(-SPAN[0] * reach[0], SPAN[0] * reach[0], POINTS)

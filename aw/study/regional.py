@@ -21,7 +21,10 @@ plant mode, once the input saturates, grows without bound); anything between is
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,10 +34,11 @@ from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.regional import reference_amplitude, regional_analysis, regional_design
 from aw.errors import AWInputError, LMIInfeasibleError
+from aw.io import loop_from_system
 from aw.sim import simulate
 
 __all__ = ["CONVERGED", "REGIONAL_OBJECTIVE", "BoundaryRun", "basin_slice", "boundary_runs",
-           "regional_record", "slice_ellipse"]
+           "read_regional_bench", "regional_record", "slice_ellipse"]
 
 #: a run has converged when its state has shrunk by this factor (of its largest entry)
 CONVERGED = 1e-3
@@ -269,3 +273,23 @@ def regional_record(loop: AWLoop, reference: Any, duration: float,
     rec["regional_fraction_AW"] = amp.rho / amplitude if amplitude > 0 else None
     rec["regional_inside_AW"] = bool(amplitude <= amp.rho)
     return rec
+
+
+def read_regional_bench(path: str | os.PathLike) -> tuple[dict, AWLoop]:
+    """The stored regions of a bench unstable at trim (``tools/regional_bench.py``) and the
+    loop they are certified for, rebuilt from the stored SYSTEM.json: P is in that loop's
+    coordinates (its H∞ controller's state coordinates are not unique to the last bit
+    across BLAS kernels, so the loop is stored, not recomputed).
+
+    Parameters
+    ----------
+    path : path
+        The JSON file (``data/regional_bench.json``).
+
+    Returns
+    -------
+    (dict, AWLoop)
+        The file's content and the loop of its ``"system"``.
+    """
+    rec = json.loads(Path(path).read_text())
+    return rec, loop_from_system(rec["system"], str(path), stable_plant=False)
