@@ -39,9 +39,14 @@ def unstable_indices(table: pa.Table) -> list[int]:
             and r.get("plant_stable") is None]
 
 
-def fill_plant_stable(path: str) -> None:
-    """``plant_stable`` for the rows computed before the column existed."""
+def fill_plant_stable(path: str, meta: dict[str, str]) -> None:
+    """``plant_stable`` for the rows computed before the column existed, and the file's
+    metadata: the sweep's own (its command, code version and date) with this run's under
+    ``regional_resweep…`` (the runner writes its own code version and date)."""
     table = pq.read_table(path)
+    written = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    meta = {**meta, "regional_resweep_code_version": written.get("code_version", ""),
+            "regional_resweep_created": written.get("created", "")}
     rows = table.to_pylist()
     col = []
     for r in rows:
@@ -51,7 +56,8 @@ def fill_plant_stable(path: str) -> None:
         col.append(v)
     i = table.column_names.index("plant_stable")
     table = table.set_column(i, pa.field("plant_stable", pa.bool_()), pa.array(col, pa.bool_()))
-    pq.write_table(table, path)
+    pq.write_table(table.replace_schema_metadata({k.encode(): v.encode()
+                                                  for k, v in meta.items()}), path)
 
 
 def main() -> None:
@@ -61,15 +67,16 @@ def main() -> None:
     args = ap.parse_args()
     table = read_sweep(args.out)
     seed = int(table["seed"][0].as_py())
-    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
-    meta["regional_resweep"] = "python " + " ".join(shlex.quote(a) for a in sys.argv)
+    original = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    meta = {**original,
+            "regional_resweep": "python " + " ".join(shlex.quote(a) for a in sys.argv)}
     indices = unstable_indices(table) if "plant_stable" in table.column_names else [
         r["index"] for r in table.to_pylist()
         if (r.get("error") or "").startswith("UnstablePlantError")]
     print(f"{len(indices)} points unstable at trim to judge regionally", flush=True)
     summary = run_sweep(study_point, indices, out=args.out, seed=seed, workers=args.workers,
                         retry_failed=True, metadata=meta, progress=False)
-    fill_plant_stable(args.out)
+    fill_plant_stable(args.out, meta)
     print(json.dumps(summary.as_dict(), allow_nan=False))
 
 
