@@ -380,3 +380,13 @@ def test_cli_reduced_order_design_and_its_margin(tmp_path: Path, capsys) -> None
     margin = json.loads(capsys.readouterr().out)
     assert margin["order"] == 2
     assert margin["deviation_l2_bound"] == pytest.approx(rec["deviation_l2_bound"], rel=1e-6)
+
+
+def test_a_near_global_sector_agrees_after_the_strictness_retry(loop) -> None:
+    """In the sector [0, 0.9] the analysis at the default strictness δ = 1e-6 exceeds the
+    design's bound by about 2e-4 (δ biases the least γ upwards); at δ/100 the analysis, a
+    certificate as valid, agrees."""
+    near = replace(loop, sector=0.9 * np.eye(loop.m))
+    d = reduced_order_design(near, loop.n_plant)
+    assert d.verified and d.deviation.verified
+    assert d.deviation.l2_gain <= d.l2_bound * (1 + GAIN_RTOL)

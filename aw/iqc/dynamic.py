@@ -52,6 +52,7 @@ compensator that minimises it.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -84,6 +85,36 @@ __all__ = ["GAIN_RTOL", "certified_deviation_gain", "deviation_gain", "full_orde
 #: design's on the plant copy, the analysis's on the whole, non-minimal deviation loop),
 #: each to the solver's accuracy (about 1e-7 relative at the default tolerances).
 GAIN_RTOL = 1e-4
+
+
+#: the strictness δ of the analysis is divided by this when its gain exceeds the design's
+#: bound by more than ``GAIN_RTOL``: δ biases the least γ of the analysis upwards (on the servo
+#: loop in the sector [0, 0.9], by 2.2e-4 relative at δ = 1e-6, 1.3e-5 at 1e-7, none at
+#: 1e-8), and a certificate at a smaller δ is as valid (re-checked at its own δ)
+STRICTNESS_RETRY = 100.0
+
+
+def _analysed(loop: AWLoop, comp: Compensator, gamma: float, what: str,
+              options: SolverOptions | None) -> tuple[IQCResult, bool]:
+    """The independent deviation analysis of a designed compensator and whether its gain is
+    within ``GAIN_RTOL`` of the design's bound γ; where it is not, the analysis once more at
+    the strictness δ / ``STRICTNESS_RETRY``."""
+    opts = options or SolverOptions()
+    try:
+        check = deviation_gain(loop, comp, options=opts)
+    except LMIInfeasibleError as exc:
+        raise LMIInfeasibleError(f"{what}: the analysis of the returned compensator "
+                                 f"certifies no gain ({exc})") from None
+    if check.l2_gain is None or check.l2_gain > gamma * (1.0 + GAIN_RTOL):
+        finer = replace(opts, strictness=opts.delta / STRICTNESS_RETRY)
+        try:
+            retry = deviation_gain(loop, comp, options=finer)
+        except LMIInfeasibleError:  # the first analysis stands
+            retry = None
+        if retry is not None and retry.l2_gain is not None and (
+                check.l2_gain is None or retry.l2_gain < check.l2_gain):
+            check = retry
+    return check, bool(check.l2_gain is not None and check.l2_gain <= gamma * (1.0 + GAIN_RTOL))
 
 
 def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str = "sector",
@@ -236,16 +267,11 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     F = sol.values.Y @ np.linalg.inv(sol.values.Q) @ Ti
     gamma = float(np.sqrt(g_cap)) * scale
     comp = full_order(loop, F)
-    try:
-        check = deviation_gain(loop, comp, options=options)
-    except LMIInfeasibleError as exc:
-        raise LMIInfeasibleError(f"full-order AW design: the analysis of the returned "
-                                 f"compensator certifies no gain ({exc})") from None
-    agrees = check.l2_gain is not None and check.l2_gain <= gamma * (1.0 + GAIN_RTOL)
+    check, agrees = _analysed(loop, comp, gamma, "full-order AW design", options)
     return Design(L=np.zeros((loop.n_controller, m)), h2_bound=None, gamma_certified=None,
                   method="full-order AW", Qc=None, Rc=None, alpha=None,
                   certificate=sol.certificate, l2_bound=gamma, compensator=comp,
-                  deviation=check, deviation_agrees=bool(agrees))
+                  deviation=check, deviation_agrees=agrees)
 
 
 def reduced_order_design(loop: AWLoop, order: int, *,
@@ -283,17 +309,12 @@ def reduced_order_design(loop: AWLoop, order: int, *,
     nc, m = loop.n_controller, loop.m
     D = np.vstack([-d.L[:nc], np.zeros((m, m))])
     comp = Compensator(dyn.A, -d.L[nc:], dyn.C, D).checked(loop)
-    try:
-        check = deviation_gain(loop, comp, options=options)
-    except LMIInfeasibleError as exc:
-        raise LMIInfeasibleError(f"reduced-order AW design: the analysis of the returned "
-                                 f"compensator certifies no gain ({exc})") from None
     gamma = float(d.l2_bound)
-    agrees = check.l2_gain is not None and check.l2_gain <= gamma * (1.0 + GAIN_RTOL)
+    check, agrees = _analysed(loop, comp, gamma, "reduced-order AW design", options)
     return Design(L=np.zeros((nc, m)), h2_bound=None, gamma_certified=None,
                   method="reduced-order AW", Qc=None, Rc=None, alpha=None,
                   certificate=d.certificate, l2_bound=gamma, compensator=comp,
-                  deviation=check, deviation_agrees=bool(agrees))
+                  deviation=check, deviation_agrees=agrees)
 
 
 def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None = None,
