@@ -37,8 +37,8 @@ from aw.core.loop import AWLoop, assemble_loop, closed_loop_matrices
 from aw.core.lure import LureLoop
 from aw.errors import AWInputError, DimensionError, NonFiniteError
 
-__all__ = ["Compensator", "augmented_controller", "augmented_loop", "deviation_loop", "full_order",
-           "plant_gain", "reduced_model"]
+__all__ = ["Compensator", "augmented_controller", "augmented_loop", "deviation_loop",
+           "from_augmented_gain", "full_order", "plant_gain", "reduced_model"]
 
 
 def _matrix(name: str, value: ArrayLike, shape: tuple[int, int]) -> np.ndarray:
@@ -215,6 +215,31 @@ def augmented_controller(loop: AWLoop, comp: Compensator) -> tuple[control.State
     B = np.vstack([loop.Bc, np.zeros((k, loop.p))])
     C = np.hstack([loop.Cc, Cv2])
     return control.ss(A, B, C, loop.Dc), -np.vstack([Dv1, comp.B])
+
+
+def from_augmented_gain(loop: AWLoop, dynamics: Compensator, L_hat: ArrayLike) -> Compensator:
+    """The compensator whose augmented gain (``augmented_controller``) is ``L_hat``: the
+    inverse of ``L̂ = −[D_v1; B_aw]`` for the given dynamics (their ``A`` and ``C`` kept, the
+    v2 rows of ``D`` zero), so a static design on ``augmented_loop`` returns a compensator.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    dynamics : Compensator
+        The compensator whose ``A`` and ``C`` are kept.
+    L_hat : array_like
+        (n_c + n_aw, m) the static gain on the augmented controller.
+
+    Returns
+    -------
+    Compensator
+        ``A``, ``C`` of ``dynamics``, ``B = −L̂[n_c:]``, ``D = [−L̂[:n_c]; 0]``.
+    """
+    nc, m = loop.n_controller, loop.m
+    L_hat = _matrix("L_hat", L_hat, (nc + dynamics.order, m))
+    D = np.vstack([-L_hat[:nc], np.zeros((m, m))])
+    return Compensator(dynamics.A, -L_hat[nc:], dynamics.C, D).checked(loop)
 
 
 def augmented_loop(loop: AWLoop, comp: Compensator) -> tuple[AWLoop, np.ndarray]:

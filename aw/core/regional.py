@@ -199,7 +199,10 @@ def _point_basis(loop: AWLoop, objective: str, points: np.ndarray,
 def _sector_problem(name: str, work: AWLoop, ls: float, L: np.ndarray | None):
     """The variables every regional problem shares, on the balanced loop ``work``: W,
     S = diag(s), Y (and N = L S / ``ls`` when ``L`` is ``None``, the design). Returns the
-    problem and ``BS(v, o)``, the product ``B(L) S``, linear in the variables."""
+    problem and ``rows(v, o, lam=0)``, the block rows of the decrease condition on the
+    sector's set, ``[[A W + W Aᵀ + λ W, B(L) S + Yᵀ], [*, −2 S]]``, linear in the variables:
+    the region's LMI, and the first rows of the regional L2 and reference-amplitude LMIs,
+    which append their own columns."""
     m, n_c = work.m, work.n_controller
     prob = LMIProblem(name)
     prob.symmetric("W", work.n)
@@ -208,13 +211,13 @@ def _sector_problem(name: str, work: AWLoop, ls: float, L: np.ndarray | None):
     if L is None:
         prob.matrix("N", (n_c, m))
 
-    def BS(v, o):
+    def rows(v, o, lam: float = 0.0) -> list[list]:
         S = o.diag(v.s)
-        if L is None:
-            return work.Bw @ S + ls * (work.BL @ v.N)
-        return work.B(L) @ S
+        BS = work.Bw @ S + ls * (work.BL @ v.N) if L is None else work.B(L) @ S
+        top = BS + v.Y.T
+        return [[work.A @ v.W + v.W @ work.A.T + lam * v.W, top], [top.T, -2.0 * S]]
 
-    return prob, BS
+    return prob, rows
 
 
 def _add_inclusion(prob: LMIProblem, work: AWLoop, u0: np.ndarray, delta: float = 1.0) -> None:
@@ -246,17 +249,17 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     if loop.saturation is None:
         raise AWInputError("a region needs the saturation's limits (the loop has none)")
     points = _points(loop, objective, directions)
+    if points is not None:
+        basis, coef = _point_basis(loop, objective, points)
     u0 = np.minimum(-loop.saturation.lower, loop.saturation.upper)
     bal = loop.balanced
     work = bal.scaled  # ξ = T ξ̃, time τ = ω t: the same W up to the change of coordinates
     Ti = np.linalg.inv(bal.T)
     ls = bal.gain_scale
     Lfix = None if design else loop.gain(L)
-    prob, BS = _sector_problem("regional AW design" if design else "regional analysis", work,
-                               ls, Lfix)
-    prob.add("decrease (generalised sector condition)",
-             lambda v, o: o.bmat([[work.A @ v.W + v.W @ work.A.T, BS(v, o) + v.Y.T],
-                                  [(BS(v, o) + v.Y.T).T, -2.0 * o.diag(v.s)]]))
+    prob, rows = _sector_problem("regional AW design" if design else "regional analysis",
+                                 work, ls, Lfix)
+    prob.add("decrease (generalised sector condition)", lambda v, o: o.bmat(rows(v, o)))
     _add_inclusion(prob, work, u0)
     if points is None:
         prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
@@ -269,7 +272,6 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
         # the points as basis · coefficients, ξ0_j = B c_j: one LMI [[Z, B̃ᵀ], [B̃, W]] ⪰ 0
         # (Z ⪰ B̃ᵀ W⁻¹ B̃) and the scalar c_jᵀ Z c_j ≤ η per point — the same condition as
         # one LMI [[η, ξ̃0ᵀ], [ξ̃0, W]] per point, at the cost of one LMI of size n + r
-        basis, coef = _point_basis(loop, objective, points)
         tilde = Ti @ basis
         r = tilde.shape[1]
         prob.scalar("eta")
@@ -290,7 +292,6 @@ def _region(loop: AWLoop, L: ArrayLike | None, design: bool, objective: str,
     else:
         # the strictness δ imposed on the Gram LMI and on each point's inequality keeps
         # η ≥ level + δ (1 + |c_j|²): that floor caps β as ETA_FLOOR does
-        _, coef = _point_basis(loop, objective, points)
         floor = max(ETA_FLOOR, sol.certificate.strictness
                     * (1.0 + float(np.max(np.sum(coef ** 2, axis=0)))))
         # β of the certified E(P) itself, exactly: 1/√(max_j ξ0_jᵀ P ξ0_j) ≥ 1/√η
@@ -509,14 +510,14 @@ def regional_performance(loop: AWLoop, L: ArrayLike | None = None, *, energy: fl
     Lfix = None if design else loop.gain(L)
     # the energy of d, in the scaled units of Eb: ‖d̂‖² = se² ‖d‖² ≤ se² δ
     delta = float(energy) * se ** 2
-    prob, BS = _sector_problem("regional L2 bound" + (", AW design" if design else ""), work,
-                               ls, Lfix)
+    prob, rows = _sector_problem("regional L2 bound" + (", AW design" if design else ""),
+                                 work, ls, Lfix)
     prob.scalar("g")
 
     def decrease(v, o):
-        top = BS(v, o) + v.Y.T
-        return o.bmat([[work.A @ v.W + v.W @ work.A.T, top, Eb, v.W @ Czb.T],
-                       [top.T, -2.0 * o.diag(v.s), np.zeros((m, k)), np.zeros((m, q))],
+        (r11, r12), (r21, r22) = rows(v, o)
+        return o.bmat([[r11, r12, Eb, v.W @ Czb.T],
+                       [r21, r22, np.zeros((m, k)), np.zeros((m, q))],
                        [Eb.T, np.zeros((k, m)), -np.eye(k), np.zeros((k, q))],
                        [Czb @ v.W, np.zeros((q, m)), np.zeros((q, k)), -v.g * np.eye(q)]])
 
@@ -633,22 +634,18 @@ def reference_amplitude(loop: AWLoop, P: ArrayLike, L: ArrayLike | None, *,
     W_region = (W_region + W_region.T) / 2
     E = Ti @ np.vstack([loop.Bp @ loop.Dc, loop.Bc]) / bal.omega  # in the time τ = ω t
     D = loop.Dc
-    m, p = loop.m, loop.p
-    BL = work.B(Lg)
+    p = loop.p
 
     def attempt(factor: float) -> ReferenceAmplitude:
         lam = float(factor)  # in the time τ: λ_t = ω λ
-        prob = LMIProblem(f"reference amplitude of a region, λ = {lam * bal.omega:.3g}/s")
-        prob.symmetric("W", loop.n)
-        prob.vector("s", m)
-        prob.matrix("Y", (m, loop.n))
+        prob, rows = _sector_problem(
+            f"reference amplitude of a region, λ = {lam * bal.omega:.3g}/s", work,
+            bal.gain_scale, Lg)
         prob.scalar("mu")
 
         def invariance(v, o):
-            top = BL @ o.diag(v.s) + v.Y.T
-            return o.bmat([[work.A @ v.W + v.W @ work.A.T + lam * v.W, top, E],
-                           [top.T, -2.0 * o.diag(v.s), D],
-                           [E.T, D.T, -v.mu * np.eye(p)]])
+            (r11, r12), (r21, r22) = rows(v, o, lam)
+            return o.bmat([[r11, r12, E], [r21, r22, D], [E.T, D.T, -v.mu * np.eye(p)]])
 
         prob.add("invariance of E(Q) for |r| ≤ ρ", invariance)
         _add_inclusion(prob, work, u0)

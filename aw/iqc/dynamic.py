@@ -62,6 +62,7 @@ from aw.core.compensator import (
     Compensator,
     augmented_loop,
     deviation_loop,
+    from_augmented_gain,
     full_order,
     plant_gain,
     reduced_model,
@@ -306,12 +307,10 @@ def reduced_order_design(loop: AWLoop, order: int, *,
     dyn = reduced_model(loop, order)
     aug, _ = augmented_loop(loop, dyn)
     d = l2_design(aug, output="deviation", options=options)
-    nc, m = loop.n_controller, loop.m
-    D = np.vstack([-d.L[:nc], np.zeros((m, m))])
-    comp = Compensator(dyn.A, -d.L[nc:], dyn.C, D).checked(loop)
+    comp = from_augmented_gain(loop, dyn, d.L)
     gamma = float(d.l2_bound)
     check, agrees = _analysed(loop, comp, gamma, "reduced-order AW design", options)
-    return Design(L=np.zeros((nc, m)), h2_bound=None, gamma_certified=None,
+    return Design(L=np.zeros((loop.n_controller, loop.m)), h2_bound=None, gamma_certified=None,
                   method="reduced-order AW", Qc=None, Rc=None, alpha=None,
                   certificate=d.certificate, l2_bound=gamma, compensator=comp,
                   deviation=check, deviation_agrees=agrees)
@@ -360,10 +359,8 @@ def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | N
     dyn = dynamics.checked(loop)
     aug, _ = augmented_loop(loop, dyn)
     d = robust_design(aug, Qc, Rc, alpha=alpha, options=options)
-    nc = loop.n_controller
-    D = np.vstack([-d.L[:nc], np.zeros((loop.m, loop.m))])
-    comp = Compensator(dyn.A, -d.L[nc:], dyn.C, D).checked(loop)
-    return Design(L=np.zeros((nc, loop.m)), h2_bound=d.h2_bound,
+    comp = from_augmented_gain(loop, dyn, d.L)
+    return Design(L=np.zeros((loop.n_controller, loop.m)), h2_bound=d.h2_bound,
                   gamma_certified=d.gamma_certified, method="robust (22), dynamic",
                   Qc=d.Qc, Rc=d.Rc, alpha=d.alpha, certificate=d.certificate,
                   h2_certificate=d.h2_certificate, compensator=comp)
