@@ -5,7 +5,8 @@ For each stored region E(P) (no AW and the regional gain, on the stored loop of 
 its unstable operating speed), ``aw.core.regional.reference_amplitude`` certifies the largest
 reference amplitude ρ for which an invariant ellipsoid E(Q) inside E(P) holds the whole
 trajectory from trim; the fraction of the Fig. 7 manoeuvre's amplitude (the largest ‖r(t)‖₂ of
-its reference, scaled as the controller sees it) that does is ρ over that amplitude.
+its reference, scaled as the controller sees it, ``aw.study.regional.reference_peak``) that
+does is ρ over that amplitude.
 
     python tools/regional_amplitude.py --out data/regional_amplitude.json     # about 1 min
 """
@@ -21,7 +22,7 @@ import numpy as np
 from aw.bench import Bench
 from aw.core.regional import reference_amplitude
 from aw.io import write_json
-from aw.study.regional import read_regional_bench
+from aw.study.regional import read_regional_bench, reference_peak
 from aw.study.sweep.store import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,14 +30,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PROFILE = "fig7"
 
 
-def manoeuvre(speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
-    """The profile's breakpoints (t, scaled r): r is piecewise linear, so the largest ‖r(t)‖₂
-    is at a breakpoint."""
+def manoeuvre(speed_rpm: float):
+    """The bench's profile at that speed (scaled as the controller sees it)."""
     bench = Bench.default().with_values(
         {("operating_point", "speed"): speed_rpm}).allowing_unstable_plant()
-    ref = bench.reference_profile(PROFILE)
-    t = np.asarray(ref.times, dtype=float)
-    return t, np.asarray(ref.scaled(t), dtype=float)
+    return bench.reference_profile(PROFILE)
 
 
 def main() -> None:
@@ -45,8 +43,10 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     reg, loop = read_regional_bench(ROOT / "data" / "regional_bench.json")
-    t, r = manoeuvre(reg["speed_rpm"])
-    amplitude = float(np.linalg.norm(r, axis=1).max())
+    ref = manoeuvre(reg["speed_rpm"])
+    t = np.asarray(ref.times, dtype=float)
+    r = np.asarray(ref.scaled(t), dtype=float)  # the breakpoints, for chapter 7's runs
+    amplitude = reference_peak(ref, ref.duration)
     out = {"code_version": code_version(), "regions_of": "data/regional_bench.json",
            "profile": PROFILE, "reference_t": t.tolist(), "reference_scaled": r.tolist(),
            "amplitude": amplitude, "regions": {}}

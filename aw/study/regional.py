@@ -38,7 +38,7 @@ from aw.io import loop_from_system
 from aw.sim import simulate
 
 __all__ = ["CONVERGED", "REGIONAL_OBJECTIVE", "BoundaryRun", "basin_slice", "boundary_runs",
-           "read_regional_bench", "regional_record", "slice_ellipse"]
+           "read_regional_bench", "reference_peak", "regional_record", "slice_ellipse"]
 
 #: a run has converged when its state has shrunk by this factor (of its largest entry)
 CONVERGED = 1e-3
@@ -219,6 +219,27 @@ def boundary_runs(loop: AWLoop, L: ArrayLike | None, P: ArrayLike, axes: tuple[i
     return runs
 
 
+def reference_peak(reference: Any, duration: float) -> float:
+    """The largest ‖r(t)‖₂ of a reference over [0, duration]: at its breakpoints
+    (``reference.times``, where it has them) and on a grid of 2001 times.
+
+    Parameters
+    ----------
+    reference : callable
+        ``r(t)`` called on an array of times (e.g. a ``ReferenceProfile``).
+    duration : float
+        The scenario's length [s].
+
+    Returns
+    -------
+    float
+    """
+    times = np.unique(np.concatenate([np.asarray(getattr(reference, "times", ()), dtype=float),
+                                      np.linspace(0.0, duration, 2001)]))
+    times = times[(times >= 0.0) & (times <= duration)]
+    return float(np.linalg.norm(np.atleast_2d(reference(times)), axis=1).max())
+
+
 def regional_record(loop: AWLoop, reference: Any, duration: float,
                     options: SolverOptions | None = None) -> dict[str, Any]:
     """The regional part of a study record, for a loop whose plant is unstable at trim.
@@ -253,10 +274,7 @@ def regional_record(loop: AWLoop, reference: Any, duration: float,
         ``regional_error`` (``None``, or why a part is missing).
     """
     rec: dict[str, Any] = {"regional_error": None}
-    times = np.unique(np.concatenate([np.asarray(getattr(reference, "times", ()), dtype=float),
-                                      np.linspace(0.0, duration, 2001)]))
-    times = times[(times >= 0.0) & (times <= duration)]
-    amplitude = float(np.linalg.norm(np.atleast_2d(reference(times)), axis=1).max())
+    amplitude = reference_peak(reference, duration)
     rec["regional_amplitude"] = amplitude
     try:
         none = regional_analysis(loop, None, objective=REGIONAL_OBJECTIVE, options=options)
