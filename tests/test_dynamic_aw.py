@@ -37,6 +37,8 @@ from aw.iqc.design import l2_design
 from aw.iqc.dynamic import GAIN_RTOL, deviation_gain, full_order_design, reduced_order_design
 
 REPO = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.pins  # solver figures (β, ρ, L2 bounds) a BLAS kernel could move
 #: relative accuracy of an interior-point optimum at the default tolerances (the design's γ
 #: against a value it must reach or exceed)
 SOLVER_RTOL = 1e-5

@@ -12,6 +12,8 @@ from aw.core.regional import reference_amplitude, regional_analysis, regional_de
 from aw.errors import AWInputError, UnstablePlantError
 from aw.sim import simulate
 
+pytestmark = pytest.mark.pins  # solver figures (β, ρ, L2 bounds) a BLAS kernel could move
+
 
 def _unstable_loop(lower: float = -1.0, upper: float = 1.0):
     """ẋ = x + u, y = x, PI controller u = 3 e + 2 ∫e, |u| ≤ 1. With |u| ≤ 1 no controller
