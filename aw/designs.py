@@ -25,6 +25,9 @@ certificate, the certified bounds), whatever the method:
 ``robust_dynamic``  the plant's copy (or its truncation to ``order`` states) as
                 compensator dynamics, its input matrices by (22) on the augmented loop
                 (``aw.iqc.dynamic.robust_compensator``)
+``h2_dynamic``  the same dynamics, its input matrices by (14) on the augmented loop
+                (``aw.iqc.dynamic.h2_compensator``; never a larger H2 bound than the
+                static (14)'s)
 ==============  ==========================================================================
 
 A setting a method does not use is refused (``AWInputError``), never ignored.
@@ -45,7 +48,12 @@ from aw.core.structured import structured_design
 from aw.core.synthesis import Design, best_small_gain, nominal_design, robust_design
 from aw.errors import AWInputError
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design, reduced_order_design, robust_compensator
+from aw.iqc.dynamic import (
+    full_order_design,
+    h2_compensator,
+    reduced_order_design,
+    robust_compensator,
+)
 
 __all__ = ["METHODS", "design"]
 
@@ -60,6 +68,7 @@ METHODS: dict[str, tuple[str, ...]] = {
     "full_order": ("effort",),
     "reduced_order": ("order",),
     "robust_dynamic": ("Qc", "Rc", "alpha", "order"),
+    "h2_dynamic": ("Qc", "Rc", "order"),
 }
 
 
@@ -78,11 +87,12 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         The loop of eq. (9).
     method : str, optional
         ``"nominal"`` (default), ``"robust"``, ``"structured"``, ``"l2"``, ``"regional"``,
-        ``"small_gain"``, ``"full_order"``, ``"reduced_order"`` or ``"robust_dynamic"``
-        (``METHODS``).
+        ``"small_gain"``, ``"full_order"``, ``"reduced_order"``, ``"robust_dynamic"`` or
+        ``"h2_dynamic"`` (``METHODS``).
     Qc, Rc : array_like, optional
         Weights of eq. (13) (``None``: identity; a vector: its diagonal); ``l2`` takes Qc
-        only.
+        only; for ``robust_dynamic`` and ``h2_dynamic`` Qc is over the n_c + n_aw states of
+        the augmented controller.
     alpha : tuple of float, optional
         (α1, α2) of (22) (``robust``, ``structured``; default (1, 1)).
     h2_form : str, optional
@@ -104,8 +114,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     effort : float, optional
         ρ ≥ 0, the weight of the compensator's control signal (``full_order``; default 1).
     order : int, optional
-        The compensator's order, 1 … n_p (``reduced_order``, required; ``robust_dynamic``,
-        default n_p, the plant's copy).
+        The compensator's order (``aw.core.compensator.reduced_model``; ``reduced_order``,
+        required; ``robust_dynamic`` and ``h2_dynamic``, default n_p, the plant's copy).
     options : SolverOptions, optional
         Solver settings, for every method (``None``: the defaults).
 
@@ -113,8 +123,9 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     -------
     Design
         The gain with its verified certificate and bounds (``h2_bound``; ``gamma_certified``
-        for ``robust``, ``structured`` and ``small_gain``; ``l2_bound`` for ``l2`` and
-        ``full_order`` and ``reduced_order``; ``compensator`` for the dynamic methods;
+        for ``robust``, ``structured``, ``small_gain`` and ``robust_dynamic``; ``l2_bound``
+        for ``l2``, ``full_order`` and ``reduced_order``; ``compensator`` for the dynamic
+        methods;
         ``region`` for ``regional``; ``L_tilde`` with ``feedthrough``).
 
     Raises
@@ -160,6 +171,9 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         dyn = reduced_model(loop, loop.n_plant if order is None else order)
         return robust_compensator(loop, dyn, Qc=Qc, Rc=Rc, alpha=alpha or (1.0, 1.0),
                                   options=options)
+    if method == "h2_dynamic":
+        dyn = reduced_model(loop, loop.n_plant if order is None else order)
+        return h2_compensator(loop, dyn, Qc=Qc, Rc=Rc, options=options)
     if method == "regional":
         region = regional_design(loop, objective=objective or "box", directions=directions,
                                  options=options)

@@ -7,14 +7,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aw.core.compensator import full_order
+from aw.core.compensator import full_order, reduced_model
 from aw.core.structured import structured_design
 from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.designs import METHODS, design
 from aw.errors import AWInputError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import full_order_design, reduced_order_design, robust_compensator
+from aw.iqc.dynamic import (
+    full_order_design,
+    h2_compensator,
+    reduced_order_design,
+    robust_compensator,
+)
 
 
 @pytest.fixture(scope="module")
@@ -29,17 +34,19 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
            "l2": l2_design(loop), "full_order": full_order_design(loop, effort=0.5),
            "robust_dynamic": robust_compensator(
                loop, full_order(loop, np.zeros((loop.m, loop.n_plant))), alpha=(1.0, 0.1)),
-           "reduced_order": reduced_order_design(loop, 2)}
+           "reduced_order": reduced_order_design(loop, 2),
+           "h2_dynamic": h2_compensator(loop, reduced_model(loop, 2), Rc=[1.0, 2.0])}
     settings = {"nominal": {"feedthrough": "offdiagonal"}, "robust": {"alpha": (1.0, 0.1)},
                 "structured": {"alpha": (1.0, 0.1)}, "l2": {}, "full_order": {"effort": 0.5},
-                "robust_dynamic": {"alpha": (1.0, 0.1)}, "reduced_order": {"order": 2}}
+                "robust_dynamic": {"alpha": (1.0, 0.1)}, "reduced_order": {"order": 2},
+                "h2_dynamic": {"order": 2, "Rc": [1.0, 2.0]}}
     assert set(own) | {"regional", "small_gain"} == set(METHODS)  # those two: below
     for method, ref in own.items():
         d = design(loop, method, **settings[method])
         assert isinstance(d, Design) and d.verified, method
         assert d.method == ref.method
         assert np.array_equal(d.L, ref.L), method
-    for method in ("full_order", "robust_dynamic", "reduced_order"):
+    for method in ("full_order", "robust_dynamic", "reduced_order", "h2_dynamic"):
         got = design(loop, method, **settings[method]).compensator
         assert np.array_equal(got.A, own[method].compensator.A), method
         assert np.array_equal(got.B, own[method].compensator.B), method
@@ -55,7 +62,9 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
 @pytest.mark.parametrize("method, setting", [("nominal", {"alpha": (1.0, 1.0)}),
                                              ("l2", {"Rc": [1.0, 2.0]}),
                                              ("structured", {"feedthrough": "full"}),
-                                             ("nominal", {"dscale": [1.0, 1.0]})])
+                                             ("nominal", {"dscale": [1.0, 1.0]}),
+                                             ("h2_dynamic", {"alpha": (1.0, 1.0)}),
+                                             ("h2_dynamic", {"effort": 1.0})])
 def test_a_setting_the_method_does_not_take_is_refused(loop, method, setting):
     with pytest.raises(AWInputError, match=f"method '{method}' does not take"):
         design(loop, method, **setting)

@@ -13,7 +13,11 @@ Independent reasons for the expected values:
 * the IMC compensator is a feasible point of the full-order design LMI (u_d = 0), so the
   design's γ is at most its gain; the analysis of the returned compensator is a second,
   independent LMI with its own frequency twin;
-* a simulated run of the deviation loop (scipy's LSODA on the Lur'e ODE) obeys the bound.
+* a simulated run of the deviation loop (scipy's LSODA on the Lur'e ODE) obeys the bound;
+* the static gain is the compensator with B_aw = 0, whose states are never excited: every
+  design on the augmented loop (the L2 designs, (14) of ``h2_compensator``) contains it, so
+  its bound is at most the static design's; its exact H2 norm (a Gramian) and circle
+  margin (the frequency twin) are the static gain's.
 """
 
 from __future__ import annotations
@@ -30,11 +34,28 @@ import pytest
 import scipy.integrate
 
 from aw.cli import main
-from aw.core.compensator import Compensator, deviation_loop, full_order, reduced_model
+from aw.core.compensator import (
+    Compensator,
+    augmented_loop,
+    deviation_loop,
+    from_augmented_gain,
+    full_order,
+    reduced_model,
+)
+from aw.core.frequency import sector_margin_frequency
+from aw.core.loop import mismatch_system
+from aw.core.synthesis import nominal_design
 from aw.errors import AWInputError, DimensionError
 from aw.examples import servo_loop
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import GAIN_RTOL, deviation_gain, full_order_design, reduced_order_design
+from aw.iqc.dynamic import (
+    GAIN_RTOL,
+    certified_deviation_gain,
+    deviation_gain,
+    full_order_design,
+    h2_compensator,
+    reduced_order_design,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -392,3 +413,81 @@ def test_a_near_global_sector_agrees_after_the_strictness_retry(loop) -> None:
     d = reduced_order_design(near, loop.n_plant)
     assert d.verified and d.deviation.verified
     assert d.deviation.l2_gain <= d.l2_bound * (1 + GAIN_RTOL)
+
+
+@pytest.fixture(scope="module")
+def static14(loop):
+    """The paper's nominal design (14) of the servo loop, identity weights."""
+    return nominal_design(loop)
+
+
+def _h2(sys: control.StateSpace) -> float:
+    return float(control.norm(sys, p=2))
+
+
+def test_the_embedded_static_gain_keeps_its_h2_index_and_circle_margin(loop, static14):
+    """B_aw = 0, D_v1 = −L: the compensator's states stay at rest, so on the augmented loop
+    the exact H2 index (13) (Qc = I over n_c + n_aw states) and the circle criterion's
+    margin are the static gain's — the reason the dynamic (14) is never worse."""
+    static_h2 = _h2(mismatch_system(loop, static14.L))
+    static_kappa = sector_margin_frequency(loop.lure(static14.L)).value
+    for k in (2, loop.n_plant):
+        dyn = reduced_model(loop, k)
+        emb = from_augmented_gain(loop, dyn, np.vstack([static14.L, np.zeros((k, loop.m))]))
+        aug, L_hat = augmented_loop(loop, emb)
+        assert _h2(mismatch_system(aug, L_hat)) == pytest.approx(static_h2, rel=1e-8)
+        assert sector_margin_frequency(aug.lure(L_hat)).value == pytest.approx(static_kappa,
+                                                                               rel=1e-6)
+
+
+def test_h2_compensator_is_never_above_the_static_14(loop, static14):
+    for k in (2, loop.n_plant):
+        dyn = reduced_model(loop, k)
+        d = h2_compensator(loop, dyn)
+        assert d.verified and d.compensator.order == k and d.method == "nominal (14), dynamic"
+        np.testing.assert_array_equal(d.compensator.A, dyn.A)
+        np.testing.assert_array_equal(d.compensator.C, dyn.C)
+        assert not np.any(d.compensator.D[loop.n_controller:])
+        assert d.h2_bound <= static14.h2_bound * (1 + SOLVER_RTOL), (k, d.h2_bound)
+        # the certified bound is above the exact H2 norm of its own compensator (a Gramian)
+        aug, L_hat = augmented_loop(loop, d.compensator)
+        assert _h2(mismatch_system(aug, L_hat)) <= d.h2_bound * (1 + SOLVER_RTOL)
+        # and the circle criterion holds on the augmented loop (the twin of its LMI)
+        assert sector_margin_frequency(aug.lure(L_hat)).value >= 1.0 - 1e-6
+    with pytest.raises(AWInputError, match="Qc"):
+        h2_compensator(loop, reduced_model(loop, 2), Qc=np.eye(loop.n_controller))
+
+
+def test_cli_h2_dynamic_design(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "h2.json"
+    assert main(["design", str(system), "--order", "2", "--h2", "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    rec = json.loads(out.read_text())
+    loop = servo_loop()
+    assert printed["order"] == rec["order"] == 2 and rec["verified"]
+    assert rec["method"] == "nominal (14), dynamic"
+    assert len(rec["Qc_diag"]) == loop.n_controller + 2 and rec["certificate"]["verified"]
+    comp = Compensator.from_dict(rec["compensator"], loop)
+    static = tmp_path / "static.json"
+    assert main(["design", str(system), "--out", str(static)]) == 0
+    assert rec["h2_bound"] <= json.loads(static.read_text())["h2_bound"] * (1 + SOLVER_RTOL)
+    # the deviation bound is the file's compensator's, on the static designs' measure
+    again, why = certified_deviation_gain(loop, comp, escalate=False)
+    if rec["deviation_l2_bound"] is None:
+        assert again is None and rec["deviation_l2_note"].startswith("not")
+    else:
+        assert rec["deviation_l2_bound"] == pytest.approx(again, rel=1e-6)
+    for bad in (["--h2"], ["--order", "full", "--h2", "--robust"],
+                ["--order", "full", "--h2", "--alpha", "1,1"],
+                ["--order", "full", "--h2", "--effort", "1"],
+                ["--order", "full", "--h2", "--qc", "1,2"],  # needs n_c + 4 values
+                ["--regional", "--h2"]):
+        assert main(["design", str(system), *bad, "--out", str(tmp_path / "x.json")]) == 2, bad
+        assert not (tmp_path / "x.json").exists()
+    proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--h2",
+                           "--out", str(out)], capture_output=True, text=True, cwd=REPO,
+                          check=False)
+    assert proc.returncode == 2 and "--h2 needs --order" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+

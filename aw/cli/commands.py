@@ -164,14 +164,16 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
 
 def _deviation_bound(loop: AWLoop, design: Design, options: SolverOptions,
                      ) -> tuple[float | None, str | None]:
-    """The certified L2 gain u_lin → y_unc − y of a static design (the measure of the
-    dynamic designs, ``aw.iqc.dynamic.deviation_gain``), or ``None`` and why."""
+    """The certified L2 gain u_lin → y_unc − y of a design (the measure of the dynamic
+    designs, ``aw.iqc.dynamic.deviation_gain``; its compensator, or the static gain's), or
+    ``None`` and why."""
     if design.L_tilde is not None:
         return None, "not defined with the feedthrough L̃ (an algebraic loop)"
+    comp = design.compensator if design.compensator is not None else \
+        Compensator.static(design.L)
     # one solve: a design of (14) sits at the circle criterion's boundary (κ* ≈ 1), where no
     # finite gain is certified and retries at larger margins cost seconds
-    gain, why = certified_deviation_gain(loop, Compensator.static(design.L), options=options,
-                                         escalate=False)
+    gain, why = certified_deviation_gain(loop, comp, options=options, escalate=False)
     return (gain, None) if gain is not None else (None, f"not certified: {why}")
 
 
@@ -192,6 +194,12 @@ def _regional_hint(fn):
 @_regional_hint
 def _cmd_design(args: argparse.Namespace) -> int:
     if args.regional:
+        dynamic = [flag for flag, given in (("--order", args.order is not None),
+                                            ("--h2", args.h2),
+                                            ("--effort", args.effort is not None)) if given]
+        if dynamic:
+            raise AWInputError(f"--regional does not combine with {', '.join(dynamic)} (the "
+                               "regional design is of a static gain)")
         from aw.cli import regional
 
         return regional.design(args)
@@ -200,6 +208,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
         return _dynamic_design(args)
     if args.effort is not None:
         raise AWInputError("--effort needs --order")
+    if args.h2:
+        raise AWInputError("--h2 needs --order (it designs a compensator's input matrices by "
+                           "(14); without --order the design is (14) already)")
     feedthrough = getattr(args, "feedthrough", None)
     if feedthrough is not None and args.weight is not None:
         raise AWInputError("--feedthrough does not combine with --weight")
@@ -251,14 +262,20 @@ def _order(value: str, loop: AWLoop) -> int | None:
 def _dynamic_design(args: argparse.Namespace) -> int:
     """``design --order full|K``: the full- or reduced-order compensator, its L2 bound and
     certificates."""
+    if args.robust and args.h2:
+        raise AWInputError("--h2 and --robust are two criteria for the compensator's input "
+                           "matrices, (14) and (22): give one")
     if args.robust:
         return _robust_dynamic_design(args)
+    if args.h2:
+        return _h2_dynamic_design(args)
     taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
                                       ("--alpha", args.alpha), ("--weight", args.weight),
                                       ("--feedthrough", args.feedthrough)) if value]
     if taken:
         raise AWInputError(f"--order does not combine with {', '.join(taken)} without "
-                           "--robust (the full-order design has one criterion, the L2 gain)")
+                           "--robust or --h2 (the full-order design has one criterion, the "
+                           "L2 gain)")
     loop = read_system(args.system)
     order = _order(args.order, loop)
     if order is not None and args.effort is not None:
@@ -336,6 +353,44 @@ def _robust_dynamic_design(args: argparse.Namespace) -> int:
     }
     write_json(args.out, record)
     print(json.dumps({k: record[k] for k in ("order", "gamma_certified", "h2_bound",
+                                             "verified")}))
+    return 0
+
+
+def _h2_dynamic_design(args: argparse.Namespace) -> int:
+    """``design --order full|K --h2``: the plant's copy (or its truncation to K states) as
+    dynamics, its input matrices by (14) on the augmented loop; DESIGN.json holds the H2
+    bound, the certificates and the deviation L2 bound of the static designs' record."""
+    taken = [flag for flag, value in (("--weight", args.weight), ("--alpha", args.alpha),
+                                      ("--feedthrough", args.feedthrough),
+                                      ("--effort", args.effort)) if value is not None]
+    if taken:
+        raise AWInputError(f"--order --h2 does not combine with {', '.join(taken)}")
+    loop = read_system(args.system)
+    order = _order(args.order, loop)
+    k = loop.n_controller + (loop.n_plant if order is None else order)
+    Qc = _numbers(args.qc, "--qc", k)
+    Rc = _numbers(args.rc, "--rc", loop.m)
+    options = SolverOptions(args.solver)
+    design = synthesise(loop, "h2_dynamic", Qc=Qc, Rc=Rc, order=order, options=options)
+    deviation, note = _deviation_bound(loop, design, options)
+    record = {
+        "compensator": design.compensator.as_dict(),
+        "order": design.compensator.order,
+        "h2_bound": design.h2_bound,
+        "deviation_l2_bound": deviation,
+        **({} if note is None else {"deviation_l2_note": note}),
+        "verified": design.verified,
+        "method": design.method,
+        "Qc_diag": np.diag(design.Qc).tolist(),
+        "Rc_diag": np.diag(design.Rc).tolist(),
+        "solver": options.solver,
+        "certificate": design.certificate.as_dict(),
+        "h2_certificate": (None if design.h2_certificate is None
+                           else design.h2_certificate.as_dict()),
+    }
+    write_json(args.out, record)
+    print(json.dumps({k: record[k] for k in ("order", "h2_bound", "deviation_l2_bound",
                                              "verified")}))
     return 0
 
@@ -431,6 +486,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "K states as dynamics, its input matrices minimising the L2 gain to "
                    "y_unc − y; DESIGN.json then holds \"compensator\" (README, the "
                    "compensator's interface)")
+    d.add_argument("--h2", action="store_true",
+                   help="with --order: the compensator's input matrices by (14) on the "
+                   "controller with the compensator's states appended (--qc over those "
+                   "n_c + K states); DESIGN.json then holds \"compensator\", \"h2_bound\" "
+                   "and \"deviation_l2_bound\"")
     d.add_argument("--effort", type=float,
                    help="with --order: the weight of the compensator's own control signal, in "
                    "units of the plant's gain ‖G‖∞ (default 1)")

@@ -47,6 +47,10 @@ compensator that minimises it.
 * ``robust_compensator`` — a compensator of given dynamics (e.g. the plant's copy) whose
   input matrices are designed by the robust LMI (22) on the augmented loop: robustness to
   the actuator against the paper's H2 criterion, as (22) trades them for a static gain.
+* ``h2_compensator`` — the same for the paper's nominal LMI (14): the input matrices that
+  minimise the H2 bound of the augmented controller's state mismatch under the circle
+  criterion. The static gain is the case ``B_aw = 0`` (the compensator's states then stay
+  at rest and their mismatch is zero), so its bound is never above the static (14)'s.
 """
 
 from __future__ import annotations
@@ -72,14 +76,14 @@ from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import AWLoop
 from aw.core.scaling import time_scale
-from aw.core.synthesis import Design, robust_design
+from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
 from aw.iqc.design import l2_design, sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
 __all__ = ["GAIN_RTOL", "certified_deviation_gain", "deviation_gain", "full_order_design",
-           "reduced_order_design", "robust_compensator"]
+           "h2_compensator", "reduced_order_design", "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
@@ -364,3 +368,54 @@ def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | N
                   gamma_certified=d.gamma_certified, method="robust (22), dynamic",
                   Qc=d.Qc, Rc=d.Rc, alpha=d.alpha, certificate=d.certificate,
                   h2_certificate=d.h2_certificate, compensator=comp)
+
+
+def h2_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None = None,
+                   Rc: ArrayLike | None = None, options: SolverOptions | None = None,
+                   ) -> Design:
+    """A dynamic compensator with the given dynamics whose input matrices are designed by
+    the paper's nominal LMI (14) on the augmented loop (``aw.core.synthesis.nominal_design``
+    over ``L̂ = −[D_v1; B_aw]``, ``aw.core.compensator.augmented_loop``; the LMI is the
+    static design's, not restated): the least H2 bound of the augmented controller's state
+    mismatch, eqs. (12)–(13) over its n_c + n_aw states, under the circle criterion.
+
+    The static gain L is the case ``B_aw = 0``, ``D_v1 = −L``: the compensator's states are
+    then never excited, so their mismatch is zero and the index is the static one's with
+    the controller's block of ``Qc``. The design's bound is therefore never above the static
+    design (14)'s with that block (to the solver's accuracy; book, chapter 10).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9).
+    dynamics : Compensator
+        Its ``A`` and ``C`` (and the zero v2 rows of ``D``) are kept; e.g.
+        ``aw.core.compensator.reduced_model(loop, k)``.
+    Qc, Rc : array_like or None
+        Weights of (13) over the augmented controller's n_c + n_aw states and the m inputs
+        (``None``: identity; a vector: its diagonal).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    Design
+        ``compensator`` (the dynamics with the designed ``B`` and ``D``), ``L`` zero,
+        ``h2_bound`` of (14) on the augmented loop (with its ``h2_certificate`` where it
+        was tightened), method ``"nominal (14), dynamic"``.
+
+    Raises
+    ------
+    AWInputError
+        Malformed weights, or dynamics that do not fit the loop.
+    LMIInfeasibleError
+        As ``aw.core.synthesis.nominal_design``.
+    """
+    dyn = dynamics.checked(loop)
+    aug, _ = augmented_loop(loop, dyn)
+    d = nominal_design(aug, Qc, Rc, options=options)
+    comp = from_augmented_gain(loop, dyn, d.L)
+    return Design(L=np.zeros((loop.n_controller, loop.m)), h2_bound=d.h2_bound,
+                  gamma_certified=None, method="nominal (14), dynamic", Qc=d.Qc, Rc=d.Rc,
+                  alpha=None, certificate=d.certificate, h2_certificate=d.h2_certificate,
+                  compensator=comp)
