@@ -227,16 +227,19 @@ def test_cli_order_refuses_static_options(tmp_path: Path) -> None:
                   ["--order", "full", "--qc", "1"]):
         assert main(["design", str(system), *extra, "--out", str(out)]) == 2, extra
         assert not out.exists()
-    for bad in (["--order", "0"], ["--order", "5"], ["--order", "two"],
-                ["--order", "2", "--effort", "1"]):  # the servo plant has 4 states
+    # the servo loop: n_p + n_c = 4 + 6 = 10 is the largest order
+    for bad in (["--order", "0"], ["--order", "11"], ["--order", "two"],
+                ["--order", "2", "--effort", "1"], ["--order", "6", "--robust", "--qc", "1,2"]):
         assert main(["design", str(system), *bad, "--out", str(out)]) == 2, bad
         assert not out.exists()
-    proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--order", "7",
-                           "--out", str(out)], capture_output=True, text=True, cwd=REPO,
-                          check=False)
-    assert proc.returncode == 2, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert not out.exists()
+    for order in ("11", "-1"):
+        proc = subprocess.run([sys.executable, "-m", "aw", "design", str(system), "--order",
+                               order, "--out", str(out)], capture_output=True, text=True,
+                              cwd=REPO, check=False)
+        assert proc.returncode == 2, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+        assert "4 + 6 = 10" in proc.stderr
+        assert not out.exists()
 
 
 def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsys,
@@ -379,8 +382,9 @@ def test_reduced_model_keeps_the_plant_for_the_full_order(loop) -> None:
     # balanced truncation: ‖G − G_r‖∞ ≤ 2 × the sum of the discarded Hankel values
     hsv = control.hankel_singular_values(G)
     assert control.linfnorm(G - Gr)[0] <= 2 * hsv[2:].sum() * (1 + 1e-6)
-    with pytest.raises(AWInputError, match="order must be an integer from 1"):
-        reduced_model(loop, 0)
+    for bad in (0, -1, loop.n_plant + loop.n_controller + 1, 2.0, True):
+        with pytest.raises(AWInputError, match="order must be an integer from 1"):
+            reduced_model(loop, bad)
 
 
 def test_every_reduced_order_attains_the_floor_in_the_global_sector(loop, hinf) -> None:
@@ -491,3 +495,57 @@ def test_cli_h2_dynamic_design(tmp_path: Path, capsys) -> None:
     assert proc.returncode == 2 and "--h2 needs --order" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 
+
+def test_orders_above_the_plant_keep_the_copy_and_add_closed_loop_states(loop) -> None:
+    """Order n_p + j: the plant's copy and j states of the closed loop's balanced truncation
+    (plant input → plant output). With the added states' input matrix zero they stay at
+    rest, so the deviation loop's transfer functions are the copy's (evaluated, not solved):
+    every design on these dynamics contains the copy's."""
+    n_p, nc, m = loop.n_plant, loop.n_controller, loop.m
+    copy = reduced_model(loop, n_p)
+    for j in (1, nc):
+        dyn = reduced_model(loop, n_p + j)
+        assert dyn.order == n_p + j
+        np.testing.assert_array_equal(dyn.A[:n_p, :n_p], loop.Ap)
+        assert not np.any(dyn.A[:n_p, n_p:]) and not np.any(dyn.A[n_p:, :n_p])
+        assert np.all(np.linalg.eigvals(dyn.A).real < 0)
+        # the added states' model: ‖T − T_j‖∞ ≤ 2 × the discarded Hankel values of the
+        # closed loop T = Cp (sI − A)⁻¹ [Bp; 0] (balanced truncation's bound)
+        T = control.ss(loop.A, np.vstack([loop.Bp, np.zeros((nc, m))]),
+                       np.hstack([loop.Cp, np.zeros((loop.p, nc))]), np.zeros((loop.p, m)))
+        Tj = control.ss(dyn.A[n_p:, n_p:], dyn.B[n_p:],
+                        -np.linalg.pinv(loop.Bc) @ dyn.C[:nc, n_p:], np.zeros((loop.p, m)))
+        hsv = control.hankel_singular_values(T)
+        assert control.linfnorm(T - Tj)[0] <= 2 * hsv[j:].sum() * (1 + 1e-6) + 1e-9
+        rng = np.random.default_rng(j)
+        Dv1 = rng.standard_normal((nc, m))
+        B_copy = rng.standard_normal((n_p, m))
+        D = np.vstack([Dv1, np.zeros((m, m))])
+        small = deviation_loop(loop, Compensator(copy.A, B_copy, copy.C, D))
+        big = deviation_loop(loop, Compensator(dyn.A, np.vstack([B_copy, np.zeros((j, m))]),
+                                               dyn.C, D))
+        for w in (0.05, 0.7, 9.0):
+            def tf(lp, w=w):
+                R = np.linalg.solve(1j * w * np.eye(lp.n) - lp.A, lp.B2)
+                return np.vstack([lp.C1 @ R, lp.C2 @ R])
+            np.testing.assert_allclose(tf(big), tf(small), rtol=1e-9, atol=1e-12)
+
+
+def test_an_order_above_the_plant_designs_and_verifies(local) -> None:
+    """In the local sector [0, 0.5] the order n_p + 2 compensator is designed and certified
+    twice (its bound is never above the best static gain's: B = 0 is in its set)."""
+    k = local.n_plant + 2
+    d = reduced_order_design(local, k)
+    assert d.verified and d.compensator.order == k
+    assert d.deviation.l2_gain <= d.l2_bound * (1 + GAIN_RTOL)
+    assert d.l2_bound <= l2_design(local, output="deviation").l2_bound * (1 + SOLVER_RTOL)
+    assert not np.any(d.compensator.D[local.n_controller:])
+
+
+def test_cli_order_above_the_plant(tmp_path: Path, capsys) -> None:
+    system = _servo_system(tmp_path)
+    out = tmp_path / "design.json"
+    assert main(["design", str(system), "--order", "6", "--out", str(out)]) == 0
+    rec = json.loads(out.read_text())
+    assert rec["order"] == 6 and rec["verified"]
+    assert np.array(rec["compensator"]["A"]).shape == (6, 6)

@@ -246,16 +246,18 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _order(value: str, loop: AWLoop) -> int | None:
-    """``--order``: ``None`` for 'full', else the integer K (1 … n_p)."""
+    """``--order``: ``None`` for 'full', else the integer K (1 … n_p + n_c)."""
     if value == "full":
         return None
     try:
         k = int(value)
     except ValueError:
         k = None
-    if k is None or not 1 <= k <= loop.n_plant:
+    top = loop.n_plant + loop.n_controller
+    if k is None or not 1 <= k <= top:
         raise AWInputError(f"--order must be 'full' or an integer from 1 to the plant's order "
-                           f"{loop.n_plant}, got {value!r}")
+                           f"plus the controller's ({loop.n_plant} + {loop.n_controller} = "
+                           f"{top}), got {value!r}")
     return k
 
 
@@ -482,8 +484,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a dynamic AW compensator instead of the static L: 'full', the "
                    "plant's order (model recovery), minimising the L2 gain from the "
                    "unconstrained controller output to [y_unc − y; effort·‖G‖∞·u_d]; or an "
-                   "integer K from 1 to the plant's order, the plant's balanced truncation to "
-                   "K states as dynamics, its input matrices minimising the L2 gain to "
+                   "integer K from 1 to the plant's order plus the controller's: the "
+                   "plant's balanced truncation to K states (K above the plant's order: the "
+                   "plant's copy and K − n_p states of the closed loop's balanced truncation) "
+                   "as dynamics, its input matrices minimising the L2 gain to "
                    "y_unc − y; DESIGN.json then holds \"compensator\" (README, the "
                    "compensator's interface)")
     d.add_argument("--h2", action="store_true",

@@ -324,12 +324,25 @@ def full_order(loop: AWLoop, F: ArrayLike) -> Compensator:
 
 
 def reduced_model(loop: AWLoop, order: int) -> Compensator:
-    """Model-recovery dynamics of a reduced order: the plant's balanced truncation to
-    ``order`` states (``control.balred``, ``method="truncate"``: strictly proper — the
-    singular-perturbation approximation, which keeps the DC gain, adds a direct feedthrough
-    that this wiring cannot take without an algebraic loop), wired like the full-order
-    compensator with F = 0 — the controller sees ``y − y_d`` with ``y_d = C_r x_aw`` — and
-    ``B = B_r``, ``D = 0``. ``order = n_p`` is the plant's own copy, ``full_order(loop, 0)``.
+    """Model-recovery dynamics of a given order, wired like the full-order compensator with
+    F = 0 — the controller sees ``y + y_d`` with ``y_d`` the model's output, ``B`` the
+    model's input matrix, ``D = 0``:
+
+    * ``1 ≤ order < n_p``: the plant's balanced truncation to ``order`` states
+      (``control.balred``, ``method="truncate"``: strictly proper — the
+      singular-perturbation approximation, which keeps the DC gain, adds a direct
+      feedthrough that this wiring cannot take without an algebraic loop);
+    * ``order = n_p``: the plant's own copy, ``full_order(loop, 0)``;
+    * ``n_p < order ≤ n_p + n_c``: the plant's copy and, beside it, the balanced truncation
+      to ``order − n_p`` states of the unconstrained closed loop of eq. (9) seen from the
+      plant input to the plant output (``Cp (sI − A)⁻¹ [Bp; 0]``), the loop's response to
+      the saturation's mismatch with the controller acting on it. The copy alone recovers
+      at the pace of the plant's open-loop modes; these states carry the closed loop's
+      modes, so the designed input matrices can also shape the response the controller
+      itself produces (book appendix, :ref:`app-dynamic-reduced`). They are Hurwitz (the
+      closed loop is), whereas a copy of the controller, with its integrators, is not.
+      With their input matrix zero they stay at rest: every design on these dynamics
+      contains the plant copy's.
 
     The reduced-order designs keep ``A`` and ``C`` and design ``B`` and the v1 rows of
     ``D`` (``aw.iqc.dynamic.reduced_order_design``).
@@ -339,7 +352,7 @@ def reduced_model(loop: AWLoop, order: int) -> Compensator:
     loop : AWLoop
         The loop of eq. (9), a stable plant.
     order : int
-        1 ≤ order ≤ n_p.
+        1 ≤ order ≤ n_p + n_c.
 
     Returns
     -------
@@ -349,21 +362,40 @@ def reduced_model(loop: AWLoop, order: int) -> Compensator:
     Raises
     ------
     AWInputError
-        ``order`` not an integer in [1, n_p]; the plant is not Hurwitz.
+        ``order`` not an integer in [1, n_p + n_c] (or the closed loop's map has fewer
+        states to keep); the plant is not Hurwitz.
     """
-    n_p = loop.n_plant
+    n_p, nc = loop.n_plant, loop.n_controller
     if isinstance(order, bool) or not isinstance(order, int | np.integer) \
-            or not 1 <= order <= n_p:
+            or not 1 <= order <= n_p + nc:
         raise AWInputError(f"the compensator's order must be an integer from 1 to the plant's "
-                           f"order {n_p} (or 'full'), got {order!r}")
+                           f"order plus the controller's, {n_p} + {nc} = {n_p + nc} (or "
+                           f"'full', {n_p}), got {order!r}")
     check_hurwitz(loop.Ap, "plant A")
+    copy = full_order(loop, np.zeros((loop.m, n_p)))
     if order == n_p:
-        return full_order(loop, np.zeros((loop.m, n_p)))
-    G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
-    red = control.balred(G, int(order), method="truncate")
+        return copy
+    if order < n_p:
+        G = control.ss(loop.Ap, loop.Bp, loop.Cp, np.zeros((loop.p, loop.m)))
+    else:  # the closed loop of eq. (9), plant input → plant output
+        A_cl, _ = closed_loop_matrices(loop.Ap, loop.Bp, loop.Cp, loop.Ac, loop.Bc, loop.Cc,
+                                       loop.Dc)
+        G = control.ss(A_cl, np.vstack([loop.Bp, np.zeros((nc, loop.m))]),
+                       np.hstack([loop.Cp, np.zeros((loop.p, nc))]),
+                       np.zeros((loop.p, loop.m)))
+    k = int(order) if order < n_p else int(order) - n_p
+    red = control.balred(G, k, method="truncate")
     Ar, Br, Cr = (np.asarray(M, dtype=float) for M in (red.A, red.B, red.C))
-    C = np.vstack([-loop.Bc @ Cr, -loop.Dc @ Cr])
-    return Compensator(Ar, Br, C, np.zeros((loop.n_controller + loop.m, loop.m))).checked(loop)
+    if Ar.shape[0] != k:
+        raise AWInputError(f"the compensator's order {order}: the closed loop's map from the "
+                           f"plant input to its output has fewer than {k} states to keep")
+    if order < n_p:
+        C = np.vstack([-loop.Bc @ Cr, -loop.Dc @ Cr])
+        return Compensator(Ar, Br, C, np.zeros((nc + loop.m, loop.m))).checked(loop)
+    A = np.block([[copy.A, np.zeros((n_p, k))], [np.zeros((k, n_p)), Ar]])
+    C = np.hstack([copy.C, np.vstack([-loop.Bc @ Cr, -loop.Dc @ Cr])])
+    return Compensator(A, np.vstack([copy.B, Br]), C,
+                       np.zeros((nc + loop.m, loop.m))).checked(loop)
 
 
 def deviation_loop(loop: AWLoop, comp: Compensator, Qc: ArrayLike | None = None) -> LureLoop:
