@@ -229,6 +229,21 @@ def test_saturating_with_actuator31_and_L_matches_solve_ivp():
     assert np.any(res.u_act[:, 1] < LOWER[1] - 1e-3)
 
 
+def test_a_switch_inside_a_step_is_located():
+    """A linear loop without dead time is integrated exactly, switches included: the steps in
+    which a channel enters or leaves its limit are split at the switch (``located_step``),
+    so a 20 ms step — 10 to 20 times the actuator's time constants — agrees with solve_ivp
+    to its own accuracy (measured: 1.4e-10 of the range), where the plain corrector's O(h²)
+    error per switch left 1.3e-4."""
+    T = 4.0
+    res = simulate_system(plant(), pi_controller(), (LOWER, UPPER), reference=R_STEP,
+                          duration=T, L=L_AW, actuator=actuator31(), dt=2e-2, output_dt=2e-2)
+    ref = Reference(actuator=actuator31(), L=L_AW).solve(res.t)
+    err = rel_errors(res, ref)
+    assert_saturates(res, res.u_act)
+    assert max(err.values()) < 1e-8, err
+
+
 def test_time_varying_reference_both_limits_matches_solve_ivp():
     def r(t: float) -> np.ndarray:
         return np.array([1.0 * (t < 3.0) - 0.5 * (t >= 3.0) + 0.2 * np.sin(3 * t),

@@ -18,12 +18,18 @@ Cox–Matthews) step on that split, μ being the mode at the start of the step:
   buffer (when every dead time is ≥ h);
 * corrector ``z_{n+1} = a + Γ₂ (w(a, t_{n+1}) − w_n − Δw_known)``; it vanishes (and is
   skipped) for a linear plant unless a channel switches mode inside the step, which costs
-  an O(h²) local error per switch.
+  an O(h²) local error per switch;
+* for a linear plant without dead time or feedthrough a switch is not corrected but
+  located (:func:`located_step`): the step is split at the switch time, the root of the
+  switching channel's ``v − limit`` on the mode's exact solution (Newton, one ``expm`` per
+  iterate, only on the steps where a mode changes), and each part is integrated exactly in
+  its mode.
 
 So the linear blocks, however stiff (the 500/1000 rad/s actuator of eq. 31, a fast
-controller pole), are integrated exactly: the scheme is exact for a linear plant, a step
-reference and no delay between saturation switches, and second order otherwise
-(first-order hold of r(t), of the delayed input and of the nonlinear residual). A callable
+controller pole), are integrated exactly: the scheme is exact (to the switch times'
+tolerance) for a linear plant without delay and a reference that is a step or linear
+between grid points, and second order otherwise (first-order hold of r(t), of the delayed
+input and of the nonlinear residual; a switch of a loop with dead time or L̃). A callable
 reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
 step grid is taken exactly; a jump between grid points is smeared over one step.
 
@@ -40,7 +46,8 @@ The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated line
 Pieces
 ------
 :class:`ModeCache` (the per-mode matrices), :func:`delay_line` (the ring buffer),
-:func:`nonlinear_residual` (the plant's residual terms of ``w``) and :func:`integrate`,
+:func:`nonlinear_residual` (the plant's residual terms of ``w``), :func:`located_step` (a
+step split at its switches) and :func:`integrate`,
 whose step loop is kept in one function on local variables: it runs 10⁴–10⁵ times per
 simulation, and the helpers it calls are closures bound to locals before the loop.
 """
@@ -57,7 +64,7 @@ from aw.sim.model import LoopModel, TimeGrid
 from aw.sim.pwl import PWLSaturation
 
 __all__ = ["DelayLine", "ModeCache", "Residual", "delay_line", "foh", "integrate",
-           "nonlinear_residual"]
+           "located_step", "nonlinear_residual"]
 
 #: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and P_μ (``u_p = P_μ v + c_μ``; diag(free) without feedthrough).
 Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -107,7 +114,8 @@ class ModeCache(dict[bytes, Mode]):
 
     Keyed by ``np.sign(v − sat(v)).tobytes()`` (0 free, ±1 at the upper / lower limit);
     the value is a :data:`Mode` ``(Φ Γ₁, Φ Γ₁ Γ₂, Γ₂, P_μ)``, stacked so that the predictor
-    is one matrix-vector product.
+    is one matrix-vector product. ``part(key, s)`` gives a mode's matrices over a part
+    ``s < h`` of a step (for a located switch; not cached).
     """
 
     def __init__(self, model: LoopModel, h: float) -> None:
@@ -115,13 +123,172 @@ class ModeCache(dict[bytes, Mode]):
         self._model = model
         self._W = model.W()
         self._h = h
+        self._A: dict[bytes, np.ndarray] = {}
+
+    def A(self, key: bytes) -> np.ndarray:
+        """A_μ of a mode.
+
+        Parameters
+        ----------
+        key : bytes
+            The mode's key.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n) ``A_μ``.
+        """
+        if key not in self._A:
+            self._A[key] = self._model.A_mode((np.frombuffer(key, dtype=float) == 0)
+                                              .astype(float))
+        return self._A[key]
+
+    @property
+    def W(self) -> np.ndarray:
+        """The input matrix of w.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, q) ``LoopModel.W()``.
+        """
+        return self._W
+
+    def part(self, key: bytes, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A mode's matrices over a step of another length.
+
+        Parameters
+        ----------
+        key : bytes
+            The mode's key.
+        s : float
+            The length of the part of a step, in seconds.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (Φ, Γ₁, Γ₂) of ``foh`` over ``s``.
+        """
+        return foh(self.A(key), self._W, s)
 
     def __missing__(self, key: bytes) -> Mode:
         free = (np.frombuffer(key, dtype=float) == 0).astype(float)
-        Phi, G1, G2 = foh(self._model.A_mode(free), self._W, self._h)
+        Phi, G1, G2 = foh(self.A(key), self._W, self._h)
         mode = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, self._model.P_mode(free))
         self[key] = mode
         return mode
+
+
+#: most saturation switches located inside one step (beyond: the step's plain corrector)
+MAX_SWITCHES = 8
+#: a located switch time is accepted when the Newton update is below this fraction of h
+SWITCH_TOL = 1e-12
+
+
+def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarray,
+                 dr: np.ndarray, key: bytes, h: float) -> np.ndarray | None:
+    """One step of a linear loop without dead time or feedthrough in which the saturation
+    mode changes, split at its switch times and each part integrated exactly in its mode.
+
+    In a mode the loop is linear and w = [r; u_p − P_μ v_z] is affine in time over the step
+    (r on its first-order hold from ``r0`` by ``dr``; the held channels' u_p at their
+    limits), so the mode's solution z(s) = Φ(s) z + Γ₁(s) w₀ + Γ₂(s) s ẇ is exact. Where the
+    mode at the end of the step differs, each changed channel's switch is the root of
+    g(s) = v_c(s) − limit in the step, found by Newton on that exact solution (the
+    derivative from ż = A_μ z + W w), kept inside its bracket; the earliest switch ends the
+    part, the channel's status changes there, and the rest of the step starts again from the
+    switch. So the step is exact up to the switch times' tolerance (``SWITCH_TOL`` h),
+    where the plain corrector leaves an O(h²) error per switch.
+
+    Parameters
+    ----------
+    modes : ModeCache
+        The loop's per-mode matrices.
+    model : LoopModel
+        A loop with a linear plant, no dead time and no feedthrough L̃.
+    z : numpy.ndarray
+        (n,) state at the step's start.
+    r0, dr : numpy.ndarray
+        (p,) the reference at the start and its change over the step.
+    key : bytes
+        The mode at the step's start.
+    h : float
+        The step.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        (n,) the state at the step's end; ``None`` when more than ``MAX_SWITCHES`` switches
+        or no bracketed root were met (the caller then takes the plain corrector).
+    """
+    Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
+    W = modes.W
+    slope = dr / h
+    t = 0.0
+    for _ in range(MAX_SWITCHES + 1):
+        status = np.frombuffer(key, dtype=float)
+        P = modes[key][3]
+        r_t = r0 + t * slope
+        vz = Cv @ z
+        v = vz + Dv @ r_t
+        up = np.where(status > 0, hi, np.where(status < 0, lo, v))  # the mode's own input
+        w0 = np.concatenate((r_t, up - P @ vz))
+        wdot = np.concatenate((slope, P @ (Dv @ slope)))
+        A = modes.A(key)
+
+        def state(s: float, z=z, w0=w0, wdot=wdot, key=key) -> np.ndarray:
+            Phi, G1, G2 = modes.part(key, s)
+            return Phi @ z + G1 @ w0 + G2 @ (wdot * s)
+
+        rest = h - t
+        z_end = state(rest)
+        v_end = Cv @ z_end + Dv @ (r0 + h * slope)
+        end = np.sign(v_end - np.minimum(np.maximum(v_end, lo), hi))
+        changed = np.flatnonzero(end != status)
+        if changed.size == 0:
+            return z_end
+        first = None  # (s, channel, its new status, z(s))
+        for c in changed.tolist():
+            old = status[c]
+            limit = (hi[c] if end[c] > 0 else lo[c]) if old == 0 else (hi[c] if old > 0 else lo[c])
+            new = end[c] if old == 0 else 0.0
+
+            def g(s: float, zs: np.ndarray, c=c, limit=limit, r_t=r_t) -> float:
+                return float(Cv[c] @ zs + Dv[c] @ (r_t + s * slope) - limit)
+
+            a, b = 0.0, rest
+            ga, gb = g(0.0, z), g(rest, z_end)
+            if ga * gb > 0 or not (np.isfinite(ga) and np.isfinite(gb)):
+                return None  # no sign change: a switch this scheme cannot place
+            s = a - ga * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+            zs = state(s)
+            for _ in range(50):
+                gs = g(s, zs)
+                if gs == 0.0:
+                    break
+                if gs * ga < 0:
+                    b, gb = s, gs
+                else:
+                    a, ga = s, gs
+                dg = float(Cv[c] @ (A @ zs + W @ (w0 + wdot * s)) + Dv[c] @ slope)
+                step = -gs / dg if dg != 0.0 else np.inf
+                s_new = s + step
+                if not (a < s_new < b):
+                    s_new = 0.5 * (a + b)  # Newton left the bracket: bisect
+                done = abs(s_new - s) <= SWITCH_TOL * h
+                s = s_new
+                zs = state(s)
+                if done:
+                    break
+            else:
+                return None
+            if first is None or s < first[0]:
+                first = (s, c, new, zs)
+        s, c, new, zs = first
+        nxt = status.copy()
+        nxt[c] = new
+        z, t, key = zs, t + s, nxt.tobytes()
+    return None
 
 
 class DelayLine(NamedTuple):
@@ -305,6 +472,8 @@ def integrate(
     const_r = ref is None
     # the corrector can be skipped when the mode at the predictor is unchanged
     skip_ok = nl is None and known_ud
+    # a linear loop without dead time or feedthrough: a switch inside a step is located
+    locate = nl is None and not has_delay and model.G is None
     # the predictor has known end-of-step inputs to account for
     has_slope = not const_r or (has_delay and known_ud)
     n_out = n_steps // every + 1
@@ -412,12 +581,19 @@ def integrate(
                 z = a
                 corrected = False
             else:
-                du_a = up_a - Pm @ vz_a
-                if nl is None:
-                    w_a = np.concatenate((r_end, du_a, ud_end) if has_delay else (r_end, du_a))
+                z_loc = None
+                if locate:  # a switch in a linear loop without dead time: located
+                    z_loc = located_step(modes, model, z, r_n, r_end - r_n, key, h)
+                if z_loc is not None:
+                    z = z_loc
                 else:
-                    w_a = np.concatenate((r_end, du_a, extra_a))
-                z = a + G2 @ (w_a - w_n - dw)
+                    du_a = up_a - Pm @ vz_a
+                    if nl is None:
+                        w_a = np.concatenate((r_end, du_a, ud_end) if has_delay
+                                             else (r_end, du_a))
+                    else:
+                        w_a = np.concatenate((r_end, du_a, extra_a))
+                    z = a + G2 @ (w_a - w_n - dw)
                 corrected = True
 
             # signals at the start of the next step
