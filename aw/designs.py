@@ -18,7 +18,8 @@ certificate, the certified bounds), whatever the method:
                 (``aw.core.synthesis.best_small_gain``; ``gamma_certified``)
 ``full_order``  a dynamic compensator of the plant's order (model recovery), minimising
                 the L2 gain u_lin → [y_unc − y; ρ‖G‖∞ u_d] (``aw.iqc.dynamic``; the
-                ``compensator`` of the result, ``L`` zero)
+                ``compensator`` of the result, ``L`` zero), with ``ball`` b certifying
+                ‖Δ̃_act‖∞ < b too
 ``reduced_order``  a compensator of order k on the plant's balanced truncation, its input
                 matrices minimising the L2 gain u_lin → y_unc − y
                 (``aw.iqc.dynamic.reduced_order_design``)
@@ -65,7 +66,7 @@ METHODS: dict[str, tuple[str, ...]] = {
     "l2": ("Qc", "output"),
     "regional": ("objective", "directions"),
     "small_gain": (),
-    "full_order": ("effort",),
+    "full_order": ("effort", "ball"),
     "reduced_order": ("order",),
     "robust_dynamic": ("Qc", "Rc", "alpha", "order"),
     "h2_dynamic": ("Qc", "Rc", "order"),
@@ -78,7 +79,8 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
            dscale: ArrayLike | None = None, feedthrough: str | None = None,
            objective: str | None = None, directions: ArrayLike | None = None,
            output: str | None = None, effort: float | None = None,
-           order: int | None = None, options: SolverOptions | None = None) -> Design:
+           ball: float | None = None, order: int | None = None,
+           options: SolverOptions | None = None) -> Design:
     """The AW gain of ``loop`` by ``method``, certified (module docstring).
 
     Parameters
@@ -113,6 +115,9 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         ``"mismatch"`` (default) or ``"deviation"`` (``l2``).
     effort : float, optional
         ρ ≥ 0, the weight of the compensator's control signal (``full_order``; default 1).
+    ball : float, optional
+        b > 0: the full-order design must also certify ‖Δ̃_act‖∞ < b (``full_order``;
+        Turner, Herrmann & Postlethwaite's robust full-order synthesis; default none).
     order : int, optional
         The compensator's order (``aw.core.compensator.reduced_model``; ``reduced_order``,
         required; ``robust_dynamic`` and ``h2_dynamic``, default n_p, the plant's copy).
@@ -153,7 +158,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
         ("dscale", dscale), ("feedthrough", feedthrough), ("objective", objective),
         ("directions", directions), ("output", output), ("effort", effort),
-        ("order", order)) if v is not None}
+        ("ball", ball), ("order", order)) if v is not None}
     unknown = [k for k in given if k not in METHODS[method]]
     if unknown:
         raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "
@@ -162,7 +167,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         return l2_design(loop, Qc, output=output or "mismatch", options=options)
     if method == "full_order":
         return full_order_design(loop, effort=1.0 if effort is None else effort,
-                                 options=options)
+                                 ball=ball, options=options)
     if method == "reduced_order":
         if order is None:
             raise AWInputError("method 'reduced_order' needs its order")

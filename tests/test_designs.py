@@ -55,6 +55,11 @@ def test_every_method_returns_a_verified_design_equal_to_its_own_function(loop):
     assert design(loop, "nominal", feedthrough="offdiagonal").L_tilde is not None
     # the robust dynamic design on a truncation keeps that truncation's dynamics
     assert design(loop, "robust_dynamic", alpha=(1.0, 0.1), order=2).compensator.order == 2
+    # the robust full-order design: the ball is a setting of full_order
+    robust = design(loop, "full_order", effort=0.5, ball=2.0)
+    assert robust.verified and robust.gamma_certified == 2.0
+    with pytest.raises(AWInputError, match="does not take ball"):
+        design(loop, "reduced_order", order=2, ball=2.0)
     with pytest.raises(AWInputError, match="needs its order"):
         design(loop, "reduced_order")
 

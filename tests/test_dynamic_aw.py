@@ -17,7 +17,10 @@ Independent reasons for the expected values:
 * the static gain is the compensator with B_aw = 0, whose states are never excited: every
   design on the augmented loop (the L2 designs, (14) of ``h2_compensator``) contains it, so
   its bound is at most the static design's; its exact H2 norm (a Gramian) and circle
-  margin (the frequency twin) are the static gain's.
+  margin (the frequency twin) are the static gain's;
+* with model recovery the loop seen by Δ̃ is the plant copy's (transfer functions evaluated,
+  appendix): the robust full-order design's ball is certified again by Table I's analysis
+  on the whole augmented loop, and a larger ball cannot lower the least gain (nested sets).
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ from aw.examples import servo_loop
 from aw.iqc.design import l2_design
 from aw.iqc.dynamic import (
     GAIN_RTOL,
+    actuator_margin,
     certified_deviation_gain,
     deviation_gain,
     full_order_design,
@@ -549,3 +553,48 @@ def test_cli_order_above_the_plant(tmp_path: Path, capsys) -> None:
     rec = json.loads(out.read_text())
     assert rec["order"] == 6 and rec["verified"]
     assert np.array(rec["compensator"]["A"]).shape == (6, 6)
+
+
+def test_model_recovery_leaves_the_uncertainty_only_the_copy_s_loop(local) -> None:
+    """The appendix's derivation: with the model-recovery compensator the augmented loop (16)
+    seen by Δ̃ and the dead-zone — the map (w1, w2) → (z1, v) — is the plant copy's Lur'e
+    loop ẋ = (Ap + Bp F) x + Bp (w2 − w1), z1 = −F x, v = −F x + w1 (evaluated at
+    frequencies, not solved): the unconstrained loop decouples for every Δ̃."""
+    F = np.array([[-0.5, -0.3, 0.0, 0.1], [0.2, -0.4, -0.6, -0.2]])[:, :local.n_plant]
+    aug, L_hat = augmented_loop(local, full_order(local, F))
+    lp = aug.lure(L_hat)
+    AF = local.Ap + local.Bp @ F
+    m, n_p = local.m, local.n_plant
+    for w in (0.03, 0.8, 11.0):
+        R = np.linalg.solve(1j * w * np.eye(lp.n) - lp.A, np.hstack([lp.B1, lp.B2]))
+        got = np.vstack([lp.C1 @ R, lp.C2 @ R + np.hstack([lp.D21, lp.D22])])
+        Rc = np.linalg.solve(1j * w * np.eye(n_p) - AF, np.hstack([-local.Bp, local.Bp]))
+        want = np.vstack([-F @ Rc, -F @ Rc + np.hstack([np.eye(m), np.zeros((m, m))])])
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-11)
+
+
+@pytest.fixture(scope="module")
+def robust_designs(local):
+    return {b: full_order_design(local, effort=0.0, ball=b) for b in (1.0, 4.0)}
+
+
+def test_the_robust_full_order_design_certifies_its_ball(local, robust_designs) -> None:
+    """The design's ball is certified again by Table I's analysis (20) on the whole augmented
+    loop (its transfer through Δ̃ is the copy's: the test above), whose LMI is a lower bound
+    of its exact twin; a larger ball shrinks the feasible set, so the least gain does not
+    fall, and the design without a ball is never worse."""
+    free = full_order_design(local, effort=0.0)
+    for b, d in robust_designs.items():
+        assert d.verified and d.gamma_certified == b and d.method == "full-order AW, robust"
+        margin, twin = actuator_margin(local, d.compensator)
+        assert margin.verified and margin.value >= b * (1 - SOLVER_RTOL), (b, margin.value)
+        assert margin.value <= twin * (1 + 1e-6)
+        assert d.l2_bound >= free.l2_bound * (1 - SOLVER_RTOL)
+    assert robust_designs[4.0].l2_bound >= robust_designs[1.0].l2_bound * (1 - SOLVER_RTOL)
+    # without the ball the design certifies less than the ball of 4 on this loop: the
+    # constraint is active
+    assert actuator_margin(local, free.compensator)[0].value < 4.0
+    for bad in (0.0, -1.0, float("inf"), True):
+        with pytest.raises(AWInputError, match="ball"):
+            full_order_design(local, ball=bad)
+

@@ -35,6 +35,20 @@ compensator that minimises it.
   in numpy, and the compensator it returns is certified again, independently, by
   ``deviation_gain`` (its own LMI, re-check and frequency twin) on the whole deviation
   loop. Book appendix, :ref:`app-dynamic-aw`.
+
+  With ``ball`` b the design must also certify the actuator's ball ‖Δ̃‖∞ < b of (22)
+  (Turner, Herrmann & Postlethwaite's robust full-order synthesis): with model recovery the
+  unconstrained loop decouples for every Δ̃ and the saturation, and what is left is the
+  plant copy's Lur'e loop, in which Δ̃ sees ``z1 = u_d = −F x_aw``, the copy receives
+  ``q − w1`` and the dead-zone ``v = u_lin + u_d + w1`` (book appendix,
+  :ref:`app-dynamic-thp`). The robust LMI (21) of that loop
+  (``aw.core.lmi.conditions.robust_lmi``, the one statement of it) in the same variables,
+  ``A X → A Q + B Y`` and ``C X → −Y`` with ``X = I``, is linear in (Q, Y), and shares Q and
+  Y with the L2 LMI: a common Lyapunov matrix, so the pair is a sufficient condition, a
+  restriction of each. F = 0 satisfies (21) for every b (with Q large enough: the loop
+  through Δ̃ is open), but the L2 LMI may need a smaller Q, so for a large b the joint
+  problem can be infeasible (``LMIInfeasibleError``). ``actuator_margin`` certifies the
+  ball of any compensator independently, on the whole augmented loop.
 * ``reduced_order_design`` — a compensator of reduced order k: the plant's balanced
   truncation to k states as its dynamics (``aw.core.compensator.reduced_model``), its input
   matrices ``B`` and the v1 rows of ``D`` designed by the static L2 design of the deviation
@@ -62,6 +76,7 @@ from types import SimpleNamespace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aw.core.analysis import Margin, allowable_uncertainty
 from aw.core.compensator import (
     Compensator,
     augmented_loop,
@@ -71,10 +86,13 @@ from aw.core.compensator import (
     plant_gain,
     reduced_model,
 )
+from aw.core.frequency import allowable_uncertainty_frequency
 from aw.core.linalg import balancing_transformation, check_hurwitz
+from aw.core.lmi import conditions as lmis
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import AWLoop
+from aw.core.lure import LureLoop
 from aw.core.scaling import time_scale
 from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
@@ -82,8 +100,8 @@ from aw.iqc.analysis import IQCResult, iqc_analysis
 from aw.iqc.design import l2_design, sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["GAIN_RTOL", "certified_deviation_gain", "deviation_gain", "full_order_design",
-           "h2_compensator", "reduced_order_design", "robust_compensator"]
+__all__ = ["GAIN_RTOL", "actuator_margin", "certified_deviation_gain", "deviation_gain",
+           "full_order_design", "h2_compensator", "reduced_order_design", "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
@@ -181,7 +199,7 @@ def certified_deviation_gain(loop: AWLoop, comp: Compensator, *,
     return res.l2_gain, None
 
 
-def full_order_design(loop: AWLoop, *, effort: float = 1.0,
+def full_order_design(loop: AWLoop, *, effort: float = 1.0, ball: float | None = None,
                       options: SolverOptions | None = None) -> Design:
     """The full-order compensator minimising the sector-certified L2 gain u_lin →
     ``[y_unc − y; ρ ‖G‖∞ u_d]`` (module docstring).
@@ -195,6 +213,10 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
         units of ‖G‖∞ (``plant_gain``; the output is ``[y_d; ρ ‖G‖∞ u_d]``, so ρ = 1 charges
         u_d as much as the deviation it would cause through the plant's gain, free of the
         loop's units; 0: the deviation alone, whose optimum is degenerate).
+    ball : float or None, default None
+        b > 0: the design must certify ``Δ_act = I + Δ̃`` for every ‖Δ̃‖∞ < b (the robust
+        LMI (21) of the plant copy's loop with the same Q and Y, module docstring), in the
+        loop's sector; ``None``: no robustness constraint.
     options : SolverOptions or None, default None
         Solver settings.
 
@@ -203,14 +225,15 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     Design
         ``compensator`` (order n_p, ``D = 0``), ``L`` zero (no static part), ``l2_bound``
         the design's certified γ (a bound of the gain u_lin → y_unc − y too), ``deviation``
-        the independent analysis of u_lin → y_unc − y, method ``"full-order AW"``;
+        the independent analysis of u_lin → y_unc − y, ``gamma_certified`` the ball b (or
+        ``None``), method ``"full-order AW"`` (``"full-order AW, robust"`` with a ball);
         ``verified`` when the design's re-check, the analysis's re-check and twin pass and
         the analysis's gain is within ``GAIN_RTOL`` of γ.
 
     Raises
     ------
     AWInputError
-        ``effort`` not a finite number ≥ 0.
+        ``effort`` not a finite number ≥ 0, or ``ball`` not a finite number > 0.
     UnstablePlantError
         The plant is not Hurwitz (the full-order synthesis needs a stable plant).
     LMIInfeasibleError
@@ -221,6 +244,10 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
             or not math.isfinite(effort) or effort < 0:
         raise AWInputError(f"full_order_design: effort must be a finite number ≥ 0, got "
                            f"{effort!r}")
+    if ball is not None and (isinstance(ball, bool) or not isinstance(ball, int | float)
+                             or not math.isfinite(ball) or ball <= 0):
+        raise AWInputError(f"full_order_design: ball must be a finite number > 0, got "
+                           f"{ball!r}")
     check_hurwitz(loop.Ap, "plant A")
     Ap, Bp, Cp = loop.Ap, loop.Bp, loop.Cp
     n, m = loop.n_plant, loop.m
@@ -237,7 +264,8 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     def problem(g_cap: float | None) -> LMIProblem:
         """The LMI with γ² free (``None``: minimised) or capped, F Q Fᵀ ⪯ s I minimised."""
         prob = LMIProblem("full-order AW design (L2 gain u_lin → [y_unc − y; ρ‖G‖ u_d], "
-                          "sector)" + ("" if g_cap is None else ", least F at the optimum"))
+                          "sector)" + ("" if ball is None else f", robust (ball {ball:g})")
+                          + ("" if g_cap is None else ", least F at the optimum"))
         prob.symmetric("Q", n)
         prob.vector("u", m)
         prob.matrix("Y", (m, n))
@@ -252,6 +280,18 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
                                  -val.Y.T @ K, XCz, ops.diag(val.u), K, g)
 
         prob.add("full-order AW LMI (sector)", lmi)
+        if ball is not None:
+            def robust(val: SimpleNamespace, ops: SimpleNamespace):
+                # (21) of the copy's loop ẋ = (A + B F) x + B (w2 − w1), z1 = −F x,
+                # v = −F x + w1 (+ u_lin), in the variables of the L2 LMI: with X = I the
+                # blocks A X and C X are A Q + B Y and −Y (the congruence by Q)
+                lp = LureLoop(A=A @ val.Q + B @ val.Y, B1=-B, B2=B, C1=-val.Y, C2=-val.Y,
+                              D21=np.eye(m), D22=np.zeros((m, m)), sector=K,
+                              Cz=np.zeros((0, n)))
+                return lmis.robust_lmi(lp, np.eye(n), 1.0 / float(ball) ** 2, ops.bmat,
+                                       t=float(ball))
+
+            prob.add("robust LMI (21) of the plant copy, ‖Δ̃‖∞ < ball", robust)
         prob.add("Q > 0", lambda val, ops: val.Q, ">0")
         prob.add("U > 0", lambda val, ops: ops.diag(val.u), ">0")
         if g_cap is None:
@@ -268,13 +308,20 @@ def full_order_design(loop: AWLoop, *, effort: float = 1.0,
     # ‖G‖∞): among the F within GAIN_RTOL of it, the least F Q Fᵀ, so the compensator is
     # well defined (F = 0, IMC, where it is optimal)
     g_cap = float(best.values.g) * (1.0 + GAIN_RTOL) ** 2
-    sol = problem(g_cap).solve(options)
+    try:
+        sol = problem(g_cap).solve(options)
+    except LMIInfeasibleError:
+        # the solver does not decide the selection (the capped set is thin where the
+        # optimum sits at the strictness's edge): the optimum's own F, certified, stands
+        sol, g_cap = best, float(best.values.g)
     F = sol.values.Y @ np.linalg.inv(sol.values.Q) @ Ti
     gamma = float(np.sqrt(g_cap)) * scale
     comp = full_order(loop, F)
     check, agrees = _analysed(loop, comp, gamma, "full-order AW design", options)
-    return Design(L=np.zeros((loop.n_controller, m)), h2_bound=None, gamma_certified=None,
-                  method="full-order AW", Qc=None, Rc=None, alpha=None,
+    return Design(L=np.zeros((loop.n_controller, m)), h2_bound=None,
+                  gamma_certified=None if ball is None else float(ball),
+                  method="full-order AW" + ("" if ball is None else ", robust"),
+                  Qc=None, Rc=None, alpha=None,
                   certificate=sol.certificate, l2_bound=gamma, compensator=comp,
                   deviation=check, deviation_agrees=agrees)
 
@@ -419,3 +466,31 @@ def h2_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None 
                   gamma_certified=None, method="nominal (14), dynamic", Qc=d.Qc, Rc=d.Rc,
                   alpha=None, certificate=d.certificate, h2_certificate=d.h2_certificate,
                   compensator=comp)
+
+
+def actuator_margin(loop: AWLoop, comp: Compensator, *, options: SolverOptions | None = None,
+                    ) -> tuple[Margin, float]:
+    """The certified allowable actuator uncertainty of a compensator: the largest γ with
+    ``Δ_act = I + Δ̃``, ‖Δ̃‖∞ < γ, certified by (21) with the paper's multiplier (20)
+    (``aw.core.analysis.allowable_uncertainty``, Table I's analysis) on the augmented loop
+    (``aw.core.compensator.augmented_loop``), in the loop's sector, with its exact
+    frequency-domain twin.
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) with its sector.
+    comp : Compensator
+        Any order (``Compensator.static(L)`` for an observer gain).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    (margin, twin) : tuple of (Margin, float)
+        The LMI's γ with its certificate (value 0 where nothing is certified), and the
+        twin's value (``inf`` where the loop through Δ̃ is open, e.g. the IMC compensator).
+    """
+    aug, L_hat = augmented_loop(loop, comp)
+    margin = allowable_uncertainty(aug, L_hat, options=options)
+    return margin, float(allowable_uncertainty_frequency(aug.lure(L_hat)).value)
