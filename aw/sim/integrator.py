@@ -19,7 +19,7 @@ Cox–Matthews) step on that split, μ being the mode at the start of the step:
 * corrector ``z_{n+1} = a + Γ₂ (w(a, t_{n+1}) − w_n − Δw_known)``; it vanishes (and is
   skipped) for a linear plant unless a channel switches mode inside the step, which costs
   an O(h²) local error per switch;
-* for a linear plant without dead time or feedthrough a switch is not corrected but
+* for a linear plant without dead time a switch is not corrected but
   located (:func:`located_step`): the step is split at the switch time, the root of the
   switching channel's ``v − limit`` on the mode's exact solution (Newton, one ``expm`` per
   iterate, only on the steps where a mode changes), and each part is integrated exactly in
@@ -29,7 +29,7 @@ So the linear blocks, however stiff (the 500/1000 rad/s actuator of eq. 31, a fa
 controller pole), are integrated exactly: the scheme is exact (to the switch times'
 tolerance) for a linear plant without delay and a reference that is a step or linear
 between grid points, and second order otherwise (first-order hold of r(t), of the delayed
-input and of the nonlinear residual; a switch of a loop with dead time or L̃). A callable
+input and of the nonlinear residual; a switch of a loop with dead time). A callable
 reference is sampled at ``t_{n+1} − 10⁻⁷ h`` and at ``t_{n+1}``, so a jump of r(t) on the
 step grid is taken exactly; a jump between grid points is smeared over one step.
 
@@ -186,26 +186,30 @@ SWITCH_TOL = 1e-12
 
 
 def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarray,
-                 dr: np.ndarray, key: bytes, h: float) -> np.ndarray | None:
-    """One step of a linear loop without dead time or feedthrough in which the saturation
-    mode changes, split at its switch times and each part integrated exactly in its mode.
+                 dr: np.ndarray, key: bytes, h: float,
+                 saturate: Callable[[np.ndarray], tuple[np.ndarray, bytes]],
+                 predicted: np.ndarray | None = None) -> np.ndarray | None:
+    """One step of a linear loop without dead time in which the saturation mode changes,
+    split at its switch times and each part integrated exactly in its mode.
 
-    In a mode the loop is linear and w = [r; u_p − P_μ v_z] is affine in time over the step
-    (r on its first-order hold from ``r0`` by ``dr``; the held channels' u_p at their
-    limits), so the mode's solution z(s) = Φ(s) z + Γ₁(s) w₀ + Γ₂(s) s ẇ is exact. Where the
-    mode at the end of the step differs, each changed channel's switch is the root of
-    g(s) = v_c(s) − limit in the step, found by Newton on that exact solution (the
-    derivative from ż = A_μ z + W w), kept inside its bracket; the earliest switch ends the
-    part, the channel's status changes there, and the rest of the step starts again from the
-    switch. So the step is exact up to the switch times' tolerance (``SWITCH_TOL`` h),
-    where the plain corrector leaves an O(h²) error per switch.
+    In a mode the saturation is affine, ``u_p = P_μ v + c_μ`` (the held channels at their
+    limits; with the feedthrough L̃ the pattern's solution of ``u_p = sat(v + G u_p)``,
+    ``aw.sim.pwl``), so the loop is linear and w = [r; u_p − P_μ v_z] is affine in time
+    over the step (r on its first-order hold from ``r0`` by ``dr``): the mode's solution
+    z(s) = Φ(s) z + Γ₁(s) w₀ + Γ₂(s) s ẇ is exact. Where the mode at the end of the step
+    differs, each changed channel's switch is the root of g(s) = σ_c(s) − limit, σ = v + G u_p
+    the signal entering the saturation (σ = v without L̃), found by Newton on that exact
+    solution (the derivative from ż = A_μ z + W w), kept inside its bracket; the earliest
+    switch ends the part, the channel's status changes there, and the rest of the step
+    starts again from the switch. So the step is exact up to the switch times' tolerance
+    (``SWITCH_TOL`` h), where the plain corrector leaves an O(h²) error per switch.
 
     Parameters
     ----------
     modes : ModeCache
         The loop's per-mode matrices.
     model : LoopModel
-        A loop with a linear plant, no dead time and no feedthrough L̃.
+        A loop with a linear plant and no dead time.
     z : numpy.ndarray
         (n,) state at the step's start.
     r0, dr : numpy.ndarray
@@ -214,6 +218,11 @@ def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarr
         The mode at the step's start.
     h : float
         The step.
+    saturate : callable
+        ``v ↦ (u_p, key)``, the saturation (with L̃: ``aw.sim.pwl.PWLSaturation``).
+    predicted : numpy.ndarray, optional
+        The state at the step's end in the start mode (the integrator's predictor), which
+        saves its ``expm``; computed when not given.
 
     Returns
     -------
@@ -221,29 +230,38 @@ def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarr
         (n,) the state at the step's end; ``None`` when more than ``MAX_SWITCHES`` switches
         or no bracketed root were met (the caller then takes the plain corrector).
     """
-    Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
+    Cv, Dv, lo, hi, G = model.Cv, model.Dv, model.lower, model.upper, model.G
     W = modes.W
+    m = Cv.shape[0]
     slope = dr / h
     t = 0.0
     for _ in range(MAX_SWITCHES + 1):
         status = np.frombuffer(key, dtype=float)
         P = modes[key][3]
+        lim = np.where(status > 0, hi, np.where(status < 0, lo, 0.0))
+        if G is None:
+            c_mode, S = lim, np.eye(m)  # u_p = diag(free) v + c, σ = v
+        else:
+            held = (status != 0).astype(float)
+            c_mode = np.linalg.solve(np.eye(m) - (1.0 - held)[:, None] * G, held * lim)
+            S = np.eye(m) + G @ P  # σ = v + G u_p = S v + G c
         r_t = r0 + t * slope
         vz = Cv @ z
         v = vz + Dv @ r_t
-        up = np.where(status > 0, hi, np.where(status < 0, lo, v))  # the mode's own input
+        up = P @ v + c_mode  # the mode's own input
         w0 = np.concatenate((r_t, up - P @ vz))
         wdot = np.concatenate((slope, P @ (Dv @ slope)))
         A = modes.A(key)
+        shift = np.zeros(m) if G is None else G @ c_mode
 
         def state(s: float, z=z, w0=w0, wdot=wdot, key=key) -> np.ndarray:
             Phi, G1, G2 = modes.part(key, s)
             return Phi @ z + G1 @ w0 + G2 @ (wdot * s)
 
         rest = h - t
-        z_end = state(rest)
-        v_end = Cv @ z_end + Dv @ (r0 + h * slope)
-        end = np.sign(v_end - np.minimum(np.maximum(v_end, lo), hi))
+        z_end = predicted if t == 0.0 and predicted is not None else state(rest)
+        _, key_end = saturate(Cv @ z_end + Dv @ (r0 + h * slope))
+        end = np.frombuffer(key_end, dtype=float)
         changed = np.flatnonzero(end != status)
         if changed.size == 0:
             return z_end
@@ -252,9 +270,12 @@ def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarr
             old = status[c]
             limit = (hi[c] if end[c] > 0 else lo[c]) if old == 0 else (hi[c] if old > 0 else lo[c])
             new = end[c] if old == 0 else 0.0
+            Sc = S[c] @ Cv
+            Sd = S[c] @ Dv
 
-            def g(s: float, zs: np.ndarray, c=c, limit=limit, r_t=r_t) -> float:
-                return float(Cv[c] @ zs + Dv[c] @ (r_t + s * slope) - limit)
+            def g(s: float, zs: np.ndarray, Sc=Sc, Sd=Sd, lim_c=limit - shift[c],
+                  r_t=r_t) -> float:
+                return float(Sc @ zs + Sd @ (r_t + s * slope) - lim_c)
 
             a, b = 0.0, rest
             ga, gb = g(0.0, z), g(rest, z_end)
@@ -270,7 +291,7 @@ def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarr
                     b, gb = s, gs
                 else:
                     a, ga = s, gs
-                dg = float(Cv[c] @ (A @ zs + W @ (w0 + wdot * s)) + Dv[c] @ slope)
+                dg = float(Sc @ (A @ zs + W @ (w0 + wdot * s)) + Sd @ slope)
                 step = -gs / dg if dg != 0.0 else np.inf
                 s_new = s + step
                 if not (a < s_new < b):
@@ -472,8 +493,8 @@ def integrate(
     const_r = ref is None
     # the corrector can be skipped when the mode at the predictor is unchanged
     skip_ok = nl is None and known_ud
-    # a linear loop without dead time or feedthrough: a switch inside a step is located
-    locate = nl is None and not has_delay and model.G is None
+    # a linear loop without dead time: a switch inside a step is located
+    locate = nl is None and not has_delay
     # the predictor has known end-of-step inputs to account for
     has_slope = not const_r or (has_delay and known_ud)
     n_out = n_steps // every + 1
@@ -583,7 +604,8 @@ def integrate(
             else:
                 z_loc = None
                 if locate:  # a switch in a linear loop without dead time: located
-                    z_loc = located_step(modes, model, z, r_n, r_end - r_n, key, h)
+                    z_loc = located_step(modes, model, z, r_n, r_end - r_n, key, h,
+                                         saturate, a)
                 if z_loc is not None:
                     z = z_loc
                 else:
