@@ -324,21 +324,29 @@ def _compensator_margin(args: argparse.Namespace, loop: AWLoop, comp: Compensato
     return 0
 
 
-def _robust_dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full|K --robust``: the plant's copy (or its truncation to K states)
-    as dynamics, its input matrices by (22) on the augmented loop."""
-    taken = [flag for flag, value in (("--weight", args.weight),
-                                      ("--feedthrough", args.feedthrough),
-                                      ("--effort", args.effort)) if value is not None]
+def _augmented_inputs(args: argparse.Namespace, criterion: str, refused: tuple[str, ...],
+                      ) -> tuple[AWLoop, int | None, np.ndarray | None, np.ndarray | None,
+                                 SolverOptions]:
+    """The inputs of a compensator whose input matrices a static criterion (``--robust``,
+    ``--h2``) designs on the augmented loop: the loop, the order, Qc over the n_c + n_aw
+    augmented states, Rc and the solver; the flags in ``refused`` are bad input."""
+    taken = [flag for flag in refused if getattr(args, flag[2:].replace("-", "_")) is not None]
     if taken:
-        raise AWInputError(f"--order --robust does not combine with {', '.join(taken)}")
+        raise AWInputError(f"--order {criterion} does not combine with {', '.join(taken)}")
     loop = read_system(args.system)
     order = _order(args.order, loop)
     k = loop.n_controller + (loop.n_plant if order is None else order)
-    Qc = _numbers(args.qc, "--qc", k)
-    Rc = _numbers(args.rc, "--rc", loop.m)
+    return (loop, order, _numbers(args.qc, "--qc", k), _numbers(args.rc, "--rc", loop.m),
+            SolverOptions(args.solver))
+
+
+def _robust_dynamic_design(args: argparse.Namespace) -> int:
+    """``design --order full|K --robust``: the plant's copy (or its truncation to K states)
+    as dynamics, its input matrices by (22) on the augmented loop."""
+    loop, order, Qc, Rc, options = _augmented_inputs(args, "--robust", ("--weight",
+                                                                       "--feedthrough",
+                                                                       "--effort"))
     alpha = _alpha(args.alpha)
-    options = SolverOptions(args.solver)
     design = synthesise(loop, "robust_dynamic", Qc=Qc, Rc=Rc,
                         alpha=(float(alpha[0]), float(alpha[1])), order=order,
                         options=options)
@@ -363,17 +371,9 @@ def _h2_dynamic_design(args: argparse.Namespace) -> int:
     """``design --order full|K --h2``: the plant's copy (or its truncation to K states) as
     dynamics, its input matrices by (14) on the augmented loop; DESIGN.json holds the H2
     bound, the certificates and the deviation L2 bound of the static designs' record."""
-    taken = [flag for flag, value in (("--weight", args.weight), ("--alpha", args.alpha),
-                                      ("--feedthrough", args.feedthrough),
-                                      ("--effort", args.effort)) if value is not None]
-    if taken:
-        raise AWInputError(f"--order --h2 does not combine with {', '.join(taken)}")
-    loop = read_system(args.system)
-    order = _order(args.order, loop)
-    k = loop.n_controller + (loop.n_plant if order is None else order)
-    Qc = _numbers(args.qc, "--qc", k)
-    Rc = _numbers(args.rc, "--rc", loop.m)
-    options = SolverOptions(args.solver)
+    loop, order, Qc, Rc, options = _augmented_inputs(args, "--h2", ("--weight", "--alpha",
+                                                                   "--feedthrough",
+                                                                   "--effort"))
     design = synthesise(loop, "h2_dynamic", Qc=Qc, Rc=Rc, order=order, options=options)
     deviation, note = _deviation_bound(loop, design, options)
     record = {

@@ -70,6 +70,7 @@ compensator that minimises it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -367,6 +368,19 @@ def reduced_order_design(loop: AWLoop, order: int, *,
                   deviation=check, deviation_agrees=agrees)
 
 
+def _on_augmented(loop: AWLoop, dynamics: Compensator, method: str,
+                  static: Callable[[AWLoop], Design]) -> Design:
+    """The compensator with the given dynamics whose input matrices are the static gain
+    L̂ = −[D_v1; B_aw] that ``static`` designs on the augmented loop (``augmented_loop``,
+    ``from_augmented_gain``): the one way a static design, (14) or (22), designs a
+    compensator's inputs; the design's figures are kept, ``L`` is zero."""
+    dyn = dynamics.checked(loop)
+    aug, _ = augmented_loop(loop, dyn)
+    d = static(aug)
+    return replace(d, L=np.zeros((loop.n_controller, loop.m)), method=method,
+                   compensator=from_augmented_gain(loop, dyn, d.L))
+
+
 def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None = None,
                        Rc: ArrayLike | None = None, alpha: tuple[float, float] = (1.0, 1.0),
                        options: SolverOptions | None = None) -> Design:
@@ -407,14 +421,8 @@ def robust_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | N
     LMIInfeasibleError
         As ``aw.core.synthesis.robust_design``.
     """
-    dyn = dynamics.checked(loop)
-    aug, _ = augmented_loop(loop, dyn)
-    d = robust_design(aug, Qc, Rc, alpha=alpha, options=options)
-    comp = from_augmented_gain(loop, dyn, d.L)
-    return Design(L=np.zeros((loop.n_controller, loop.m)), h2_bound=d.h2_bound,
-                  gamma_certified=d.gamma_certified, method="robust (22), dynamic",
-                  Qc=d.Qc, Rc=d.Rc, alpha=d.alpha, certificate=d.certificate,
-                  h2_certificate=d.h2_certificate, compensator=comp)
+    return _on_augmented(loop, dynamics, "robust (22), dynamic",
+                         lambda aug: robust_design(aug, Qc, Rc, alpha=alpha, options=options))
 
 
 def h2_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None = None,
@@ -458,14 +466,8 @@ def h2_compensator(loop: AWLoop, dynamics: Compensator, *, Qc: ArrayLike | None 
     LMIInfeasibleError
         As ``aw.core.synthesis.nominal_design``.
     """
-    dyn = dynamics.checked(loop)
-    aug, _ = augmented_loop(loop, dyn)
-    d = nominal_design(aug, Qc, Rc, options=options)
-    comp = from_augmented_gain(loop, dyn, d.L)
-    return Design(L=np.zeros((loop.n_controller, loop.m)), h2_bound=d.h2_bound,
-                  gamma_certified=None, method="nominal (14), dynamic", Qc=d.Qc, Rc=d.Rc,
-                  alpha=None, certificate=d.certificate, h2_certificate=d.h2_certificate,
-                  compensator=comp)
+    return _on_augmented(loop, dynamics, "nominal (14), dynamic",
+                         lambda aug: nominal_design(aug, Qc, Rc, options=options))
 
 
 def actuator_margin(loop: AWLoop, comp: Compensator, *, options: SolverOptions | None = None,
