@@ -37,6 +37,7 @@ from aw.core.analysis import (
     known_actuator,
 )
 from aw.core.channels import Channels
+from aw.core.compensator import Compensator
 from aw.core.frequency import allowable_uncertainty_frequency, sector_margin_frequency
 from aw.core.lmi import SolverOptions
 from aw.core.loop import AWLoop
@@ -192,7 +193,7 @@ class Study:
     def simulate(self, L: np.ndarray | None, *, profile: str = "fig7",
                  actuator: bool | control.StateSpace = False, saturated: bool = True,
                  linear: bool = False, estimator: control.StateSpace | None = None,
-                 ) -> SimulationResult:
+                 compensator: Compensator | None = None) -> SimulationResult:
         """Simulate the nonlinear bench (eq. 29, pedal dead time, saturation 30) in closed
         loop with the bench's controller.
 
@@ -202,14 +203,18 @@ class Study:
         path: no saturation, and the torque map continued past its pedal grid by its own
         rule (``ScaledBench.unlimited``); ``linear=True`` (with ``saturated=False``): the
         linearised bench instead, the loop of eq. (9) with the pedal dead time;
-        ``estimator``: the UIO of Section VI in place of the measured plant input.
+        ``estimator``: the UIO of Section VI in place of the measured plant input;
+        ``compensator``: a dynamic AW compensator (``aw.core.compensator.Compensator``) in
+        place of the gain (``L`` must then be ``None``; ``x_c`` holds its states after the
+        controller's).
         """
         if linear and saturated:
             raise AWInputError("the linearised bench is simulated without saturation: "
                                "linear=True needs saturated=False")
         key = (None if L is None else np.asarray(L, dtype=float).tobytes(), profile,
                actuator if isinstance(actuator, bool) else id(actuator), saturated, linear,
-               None if estimator is None else id(estimator))
+               None if estimator is None else id(estimator),
+               None if compensator is None else id(compensator))
         if key in self._runs:  # the same run asked twice (e.g. by the weighting rule)
             return self._runs[key][0]
         plant = self.bench.scaled if saturated else self.bench.scaled.unlimited()
@@ -222,9 +227,9 @@ class Study:
                        reference=ref,
                        duration=ref.duration, actuator=act,
                        delay=np.array(plant.input_delays), estimator=estimator,
-                       output_dt=self.output_dt, labels=LABELS)
+                       compensator=compensator, output_dt=self.output_dt, labels=LABELS)
         # the objects keyed by id are kept alive with the run, so an id is never reused
-        self._runs[key] = (run, actuator, estimator)
+        self._runs[key] = (run, actuator, estimator, compensator)
         return run
 
     @cached_property

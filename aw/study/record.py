@@ -35,13 +35,14 @@ from aw.core.frequency import (
 from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
 from aw.study.bench_study import DESIGNS, Study
 from aw.study.claims import judge
+from aw.study.dynamic import FULL_ORDER, full_order_record
 from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.study.regional import regional_record
 from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, negative, within
 from aw.study.windup import measure, saturation_switches, windup_present
 
-__all__ = ["SCENARIO", "STALL_RPM", "actuator_runs", "compare_records", "failed_record",
-           "probe_rows", "study_record"]
+__all__ = ["ACTUATORS", "OUTPUTS", "SCENARIO", "STALL_RPM", "actuator_runs", "compare_records",
+           "failed_record", "probe_rows", "record_study", "study_record"]
 
 #: entries of a record that describe the run, not the bench: never compared
 RUN_ENTRIES = frozenset({"seconds", "pid", "worker", "code_version"})
@@ -130,6 +131,27 @@ def actuator_runs(study: Study, gains: Mapping[str, np.ndarray | None],
     return out
 
 
+def record_study(params: Bench | Mapping, scenario: Mapping | None = None,
+                 settings: Mapping[str, Any] | None = None) -> tuple[Study, str]:
+    """The study of a record and the name of its scenario's profile (``study_record``'s
+    arguments): the weighting rule on the scenario, the runs with (31) on Fig. 8's profile
+    for Fig. 7's scenario and on the scenario otherwise, the UIO rule by the exact twin.
+
+    Parameters
+    ----------
+    params, scenario, settings : as ``study_record``.
+
+    Returns
+    -------
+    (Study, str)
+        Nothing is computed yet (the study's figures are computed on first use).
+    """
+    bench, profile = _bench(params, scenario)
+    kwargs = {"certify_uio": False, **dict(settings or {})}
+    return Study(bench, weights_profile=profile,
+                 actuator_profile="fig8" if profile == "fig7" else profile, **kwargs), profile
+
+
 def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                  settings: Mapping[str, Any] | None = None) -> dict:
     """The record of one (bench, scenario, design settings).
@@ -156,7 +178,8 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         saturated runs (``saturation_s_<actuator>`` without a suffix: no AW); ``windup``,
         the premise of C2–C4 (``aw.study.windup.windup_present``); where it holds,
         ``iae_<output>_search_<Qc>_<r_pedal>_<r_dyno>`` for every weighting of
-        ``Study.weighting_search`` (claim C2w). For the runs with (31):
+        ``Study.weighting_search`` (claim C2w), and the full-order compensator's columns
+        (``aw.study.dynamic.full_order_record``, suffix ``_full_order``). For the runs with (31):
         ``oscillating_act_<run>``, ``tail_p2p_act_<run>`` and, for the saturated ones,
         ``switches_act_<run>`` (saturation switches in the detector's tail).
     """
@@ -164,10 +187,8 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
     rec: dict[str, Any] = {"ok": False, "error": None, "error_stage": None}
     stage = "bench"
     try:
-        bench, profile = _bench(params, scenario)
-        kwargs = {"certify_uio": False, **dict(settings or {})}
-        study = Study(bench, weights_profile=profile,
-                      actuator_profile="fig8" if profile == "fig7" else profile, **kwargs)
+        study, profile = record_study(params, scenario, settings)
+        bench = study.bench
         stage = "trim and linearisation"
         try:
             loop = study.loop
@@ -243,6 +264,8 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                 tag = "_".join([trial.Qc, *(f"{r:g}" for r in trial.Rc)])
                 for k, channel in enumerate(OUTPUTS):
                     rec[f"iae_{channel}_search_{tag}"] = float(trial.iae[k])
+            # and what a dynamic compensator buys over the static gains (chapter 10)
+            rec.update(full_order_record(study, profile, unc, OUTPUTS, ACTUATORS))
         evidence = actuator_runs(study, {name: designs[name].L
                                          for name in ("AW_QcRc", "AW_QcRc_DeltaAct")})
         for name, ev in evidence.items():
@@ -292,7 +315,7 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     rejudged = {f"claim_{k}": v.holds for k, v in judge(stored).items()} if stored.get(
         "ok") else {}
     edge = set()
-    for design in DESIGNS:
+    for design in (*DESIGNS, FULL_ORDER):
         margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
         if any(isinstance(m, float) and negative(m) is None for m in margins):
             edge |= {f"known_certified_{design}", f"known_circle_certified_{design}"}

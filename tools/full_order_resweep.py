@@ -1,0 +1,87 @@
+"""Give the stored sweep's winding-up points the full-order compensator's columns, in place in
+data/sweep.parquet (``aw.study.dynamic.full_order_record``, which ``study_record`` now adds
+where windup is present).
+
+Only those columns are computed: for each row with ``windup`` true, the point's study is
+rebuilt from its index and seed exactly as ``study_point`` builds it (``bench_for``,
+``profile_for``, ``record_study``), its unconstrained run simulated again and the
+compensator designed, simulated and analysed; every other column of the row is kept as it
+was computed. A build's probe (chapter 7) recomputes a whole winding-up point with today's
+``study_record`` and compares every stored column, these included.
+
+    python tools/full_order_resweep.py --out data/sweep.parquet --workers 2   # about 15 min
+
+The file's metadata keeps the sweep's own entries and adds ``full_order_resweep…`` (the
+command, the code version, the date).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from datetime import UTC, datetime
+from pathlib import Path
+
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")  # one BLAS thread per worker, as in the sweep
+
+import pyarrow as pa  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+
+from aw.study.dynamic import full_order_record  # noqa: E402
+from aw.study.record import ACTUATORS, OUTPUTS, record_study  # noqa: E402
+from aw.study.sweep.scenarios import profile_for  # noqa: E402
+from aw.study.sweep.space import ParameterSpace, bench_for  # noqa: E402
+from aw.study.sweep.store import code_version  # noqa: E402
+
+
+def columns(index: int, seed: int) -> tuple[int, dict]:
+    """The full-order columns of point ``index`` (its study rebuilt as ``study_point``)."""
+    point = ParameterSpace.from_file().sample(index, seed)
+    bench = bench_for(point)
+    study, profile = record_study(bench, profile_for(point, bench))
+    unc = study.simulate(None, profile=profile, saturated=False)
+    return index, full_order_record(study, profile, unc, OUTPUTS, ACTUATORS)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    table = pq.read_table(args.out)
+    rows = table.to_pylist()
+    todo = [(r["index"], r["seed"]) for r in rows if r.get("ok") and r.get("windup")]
+    print(f"{len(todo)} winding-up points", flush=True)
+    found: dict[int, dict] = {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        for k, (index, cols) in enumerate(pool.map(columns, *zip(*todo, strict=True))):
+            found[index] = cols
+            if (k + 1) % 25 == 0:
+                print(f"{k + 1}/{len(todo)} in {time.perf_counter() - t0:.0f} s", flush=True)
+    keys = sorted({k for cols in found.values() for k in cols})
+    for key in keys:
+        values = [found.get(r["index"], {}).get(key) for r in rows]
+        if key in table.column_names:
+            table = table.drop_columns([key])
+        table = table.append_column(key, pa.array(values))
+    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    meta.update({"full_order_resweep": "python " + " ".join(shlex.quote(a) for a in sys.argv),
+                 "full_order_resweep_code_version": code_version(),
+                 "full_order_resweep_created": datetime.now(UTC).isoformat()})
+    table = table.replace_schema_metadata({k.encode(): v.encode() for k, v in meta.items()})
+    tmp = Path(args.out).with_suffix(".tmp.parquet")
+    pq.write_table(table, tmp)
+    tmp.replace(args.out)  # nothing half-written
+    failed = sum(1 for cols in found.values() if "full_order_error" in cols)
+    print(f"wrote {len(keys)} columns for {len(found)} points ({failed} designs failed) in "
+          f"{time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
