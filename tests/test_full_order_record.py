@@ -1,0 +1,83 @@
+"""The full-order compensator's columns of a study record (``aw.study.dynamic``), on the
+default bench and Figure 7's manoeuvre.
+
+Independent reasons for the expected values:
+
+* the compensator is the plant's copy: its order is the linearised plant's (the model's 8
+  states and the pedal dead time's rational approximation), and its design is verified by a second, independent LMI (the deviation analysis);
+* the run is the one ``aw.sim.simulate`` gives for that compensator on the nonlinear bench,
+  simulated here directly (not through ``Study.simulate``'s cache), measured by the same
+  windup measures;
+* the record's γ is the exact frequency-domain twin of Table I's analysis (20) on the
+  augmented loop; the LMI analysis (``aw.iqc.dynamic.actuator_margin``) certifies a γ that
+  can only be below it, and (31) is certified by the record's twin exactly when the LMI of
+  the circle criterion with (31) in the loop is feasible (the KYP lemma), checked here by
+  the LMI with the relaxed multiplier, which contains the circle criterion's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aw.core.analysis import lure_circle_certificate
+from aw.core.compensator import augmented_loop
+from aw.iqc.dynamic import actuator_margin
+from aw.sim import simulate
+from aw.study.dynamic import FULL_ORDER, full_order_record
+from aw.study.record import ACTUATORS, OUTPUTS
+from aw.study.windup import measure
+
+pytestmark = [pytest.mark.pins, pytest.mark.xdist_group("study")]
+
+
+@pytest.fixture(scope="module")
+def record(default_study):
+    unc = default_study.simulate(None, saturated=False)
+    return full_order_record(default_study, "fig7", unc, OUTPUTS, ACTUATORS), unc
+
+
+def test_the_design_is_the_verified_plant_copy(record, default_study) -> None:
+    rec, _ = record
+    assert "full_order_error" not in rec
+    # the linearised plant: the model's 8 states and its pedal dead time's approximation
+    assert rec[f"order_{FULL_ORDER}"] == default_study.loop.n_plant > 8
+    assert rec[f"verified_{FULL_ORDER}"] is True and rec[f"l2_bound_{FULL_ORDER}"] > 0
+
+
+def test_the_run_is_the_simulators(record, default_study) -> None:
+    from aw.iqc.dynamic import full_order_design
+    from aw.study.dynamic import FULL_ORDER_EFFORT
+
+    rec, unc = record
+    study, bench = default_study, default_study.bench
+    comp = full_order_design(study.loop, effort=FULL_ORDER_EFFORT).compensator
+    ref = bench.reference_profile("fig7")
+    run = simulate(study.loop, compensator=comp, plant=bench.scaled, reference=ref,
+                   duration=ref.duration, delay=np.array(bench.scaled.input_delays),
+                   output_dt=study.output_dt)
+    m = measure(run, unc)
+    assert rec[f"diverged_{FULL_ORDER}"] is m.diverged is False
+    for k, channel in enumerate(OUTPUTS):
+        # the same design to the solver's accuracy, the same integrator
+        assert rec[f"deviation_{channel}_{FULL_ORDER}"] == pytest.approx(m.deviation[k],
+                                                                        rel=1e-6)
+    for k, actuator in enumerate(ACTUATORS):
+        assert rec[f"saturation_s_{actuator}_{FULL_ORDER}"] == pytest.approx(
+            m.saturation_s[k], abs=2 * study.output_dt)
+
+
+def test_the_robustness_twins_bound_their_lmis(record, default_study) -> None:
+    rec, _ = record
+    study = default_study
+    from aw.iqc.dynamic import full_order_design
+    from aw.study.dynamic import FULL_ORDER_EFFORT
+
+    comp = full_order_design(study.loop, effort=FULL_ORDER_EFFORT).compensator
+    margin, twin = actuator_margin(study.loop, comp)
+    assert margin.verified and margin.value <= rec[f"gamma_{FULL_ORDER}"] * (1 + 1e-6)
+    assert twin == pytest.approx(rec[f"gamma_{FULL_ORDER}"], rel=1e-9)
+    aug, gain = augmented_loop(study.loop, comp)
+    if rec[f"known_certified_{FULL_ORDER}"]:
+        lp = aug.with_actuator(gain, study.bench.actuator_uncertainty).balanced()[0]
+        assert lure_circle_certificate(lp, relaxed=True, escalate=True) is not None
