@@ -4,7 +4,8 @@ default bench and Figure 7's manoeuvre.
 Independent reasons for the expected values:
 
 * the compensator is the plant's copy: its order is the linearised plant's (the model's 8
-  states and the pedal dead time's rational approximation), and its design is verified by a second, independent LMI (the deviation analysis);
+  states and the pedal dead time's rational approximation), and its design is verified by a
+  second, independent LMI (the deviation analysis);
 * the run is the one ``aw.sim.simulate`` gives for that compensator on the nonlinear bench,
   simulated here directly (not through ``Study.simulate``'s cache), measured by the same
   windup measures;
