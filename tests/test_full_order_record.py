@@ -10,10 +10,11 @@ Independent reasons for the expected values:
   simulated here directly (not through ``Study.simulate``'s cache), measured by the same
   windup measures;
 * the record's γ is the exact frequency-domain twin of Table I's analysis (20) on the
-  augmented loop; the LMI analysis (``aw.iqc.dynamic.actuator_margin``) certifies a γ that
-  can only be below it, and (31) is certified by the record's twin exactly when the LMI of
-  the circle criterion with (31) in the loop is feasible (the KYP lemma), checked here by
-  the LMI with the relaxed multiplier, which contains the circle criterion's.
+  augmented loop (capped at ``GAMMA_CAP`` as the LMI analyses are); the LMI analysis
+  (``aw.iqc.dynamic.actuator_margin``) certifies a γ that can only be below it, and (31) is
+  certified by the record's twin exactly when the LMI of the circle criterion with (31) in
+  the loop is feasible (the KYP lemma), checked here by the LMI with the relaxed
+  multiplier, which contains the circle criterion's.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from aw.core.analysis import lure_circle_certificate
 from aw.core.compensator import augmented_loop
 from aw.iqc.dynamic import actuator_margin
 from aw.sim import simulate
-from aw.study.dynamic import FULL_ORDER, full_order_record
+from aw.study.dynamic import FULL_ORDER, capped_margin, full_order_record
 from aw.study.record import ACTUATORS, OUTPUTS
 from aw.study.windup import measure
 
@@ -76,8 +77,10 @@ def test_the_robustness_twins_bound_their_lmis(record, default_study) -> None:
 
     comp = full_order_design(study.loop, effort=FULL_ORDER_EFFORT).compensator
     margin, twin = actuator_margin(study.loop, comp)
+    # the LMI's γ (capped at GAMMA_CAP like the record's) below its twin, the record's twin
+    # the same computation, capped
     assert margin.verified and margin.value <= rec[f"gamma_{FULL_ORDER}"] * (1 + 1e-6)
-    assert twin == pytest.approx(rec[f"gamma_{FULL_ORDER}"], rel=1e-9)
+    assert rec[f"gamma_{FULL_ORDER}"] == pytest.approx(capped_margin(twin), rel=1e-9)
     aug, gain = augmented_loop(study.loop, comp)
     if rec[f"known_certified_{FULL_ORDER}"]:
         lp = aug.with_actuator(gain, study.bench.actuator_uncertainty).balanced()[0]

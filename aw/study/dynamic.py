@@ -8,8 +8,9 @@ the independent analysis confirmed it; its run on the nonlinear bench with the s
 (``Study.simulate(compensator=...)``), measured like every other run (IAE, deviation from
 the unconstrained run, saturation time); and its robustness on the augmented loop
 (``aw.core.compensator.augmented_loop``) by the exact twins the record uses for the static
-designs: Table I's allowable uncertainty γ of multiplier (20) and the circle margin with
-the actuator (31) in the loop. A design that fails is a string in the record, not a failed
+designs: Table I's allowable uncertainty γ of multiplier (20) (``capped_margin``: at most
+``GAMMA_CAP``, as the LMI analyses) and the circle margin with the actuator (31) in the
+loop. A design that fails is a string in the record, not a failed
 point.
 """
 
@@ -19,6 +20,7 @@ from typing import Any
 
 from aw.core.compensator import augmented_loop
 from aw.core.frequency import allowable_uncertainty_frequency, circle_margin_frequency
+from aw.core.structured import GAMMA_CAP
 from aw.errors import AWInputError, LMIInfeasibleError
 from aw.iqc.dynamic import full_order_design
 from aw.sim.traces import SimulationResult
@@ -26,13 +28,41 @@ from aw.study.bench_study import Study
 from aw.study.reproducibility import negative
 from aw.study.windup import measure
 
-__all__ = ["FULL_ORDER", "FULL_ORDER_EFFORT", "full_order_record"]
+__all__ = ["FULL_ORDER", "FULL_ORDER_EFFORT", "capped_margin", "full_order_record"]
 
 #: the record's name of the full-order compensator (the suffix of its columns)
 FULL_ORDER = "full_order"
 #: ρ of ``full_order_design``: the compensator's own control signal charged as much as the
 #: deviation it causes through the plant's gain ‖G‖∞ (the design's default, chapter 10)
 FULL_ORDER_EFFORT = 1.0
+
+
+def capped_margin(value: float) -> float:
+    """A margin's twin (γ of (20), a weighted class's k, κ*) capped at ``GAMMA_CAP``.
+
+    The twin is 1 / max_ω of a closed-loop gain; where a compensator all but opens the loop
+    through the uncertainty (the plant's copy, chapter 10) that gain is a near-cancellation at
+    the level of its own rounding, and its reciprocal is noise: point 45 of the stored sweep
+    gave γ = 1.5e4 and 2.1e4 for its full-order compensator under two BLAS kernels. The LMI
+    analyses cap γ at the same value (γ² ≤ ``GAMMA_SQ_CAP``), so a capped twin says what they
+    can certify: at least ``GAMMA_CAP``.
+
+    Parameters
+    ----------
+    value : float
+        The twin's value (``inf`` allowed).
+
+    Returns
+    -------
+    float
+        ``min(value, GAMMA_CAP)``.
+
+    Examples
+    --------
+    >>> capped_margin(0.6), capped_margin(2.1e4) == GAMMA_CAP
+    (0.6, True)
+    """
+    return float(min(value, GAMMA_CAP))
 
 
 def full_order_record(study: Study, profile: str, unconstrained: SimulationResult,
@@ -70,8 +100,8 @@ def full_order_record(study: Study, profile: str, unconstrained: SimulationResul
     rec: dict[str, Any] = {f"l2_bound_{FULL_ORDER}": float(design.l2_bound),
                            f"verified_{FULL_ORDER}": bool(design.verified),
                            f"order_{FULL_ORDER}": int(comp.order),
-                           f"gamma_{FULL_ORDER}": float(min(allowable_uncertainty_frequency(
-                               aug.lure(gain)).value, 1e300))}
+                           f"gamma_{FULL_ORDER}": capped_margin(allowable_uncertainty_frequency(
+                               aug.lure(gain)).value)}
     try:
         margin = circle_margin_frequency(aug.with_actuator(gain, study.bench.actuator_uncertainty)
                                          ).value
