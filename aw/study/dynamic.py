@@ -16,6 +16,7 @@ point.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 from aw.core.compensator import augmented_loop
@@ -109,7 +110,11 @@ def full_order_record(study: Study, profile: str, unconstrained: SimulationResul
         margin = None
     rec[f"known_margin_{FULL_ORDER}"] = margin
     rec[f"known_certified_{FULL_ORDER}"] = False if margin is None else negative(margin)
-    m = measure(study.simulate(None, profile=profile, compensator=comp), unconstrained)
+    with warnings.catch_warnings():  # a run that diverges is a result: diverged_full_order
+        warnings.filterwarnings("ignore", "the simulated loop diverged", RuntimeWarning)
+        warnings.filterwarnings("ignore", "invalid value", RuntimeWarning)
+        run = study.simulate(None, profile=profile, compensator=comp)
+    m = measure(run, unconstrained)
     for k, channel in enumerate(outputs):  # a diverged run has no integral
         rec[f"iae_{channel}_{FULL_ORDER}"] = None if m.diverged else float(m.iae[k])
         rec[f"deviation_{channel}_{FULL_ORDER}"] = (None if m.diverged
