@@ -48,15 +48,14 @@ book: $(STAMP)
 
 # The kernel matrix (tools/blas_kernels): numpy's and scipy's OpenBLAS choose their kernels
 # from the CPU, so a tolerance met by one kernel's bits only would pass here and fail on the
-# next machine. `make test` runs every test and chapter under the first kernel and the
-# number-pinning tests (marker `pins`) and every chapter again under the others, the passes
-# side by side (tools/kernel_matrix: one after the other, each pass's last long item left a
-# core idle). One BLAS thread per process, two pytest workers (pytest-xdist) per pass.
+# next machine. `make test` runs every test and chapter under the first kernel, then the
+# number-pinning tests (marker `pins`) and every chapter again under the others. One BLAS
+# thread per process, two pytest workers (pytest-xdist) on the two cores.
 KERNELS ?= $(shell tools/blas_kernels)
 FIRST := $(firstword $(KERNELS))
+OTHERS := $(wordlist 2,9,$(KERNELS))
 ONE_THREAD := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
-WORKERS ?= 2
-PYTEST := $(ONE_THREAD) $(BIN)/python -m pytest -p no:randomly -n $(WORKERS) --dist loadgroup
+PYTEST := $(ONE_THREAD) $(BIN)/python -m pytest -p no:randomly -n 2 --dist loadgroup
 NBVAL := --nbval --nbval-current-env --nbval-cell-timeout=600
 
 unit: $(STAMP)
@@ -70,7 +69,13 @@ lint: $(STAMP)
 
 test: $(STAMP) lint
 	rm -rf $(SOLVE_CACHE)/test
-	tools/kernel_matrix $(SOLVE_CACHE)/test $(KERNELS) -- $(PYTEST) $(NBVAL)
+	AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$(FIRST) OPENBLAS_CORETYPE=$(FIRST) \
+	  $(PYTEST) $(NBVAL) tests book
+	@for k in $(OTHERS); do \
+	  echo "kernel matrix: the pinning tests and the chapters under OPENBLAS_CORETYPE=$$k"; \
+	  AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$$k OPENBLAS_CORETYPE=$$k \
+	    $(PYTEST) $(NBVAL) -m pins tests book || exit 1; \
+	done
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_synthesis.py

@@ -129,7 +129,7 @@ def main() -> None:
     # --- aw.sim.simulate on the loop object: default step and coarser ones
     loop = assemble_loop(P, K, saturation=(lo, hi))
     simulate(loop, L, reference=r, duration=0.1, actuator=act)  # warm-up
-    for dt in (None, 8e-3, 4e-3, 2e-3, 5e-4, 2.5e-4):
+    for dt in (None, 2e-2, 1.6e-2, 8e-3, 4e-3, 2e-3, 5e-4, 2.5e-4):
         stride = 1 if dt is None else max(1, round(dt / 1e-3))
 
         def run(dt=dt, stride=stride):
