@@ -272,7 +272,8 @@ def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsy
 def test_simulated_full_order_compensator_decouples(loop) -> None:
     """On the linear servo loop the model-recovery compensator keeps the controller on its
     unconstrained trajectory, and y_unc − y = Cp x_aw: the runs agree to the integrator's
-    accuracy (switching errors O(h²), aw.sim.model: about 1e-6 of each signal's range)."""
+    accuracy (a linear loop without dead time is integrated exactly, its switches located,
+    aw.sim.integrator.located_step; 1e-5 of each signal's range leaves room for rounding)."""
     from aw.sim import simulate
 
     F = np.array([[-0.5, -0.3, 0.0, 0.1], [0.2, -0.4, -0.6, -0.2]])[:, :loop.n_plant]
