@@ -246,6 +246,32 @@ def test_cli_order_refuses_static_options(tmp_path: Path) -> None:
         assert not out.exists()
 
 
+def test_cli_full_order_design_with_a_ball(tmp_path: Path, capsys) -> None:
+    """``--ball b``: the file's compensator certifies the ball again on the whole augmented
+    loop (``actuator_margin``, Table I's analysis, an LMI of its own); bad uses exit 2."""
+    from aw.iqc.dynamic import actuator_margin
+
+    system = _servo_system(tmp_path)
+    out = tmp_path / "design.json"
+    assert main(["design", str(system), "--order", "full", "--ball", "2",
+                 "--out", str(out)]) == 0
+    rec = json.loads(out.read_text())
+    assert rec["verified"] and rec["ball"] == 2.0 and rec["gamma_certified"] == 2.0
+    loop = servo_loop()
+    margin, twin = actuator_margin(loop, Compensator.from_dict(rec["compensator"], loop))
+    assert margin.verified and margin.value >= 2.0 * (1 - SOLVER_RTOL)
+    assert margin.value <= twin * (1 + 1e-6)
+    out.unlink()
+    capsys.readouterr()
+    for bad in (["--ball", "2"], ["--order", "2", "--ball", "2"], ["--order", "full", "--ball",
+                "0"], ["--order", "full", "--ball", "nan"], ["--order", "full", "--robust",
+                "--ball", "2"], ["--order", "full", "--h2", "--ball", "2"]):
+        assert main(["design", str(system), *bad, "--out", str(out)]) == 2, bad
+        assert not out.exists()
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "ball" in err[0], (bad, err)
+
+
 def test_cli_margin_of_a_compensator_and_the_static_record(tmp_path: Path, capsys,
                                                            hinf: float) -> None:
     system = _servo_system(tmp_path)

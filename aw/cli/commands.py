@@ -196,7 +196,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.regional:
         dynamic = [flag for flag, given in (("--order", args.order is not None),
                                             ("--h2", args.h2),
-                                            ("--effort", args.effort is not None)) if given]
+                                            ("--effort", args.effort is not None),
+                                            ("--ball", args.ball is not None)) if given]
         if dynamic:
             raise AWInputError(f"--regional does not combine with {', '.join(dynamic)} (the "
                                "regional design is of a static gain)")
@@ -208,6 +209,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
         return _dynamic_design(args)
     if args.effort is not None:
         raise AWInputError("--effort needs --order")
+    if args.ball is not None:
+        raise AWInputError("--ball needs --order full (it is required of the full-order "
+                           "compensator; a static gain's robust design is --robust)")
     if args.h2:
         raise AWInputError("--h2 needs --order (it designs a compensator's input matrices by "
                            "(14); without --order the design is (14) already)")
@@ -283,10 +287,14 @@ def _dynamic_design(args: argparse.Namespace) -> int:
     if order is not None and args.effort is not None:
         raise AWInputError("--effort weights the full-order compensator's own control signal: "
                            "it goes with --order full only")
+    if order is not None and args.ball is not None:
+        raise AWInputError("--ball is required of the full-order compensator: it goes with "
+                           "--order full only")
     options = SolverOptions(args.solver)
     effort = 1.0 if args.effort is None else args.effort
     if order is None:
-        design = synthesise(loop, "full_order", effort=effort, options=options)
+        design = synthesise(loop, "full_order", effort=effort, ball=args.ball,
+                            options=options)
     else:
         design = synthesise(loop, "reduced_order", order=order, options=options)
     dev = design.deviation
@@ -298,6 +306,8 @@ def _dynamic_design(args: argparse.Namespace) -> int:
         "verified": design.verified,
         "method": design.method,
         "effort": effort if order is None else None,
+        "ball": args.ball,
+        "gamma_certified": design.gamma_certified,
         "solver": options.solver,
         "certificate": design.certificate.as_dict(),
         "deviation": dev.as_dict(),
@@ -345,7 +355,7 @@ def _robust_dynamic_design(args: argparse.Namespace) -> int:
     as dynamics, its input matrices by (22) on the augmented loop."""
     loop, order, Qc, Rc, options = _augmented_inputs(args, "--robust", ("--weight",
                                                                        "--feedthrough",
-                                                                       "--effort"))
+                                                                       "--effort", "--ball"))
     alpha = _alpha(args.alpha)
     design = synthesise(loop, "robust_dynamic", Qc=Qc, Rc=Rc,
                         alpha=(float(alpha[0]), float(alpha[1])), order=order,
@@ -373,7 +383,7 @@ def _h2_dynamic_design(args: argparse.Namespace) -> int:
     bound, the certificates and the deviation L2 bound of the static designs' record."""
     loop, order, Qc, Rc, options = _augmented_inputs(args, "--h2", ("--weight", "--alpha",
                                                                    "--feedthrough",
-                                                                   "--effort"))
+                                                                   "--effort", "--ball"))
     design = synthesise(loop, "h2_dynamic", Qc=Qc, Rc=Rc, order=order, options=options)
     deviation, note = _deviation_bound(loop, design, options)
     record = {
@@ -498,6 +508,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--effort", type=float,
                    help="with --order: the weight of the compensator's own control signal, in "
                    "units of the plant's gain ‖G‖∞ (default 1)")
+    d.add_argument("--ball", type=float,
+                   help="with --order full: the full-order design must also certify the "
+                   "actuator's ball ‖Δ̃_act‖∞ < BALL of (22) (the robust LMI of the plant "
+                   "copy's loop with the synthesis variables)")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
     d.set_defaults(func=_cmd_design, inputs=("system", "weight", "directions"),
