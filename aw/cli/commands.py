@@ -32,9 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
+from aw.cli.arguments import alpha_pair, number_list
+from aw.cli.dynamic import compensator_margin, deviation_bound, dynamic_design
 from aw.core.analysis import Margin, allowable_uncertainty, analyse, known_actuator
 from aw.core.channels import Channels
-from aw.core.compensator import Compensator
 from aw.core.lmi import SOLVERS, SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.synthesis import Design
@@ -58,7 +59,6 @@ from aw.io import (
     read_system,
     write_json,
 )
-from aw.iqc.dynamic import certified_deviation_gain, deviation_gain
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -69,38 +69,6 @@ EXIT_INTERNAL = 4
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
         self.exit(EXIT_BAD_INPUT, f"aw: error: {message}\n")
-
-
-def _numbers(text: str | None, what: str, count: int) -> np.ndarray | None:
-    if text is None:
-        return None
-    try:
-        vals = np.array([float(v) for v in text.split(",")])
-    except ValueError:
-        raise AWInputError(f"{what} must be comma-separated numbers, got '{text}'") from None
-    if vals.size == 1:
-        vals = np.full(count, vals[0])
-    if vals.size != count:
-        raise AWInputError(f"{what} needs {count} comma-separated values (or one for all), "
-                           f"got {vals.size}")
-    if not np.all(np.isfinite(vals)):
-        raise AWInputError(f"{what} has a non-finite value")
-    return vals
-
-
-def _alpha(text: str | None) -> np.ndarray:
-    """``--alpha α1,α2``: exactly two positive finite numbers (default 1,1)."""
-    if text is None:
-        return np.array([1.0, 1.0])
-    parts = text.split(",")
-    try:
-        vals = np.array([float(v) for v in parts])
-    except ValueError:
-        raise AWInputError(f"--alpha must be two comma-separated numbers α1,α2, got "
-                           f"'{text}'") from None
-    if vals.size != 2 or not np.all(np.isfinite(vals)) or np.any(vals <= 0):
-        raise AWInputError(f"--alpha must be two positive finite numbers α1,α2, got '{text}'")
-    return vals
 
 
 def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
@@ -135,7 +103,7 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
                        options=options, known_h2=own, known_gamma=gam)
     verified = bool(design.verified and analysis.sector_margin.verified
                     and (analysis.gamma_margin.verified or analysis.gamma_margin.value == 0.0))
-    deviation, note = _deviation_bound(loop, design, options)
+    deviation, note = deviation_bound(loop, design, options)
     return {
         "L": design.L.tolist(),
         "h2_bound": design.h2_bound,
@@ -160,21 +128,6 @@ def design_record(loop: AWLoop, design: Design, options: SolverOptions) -> dict:
             "well_posed": design.well_posedness.well_posed,
             "min_principal_minor": design.well_posedness.min_minor}),
     }
-
-
-def _deviation_bound(loop: AWLoop, design: Design, options: SolverOptions,
-                     ) -> tuple[float | None, str | None]:
-    """The certified L2 gain u_lin → y_unc − y of a design (the measure of the dynamic
-    designs, ``aw.iqc.dynamic.deviation_gain``; its compensator, or the static gain's), or
-    ``None`` and why."""
-    if design.L_tilde is not None:
-        return None, "not defined with the feedthrough L̃ (an algebraic loop)"
-    comp = design.compensator if design.compensator is not None else \
-        Compensator.static(design.L)
-    # one solve: a design of (14) sits at the circle criterion's boundary (κ* ≈ 1), where no
-    # finite gain is certified and retries at larger margins cost seconds
-    gain, why = certified_deviation_gain(loop, comp, options=options, escalate=False)
-    return (gain, None) if gain is not None else (None, f"not certified: {why}")
 
 
 def _regional_hint(fn):
@@ -206,7 +159,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
         return regional.design(args)
     _no_regional_options(args)
     if args.order is not None:
-        return _dynamic_design(args)
+        return dynamic_design(args)
     if args.effort is not None:
         raise AWInputError("--effort needs --order")
     if args.ball is not None:
@@ -222,15 +175,15 @@ def _cmd_design(args: argparse.Namespace) -> int:
         raise AWInputError("--weight needs --robust (the weighted class Δ_act = I + δ W is a "
                            "robust design, eq. 22)")
     loop = read_system(args.system)
-    Qc = _numbers(args.qc, "--qc", loop.n_controller)
-    Rc = _numbers(args.rc, "--rc", loop.m)
+    Qc = number_list(args.qc, "--qc", loop.n_controller)
+    Rc = number_list(args.rc, "--rc", loop.m)
     if args.alpha is not None and not args.robust:
         raise AWInputError("--alpha needs --robust")
     weight: Channels | None = None
     if args.weight is not None:
         weight = read_channels(args.weight, "weight", m=loop.m)
     options = SolverOptions(args.solver)
-    alpha = _alpha(args.alpha) if args.robust else None
+    alpha = alpha_pair(args.alpha) if args.robust else None
     design = synthesise(loop, "robust" if args.robust else "nominal", Qc=Qc, Rc=Rc,
                         alpha=None if alpha is None else (alpha[0], alpha[1]),
                         weight=None if weight is None else weight.statespace(),
@@ -249,164 +202,6 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
-def _order(value: str, loop: AWLoop) -> int | None:
-    """``--order``: ``None`` for 'full', else the integer K (1 … n_p + n_c)."""
-    if value == "full":
-        return None
-    try:
-        k = int(value)
-    except ValueError:
-        k = None
-    top = loop.n_plant + loop.n_controller
-    if k is None or not 1 <= k <= top:
-        raise AWInputError(f"--order must be 'full' or an integer from 1 to the plant's order "
-                           f"plus the controller's ({loop.n_plant} + {loop.n_controller} = "
-                           f"{top}), got {value!r}")
-    return k
-
-
-def _dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full|K``: the full- or reduced-order compensator, its L2 bound and
-    certificates."""
-    if args.robust and args.h2:
-        raise AWInputError("--h2 and --robust are two criteria for the compensator's input "
-                           "matrices, (14) and (22): give one")
-    if args.robust:
-        return _robust_dynamic_design(args)
-    if args.h2:
-        return _h2_dynamic_design(args)
-    taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
-                                      ("--alpha", args.alpha), ("--weight", args.weight),
-                                      ("--feedthrough", args.feedthrough)) if value]
-    if taken:
-        raise AWInputError(f"--order does not combine with {', '.join(taken)} without "
-                           "--robust or --h2 (the full-order design has one criterion, the "
-                           "L2 gain)")
-    loop = read_system(args.system)
-    order = _order(args.order, loop)
-    if order is not None and args.effort is not None:
-        raise AWInputError("--effort weights the full-order compensator's own control signal: "
-                           "it goes with --order full only")
-    if order is not None and args.ball is not None:
-        raise AWInputError("--ball is required of the full-order compensator: it goes with "
-                           "--order full only")
-    options = SolverOptions(args.solver)
-    effort = 1.0 if args.effort is None else args.effort
-    if order is None:
-        design = synthesise(loop, "full_order", effort=effort, ball=args.ball,
-                            options=options)
-    else:
-        design = synthesise(loop, "reduced_order", order=order, options=options)
-    dev = design.deviation
-    record = {
-        "compensator": design.compensator.as_dict(),
-        "order": design.compensator.order,
-        "l2_bound": design.l2_bound,
-        "deviation_l2_bound": dev.l2_gain,
-        "verified": design.verified,
-        "method": design.method,
-        "effort": effort if order is None else None,
-        "ball": args.ball,
-        "gamma_certified": design.gamma_certified,
-        "solver": options.solver,
-        "certificate": design.certificate.as_dict(),
-        "deviation": dev.as_dict(),
-    }
-    write_json(args.out, record)
-    print(json.dumps({k: record[k] for k in ("order", "l2_bound", "deviation_l2_bound",
-                                             "verified")}))
-    return 0
-
-
-def _compensator_margin(args: argparse.Namespace, loop: AWLoop, comp: Compensator) -> int:
-    """``margin`` of a dynamic compensator: its certified L2 gain u_lin → y_unc − y."""
-    taken = [flag for flag, value in (("--qc", args.qc), ("--rc", args.rc),
-                                      ("--relaxed", args.relaxed),
-                                      ("--actuator", args.actuator),
-                                      ("--weight", args.weight)) if value]
-    if taken:
-        raise AWInputError(f"{', '.join(taken)}: not available for a dynamic compensator "
-                           "(margin reports its L2 gain u_lin → y_unc − y)")
-    res = deviation_gain(loop, comp, options=SolverOptions(args.solver))
-    out = {"order": comp.order, "deviation_l2_bound": res.l2_gain, "verified": res.verified,
-           "deviation": res.as_dict()}
-    print(json.dumps(out, indent=2, allow_nan=False))
-    return 0
-
-
-def _augmented_inputs(args: argparse.Namespace, criterion: str, refused: tuple[str, ...],
-                      ) -> tuple[AWLoop, int | None, np.ndarray | None, np.ndarray | None,
-                                 SolverOptions]:
-    """The inputs of a compensator whose input matrices a static criterion (``--robust``,
-    ``--h2``) designs on the augmented loop: the loop, the order, Qc over the n_c + n_aw
-    augmented states, Rc and the solver; the flags in ``refused`` are bad input."""
-    taken = [flag for flag in refused if getattr(args, flag[2:].replace("-", "_")) is not None]
-    if taken:
-        raise AWInputError(f"--order {criterion} does not combine with {', '.join(taken)}")
-    loop = read_system(args.system)
-    order = _order(args.order, loop)
-    k = loop.n_controller + (loop.n_plant if order is None else order)
-    return (loop, order, _numbers(args.qc, "--qc", k), _numbers(args.rc, "--rc", loop.m),
-            SolverOptions(args.solver))
-
-
-def _robust_dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full|K --robust``: the plant's copy (or its truncation to K states)
-    as dynamics, its input matrices by (22) on the augmented loop."""
-    loop, order, Qc, Rc, options = _augmented_inputs(args, "--robust", ("--weight",
-                                                                       "--feedthrough",
-                                                                       "--effort", "--ball"))
-    alpha = _alpha(args.alpha)
-    design = synthesise(loop, "robust_dynamic", Qc=Qc, Rc=Rc,
-                        alpha=(float(alpha[0]), float(alpha[1])), order=order,
-                        options=options)
-    record = {
-        "compensator": design.compensator.as_dict(),
-        "order": design.compensator.order,
-        "gamma_certified": design.gamma_certified,
-        "h2_bound": design.h2_bound,
-        "verified": design.verified,
-        "method": design.method,
-        "alpha": list(design.alpha),
-        "solver": options.solver,
-        "certificate": design.certificate.as_dict(),
-    }
-    write_json(args.out, record)
-    print(json.dumps({k: record[k] for k in ("order", "gamma_certified", "h2_bound",
-                                             "verified")}))
-    return 0
-
-
-def _h2_dynamic_design(args: argparse.Namespace) -> int:
-    """``design --order full|K --h2``: the plant's copy (or its truncation to K states) as
-    dynamics, its input matrices by (14) on the augmented loop; DESIGN.json holds the H2
-    bound, the certificates and the deviation L2 bound of the static designs' record."""
-    loop, order, Qc, Rc, options = _augmented_inputs(args, "--h2", ("--weight", "--alpha",
-                                                                   "--feedthrough",
-                                                                   "--effort", "--ball"))
-    design = synthesise(loop, "h2_dynamic", Qc=Qc, Rc=Rc, order=order, options=options)
-    deviation, note = _deviation_bound(loop, design, options)
-    record = {
-        "compensator": design.compensator.as_dict(),
-        "order": design.compensator.order,
-        "h2_bound": design.h2_bound,
-        "deviation_l2_bound": deviation,
-        **({} if note is None else {"deviation_l2_note": note}),
-        "verified": design.verified,
-        "method": design.method,
-        "Qc_diag": np.diag(design.Qc).tolist(),
-        "Rc_diag": np.diag(design.Rc).tolist(),
-        "solver": options.solver,
-        "certificate": design.certificate.as_dict(),
-        "h2_certificate": (None if design.h2_certificate is None
-                           else design.h2_certificate.as_dict()),
-    }
-    write_json(args.out, record)
-    print(json.dumps({k: record[k] for k in ("order", "h2_bound", "deviation_l2_bound",
-                                             "verified")}))
-    return 0
-
-
 @_regional_hint
 def _cmd_margin(args: argparse.Namespace) -> int:
     if args.regional:
@@ -417,15 +212,15 @@ def _cmd_margin(args: argparse.Namespace) -> int:
     loop = read_system(args.system)
     comp = read_design_compensator(load_json(args.gain, "DESIGN"), loop, args.gain)
     if comp is not None:
-        return _compensator_margin(args, loop, comp)
+        return compensator_margin(args, loop, comp)
     L, data = read_design_gain(args.gain, loop)
-    Qc = _numbers(args.qc, "--qc", loop.n_controller)
-    Rc = _numbers(args.rc, "--rc", loop.m)
+    Qc = number_list(args.qc, "--qc", loop.n_controller)
+    Rc = number_list(args.rc, "--rc", loop.m)
     if Qc is None and isinstance(data.get("Qc_diag"), list):
-        Qc = _numbers(",".join(str(v) for v in data["Qc_diag"]), "DESIGN Qc_diag",
+        Qc = number_list(",".join(str(v) for v in data["Qc_diag"]), "DESIGN Qc_diag",
                       loop.n_controller)
     if Rc is None and isinstance(data.get("Rc_diag"), list):
-        Rc = _numbers(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
+        Rc = number_list(",".join(str(v) for v in data["Rc_diag"]), "DESIGN Rc_diag", loop.m)
     L_tilde = read_design_feedthrough(data, loop)
     if L_tilde is not None and not np.any(L_tilde):
         L_tilde = None  # L̃ = 0: the paper's loop
