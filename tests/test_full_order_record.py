@@ -24,13 +24,19 @@ import pytest
 
 from aw.core.analysis import lure_circle_certificate
 from aw.core.compensator import augmented_loop
-from aw.iqc.dynamic import actuator_margin
+from aw.iqc.dynamic import actuator_margin, full_order_design
 from aw.sim import simulate
-from aw.study.dynamic import FULL_ORDER, capped_margin, full_order_record
+from aw.study.dynamic import FULL_ORDER, FULL_ORDER_EFFORT, capped_margin, full_order_record
 from aw.study.record import ACTUATORS, OUTPUTS
 from aw.study.windup import measure
 
 pytestmark = [pytest.mark.pins, pytest.mark.xdist_group("study")]
+
+
+@pytest.fixture(scope="module")
+def compensator(default_study):
+    """The record's design, designed once here for the checks that need its compensator."""
+    return full_order_design(default_study.loop, effort=FULL_ORDER_EFFORT).compensator
 
 
 @pytest.fixture(scope="module")
@@ -47,13 +53,10 @@ def test_the_design_is_the_verified_plant_copy(record, default_study) -> None:
     assert rec[f"verified_{FULL_ORDER}"] is True and rec[f"l2_bound_{FULL_ORDER}"] > 0
 
 
-def test_the_run_is_the_simulators(record, default_study) -> None:
-    from aw.iqc.dynamic import full_order_design
-    from aw.study.dynamic import FULL_ORDER_EFFORT
-
+def test_the_run_is_the_simulators(record, compensator, default_study) -> None:
     rec, unc = record
     study, bench = default_study, default_study.bench
-    comp = full_order_design(study.loop, effort=FULL_ORDER_EFFORT).compensator
+    comp = compensator
     ref = bench.reference_profile("fig7")
     run = simulate(study.loop, compensator=comp, plant=bench.scaled, reference=ref,
                    duration=ref.duration, delay=np.array(bench.scaled.input_delays),
@@ -69,13 +72,9 @@ def test_the_run_is_the_simulators(record, default_study) -> None:
             m.saturation_s[k], abs=2 * study.output_dt)
 
 
-def test_the_robustness_twins_bound_their_lmis(record, default_study) -> None:
+def test_the_robustness_twins_bound_their_lmis(record, compensator, default_study) -> None:
     rec, _ = record
-    study = default_study
-    from aw.iqc.dynamic import full_order_design
-    from aw.study.dynamic import FULL_ORDER_EFFORT
-
-    comp = full_order_design(study.loop, effort=FULL_ORDER_EFFORT).compensator
+    study, comp = default_study, compensator
     margin, twin = actuator_margin(study.loop, comp)
     # the LMI's γ (capped at GAMMA_CAP like the record's) below its twin, the record's twin
     # the same computation, capped
