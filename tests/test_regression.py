@@ -128,7 +128,13 @@ def test_iae_of_figures_7_and_8(study):
         close(iae(run), BASE["iae_fig7"][name])
     for name, run in fig8.items():
         close(iae(run), BASE["iae_fig8"][name])
-        close(peak_to_peak(run, 0, 3.0), BASE["p2p_fig8"][name])
+        # the tail's peak-to-peak is a difference of two samples of a small oscillation
+        # (7.8e-3 of the output range for AW_UIO): the runs of the robust gain, which sits
+        # on the trade-off's flat optimum, move it most — across three OpenBLAS kernels the
+        # AW_UIO trajectory moved by 1.5e-5, its peak-to-peak by 2.5e-6 (3.2e-4 relative)
+        robust_gain = name in ("AW_QcRc_DeltaAct", "AW_UIO")
+        close(peak_to_peak(run, 0, 3.0), BASE["p2p_fig8"][name],
+              RTOL_FREE if robust_gain else RTOL)
 
 
 #: bench-report entries that are zero in exact arithmetic (the trim's residual, the

@@ -287,7 +287,20 @@ class TorqueMap:
         """
         if not (math.isfinite(n_rpm) and math.isfinite(alpha)):
             return math.nan  # a diverging simulation: propagate, the simulator reports it
-        i, j, fs, fa, _, _ = self._cell(n_rpm, alpha)
+        # ``_cell`` inlined (the simulator's hot path), the same arithmetic
+        s = (n_rpm - self._n0) / self._dn
+        a = (alpha - self._a0) / self._da
+        top = self._nn - 1.0
+        s = 0.0 if s < 0.0 else (top if s > top else s)
+        if not self.pedal_beyond:
+            right = self._na - 1.0
+            a = 0.0 if a < 0.0 else (right if a > right else a)
+        i = int(s)
+        if i > self._nn - 2:
+            i = self._nn - 2
+        j = math.floor(a)
+        j = 0 if j < 0 else (self._na - 2 if j > self._na - 2 else j)
+        fs, fa = s - i, a - j
         r0, r1 = self._rows[i], self._rows[i + 1]
         t0 = r0[j] + fa * (r0[j + 1] - r0[j])
         t1 = r1[j] + fa * (r1[j + 1] - r1[j])

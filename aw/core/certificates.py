@@ -195,26 +195,36 @@ def lure_allowable_uncertainty(lp: LureLoop, *, name: str, check_name: str,
         return Margin(0.0, None, note=str(exc))
     gdv = float(sol.values.gamma_Delta)
     m = Margin(float(1.0 / np.sqrt(gdv)) if gdv > 0 else 0.0, sol.certificate)
-    if relaxed and dscale is None:
-        # with the V found fixed, (21) has an exact twin: certify just below it when the
-        # optimisation stopped short (the figure is still an LMI's, V a valid multiplier)
-        V = np.diag(np.asarray(sol.values.v, dtype=float))
-        twin = allowable_uncertainty_frequency(lp, W=np.linalg.inv(V)).value
+    if relaxed or dscale is not None:
+        # with V (and S) fixed, (21) has an exact twin: certify just below it when the
+        # optimisation stopped short (the figure is still an LMI's, V a valid multiplier).
+        # An optimisation that escalated its strictness stops short by much: with S = I on
+        # the distillation column under OpenBLAS's Sandybridge kernel it failed at δ = 1e-6
+        # and 1e-5 and returned γ 2.7 % below the twin at δ = 1e-4.
+        V = np.diag(np.asarray(sol.values.v, dtype=float)) if relaxed else None
+        twin = allowable_uncertainty_frequency(
+            lp, D=None if dscale is None else np.linalg.inv(dscale),
+            W=None if V is None else np.linalg.inv(V)).value
+        rtol = agreement_rtol(options)
 
         def at(g: float) -> Certificate | None:
-            return lure_robust_certificate(lp, g, name=f"{name}, V fixed", options=options,
-                                           V=V)
+            return lure_robust_certificate(lp, g, name=f"{name}, multiplier fixed",
+                                           options=options, V=V, S=dscale)
 
-        near = _near_twin(at, twin, agreement_rtol(options))
-        if near is not None and near.value > m.value:
-            m = Margin(near.value, near.certificate,
-                       note="certified with the optimisation's V fixed, just below its twin")
+        # the relaxed optimum is always probed (its V need not be the twin's best); a fixed S
+        # only where the optimisation stopped short of its twin
+        if relaxed and dscale is None or m.value < twin * (1.0 - rtol):
+            near = _near_twin(at, twin, rtol)
+            if near is not None and near.value > m.value:
+                m = Margin(near.value, near.certificate,
+                           note="certified with the optimisation's multiplier fixed, just "
+                           "below its twin")
     return m
 
 
 def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
                             options: SolverOptions | None = None, V: np.ndarray | None = None,
-                            ) -> Certificate | None:
+                            S: np.ndarray | None = None) -> Certificate | None:
     """Feasibility of (21) (``robust_lmi`` with the multiplier (20), or with the relaxed
     multiplier's V fixed) at the fixed γ, i.e. γ_Δ = 1/γ²: the re-checked certificate, or
     ``None`` when none was found.
@@ -232,6 +242,8 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
     V : numpy.ndarray or None, optional
         A fixed diagonal multiplier ``V = W⁻¹ ≻ 0`` (m × m) on the sector term; ``None``:
         V = I, the paper's multiplier (20).
+    S : numpy.ndarray or None, optional
+        Fixed diagonal D-scales ``S = D⁻¹ ≻ 0`` of a diagonal Δ̃ (m1 × m1); ``None``: S = I.
 
     Returns
     -------
@@ -240,9 +252,10 @@ def lure_robust_certificate(lp: LureLoop, gamma: float, *, name: str,
     """
     prob = LMIProblem(name)
     prob.symmetric("X", lp.n)
-    what = "" if V is None else ", relaxed multiplier V fixed"
+    what = ("" if V is None else ", relaxed multiplier V fixed") + (
+        "" if S is None else ", D-scales fixed")
     prob.add(f"robust LMI of (22), L fixed{what}, gamma = {gamma:.6g}",
-             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat, V))
+             lambda v, o: lmis.robust_lmi(lp, v.X, 1.0 / gamma**2, o.bmat, V, S=S))
     # X ≻ 0 follows from the (1, 1) block, A X + X Aᵀ ≺ 0 with A Hurwitz: re-checked at the
     # rounding level, as in the circle criterion (the SDP still imposes X ⪰ δI)
     prob.add("X > 0", lambda v, o: v.X, ">0", strict=False)

@@ -45,139 +45,26 @@ The delay uses a ring buffer of past ``u_p`` on the step grid, interpolated line
 
 Pieces
 ------
-:class:`ModeCache` (the per-mode matrices), :func:`delay_line` (the ring buffer),
-:func:`nonlinear_residual` (the plant's residual terms of ``w``), :func:`located_step` (a
-step split at its switches) and :func:`integrate`,
-whose step loop is kept in one function on local variables: it runs 10⁴–10⁵ times per
-simulation, and the helpers it calls are closures bound to locals before the loop.
+``aw.sim.stepping`` (the per-mode matrices, the ring buffer, the reference on the grid),
+:func:`located_step` (a step split at its switches) and :func:`integrate`, whose step loop
+for a linear plant is kept in one function on local variables: it runs 10⁴–10⁵ times per
+simulation, and the helpers it calls are closures bound to locals before the loop. A
+nonlinear plant's step loop is ``aw.sim.nonlinear_loop``: the same scheme with each mode's
+predictor and corrector folded into one matrix each.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 
 from aw.sim.model import LoopModel, TimeGrid
+from aw.sim.nonlinear_loop import integrate_nonlinear
 from aw.sim.pwl import PWLSaturation
+from aw.sim.stepping import ModeCache, delay_line, reference_grid
 
-__all__ = ["DelayLine", "ModeCache", "Residual", "delay_line", "foh", "integrate",
-           "located_step", "nonlinear_residual"]
-
-#: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and P_μ (``u_p = P_μ v + c_μ``; diag(free) without feedthrough).
-Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def foh(A: np.ndarray, W: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Φ = e^{Ah}, Γ₁ = ∫₀ʰ e^{As} ds W, Γ₂ = ∫₀ʰ e^{A(h−s)} (s/h) ds W (Van Loan).
-
-    One ``expm`` of the (n + 2q) block matrix ``[[A h, W h, 0], [0, 0, I], [0, 0, 0]]``.
-
-    Parameters
-    ----------
-    A : numpy.ndarray
-        (n, n) state matrix (the mode's A_μ).
-    W : numpy.ndarray
-        (n, q) input matrix of w.
-    h : float
-        Step length in seconds.
-
-    Returns
-    -------
-    Phi : numpy.ndarray
-        (n, n) the transition matrix e^{Ah}.
-    Gamma1 : numpy.ndarray
-        (n, q) zero-order-hold input matrix: the response to w held at w_n.
-    Gamma2 : numpy.ndarray
-        (n, q) first-order-hold input matrix: the response to the change of w over the
-        step, ramping from 0 to Δw.
-
-    Examples
-    --------
-    >>> Phi, G1, G2 = foh(np.array([[-1.0]]), np.array([[1.0]]), 1.0)
-    >>> round(float(Phi[0, 0]), 6), round(float(G1[0, 0]), 6), round(float(G2[0, 0]), 6)
-    (0.367879, 0.632121, 0.367879)
-    """
-    n, q = W.shape
-    big = np.zeros((n + 2 * q, n + 2 * q))
-    big[:n, :n] = A * h
-    big[:n, n : n + q] = W * h
-    big[n : n + q, n + q :] = np.eye(q)
-    F = scipy.linalg.expm(big)
-    return F[:n, :n].copy(), F[:n, n : n + q].copy(), F[:n, n + q :].copy()
-
-
-class ModeCache(dict[bytes, Mode]):
-    """The exact step matrices of each saturation mode met so far, built on first look-up.
-
-    Keyed by ``np.sign(v − sat(v)).tobytes()`` (0 free, ±1 at the upper / lower limit);
-    the value is a :data:`Mode` ``(Φ Γ₁, Φ Γ₁ Γ₂, Γ₂, P_μ)``, stacked so that the predictor
-    is one matrix-vector product. ``part(key, s)`` gives a mode's matrices over a part
-    ``s < h`` of a step (for a located switch; not cached).
-    """
-
-    def __init__(self, model: LoopModel, h: float) -> None:
-        super().__init__()
-        self._model = model
-        self._W = model.W()
-        self._h = h
-        self._A: dict[bytes, np.ndarray] = {}
-
-    def A(self, key: bytes) -> np.ndarray:
-        """A_μ of a mode.
-
-        Parameters
-        ----------
-        key : bytes
-            The mode's key.
-
-        Returns
-        -------
-        numpy.ndarray
-            (n, n) ``A_μ``.
-        """
-        if key not in self._A:
-            self._A[key] = self._model.A_mode((np.frombuffer(key, dtype=float) == 0)
-                                              .astype(float))
-        return self._A[key]
-
-    @property
-    def W(self) -> np.ndarray:
-        """The input matrix of w.
-
-        Returns
-        -------
-        numpy.ndarray
-            (n, q) ``LoopModel.W()``.
-        """
-        return self._W
-
-    def part(self, key: bytes, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A mode's matrices over a step of another length.
-
-        Parameters
-        ----------
-        key : bytes
-            The mode's key.
-        s : float
-            The length of the part of a step, in seconds.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            (Φ, Γ₁, Γ₂) of ``foh`` over ``s``.
-        """
-        return foh(self.A(key), self._W, s)
-
-    def __missing__(self, key: bytes) -> Mode:
-        free = (np.frombuffer(key, dtype=float) == 0).astype(float)
-        Phi, G1, G2 = foh(self.A(key), self._W, self._h)
-        mode = (np.hstack([Phi, G1]), np.hstack([Phi, G1, G2]), G2, self._model.P_mode(free))
-        self[key] = mode
-        return mode
-
+__all__ = ["MAX_SWITCHES", "SWITCH_TOL", "integrate", "located_step"]
 
 #: most saturation switches located inside one step (beyond: the step's plain corrector)
 MAX_SWITCHES = 8
@@ -312,123 +199,6 @@ def located_step(modes: ModeCache, model: LoopModel, z: np.ndarray, r0: np.ndarr
     return None
 
 
-class DelayLine(NamedTuple):
-    """The ring buffer of past u_p of the delayed channels (zero before t = 0)."""
-
-    store: Callable[[int, np.ndarray], None]  # store(k, u_p): u_p at t_k (delayed entries)
-    at: Callable[[int], np.ndarray]  # at(k): u_p,j(t_k − τ_j), interpolated linearly
-    known: bool  # every τ ≥ h: the delayed inputs over a step are known before the step
-
-
-def delay_line(delayed: np.ndarray, tau: np.ndarray, h: float) -> DelayLine:
-    """The ring buffer for channels ``delayed`` with dead times ``tau`` on the step ``h``.
-
-    Flat layout: time index k, channel j -> ``(k mod n_ring) * m_d + j``.
-
-    Parameters
-    ----------
-    delayed : numpy.ndarray
-        (m_d,) integer indices of the delayed channels of u_p.
-    tau : numpy.ndarray
-        (m_d,) their dead times in seconds (> 0).
-    h : float
-        Step length in seconds; ``τ_j / h`` need not be an integer (linear interpolation
-        between the two neighbouring samples).
-
-    Returns
-    -------
-    DelayLine
-        ``store(k, u_p)`` saves the delayed entries of u_p at t_k, ``at(k)`` returns the
-        (m_d,) inputs ``u_p,j(t_k − τ_j)`` (zero before t = 0); ``known`` is true when every
-        ``τ_j ≥ h``.
-    """
-    m_d = delayed.size
-    q_steps = tau / h
-    K0 = np.floor(q_steps + 1e-9).astype(int)
-    frac = q_steps - K0
-    frac[frac < 1e-9] = 0.0
-    n_ring = int(K0.max()) + 3
-    # plain Python lists and floats: the ring is read and written a few times per step, where
-    # numpy's per-call cost exceeds the arithmetic
-    ring = [0.0] * (n_ring * m_d)
-    channels = delayed.tolist()
-    taps = [(j, int(K0[j]), 1.0 - float(frac[j]), float(frac[j])) for j in range(m_d)]
-
-    def store(k: int, up: np.ndarray) -> None:
-        s = (k % n_ring) * m_d
-        for j, ch in enumerate(channels):
-            ring[s + j] = float(up[ch])
-
-    def at(k: int) -> np.ndarray:
-        return np.array([w0 * ring[((k - k0) % n_ring) * m_d + j]
-                         + w1 * ring[((k - k0 - 1) % n_ring) * m_d + j]
-                         for j, k0, w0, w1 in taps])
-
-    return DelayLine(store, at, bool(K0.min() >= 1))
-
-
-class Residual(NamedTuple):
-    """State-dependent terms of a nonlinear plant."""
-
-    #: signals(z, r) -> (x, δy, vz, v, A_p x): δy = h(x) − C_p x, vz = Cv z, v = u_act
-    signals: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
-    #: w(x, δy, A_p x, u_p, u_d) -> [δy; ν_x], ν_x = f(x, u) − A_p x − B_p u_p (entries of w)
-    w: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None],
-                np.ndarray]
-
-
-def nonlinear_residual(model: LoopModel) -> Residual:
-    """The residual of the nonlinear plant's Jacobian linearisation, as entries of w.
-
-    Parameters
-    ----------
-    model : LoopModel
-        The stacked loop, with a nonlinear plant (``model.nonlinear`` not ``None``).
-
-    Returns
-    -------
-    Residual
-        ``signals(z, r) -> (x, δy, vz, v, A_p x)`` with ``δy = h(x) − C_p x``,
-        ``vz = C_v z`` and the saturation input ``v = vz + D_v (r − δy)``;
-        ``w(x, δy, A_p x, u_p, u_d) -> [δy; ν_x]`` with ``ν_x = f(x, u) − A_p x − B_p u_p``
-        (the delayed channels of u taken from ``u_d`` when given). The three linear maps
-        of z (C_p x, C_v z, A_p x) are one matrix-vector product: the step loop evaluates
-        them twice per step.
-    """
-    nl = model.nonlinear
-    assert nl is not None
-    n_p, dch = model.n_p, model.delayed
-    p, m = model.p, model.m
-    Dv = model.Dv
-    S = np.zeros((p + m + n_p, model.n))
-    S[:p, :n_p] = model.Cp
-    S[p:p + m] = model.Cv
-    S[p + m:, :n_p] = model.Ap
-    BpND = model.Bp.copy()
-    BpND[:, dch] = 0.0
-    f, hx = nl.derivative, nl.output
-    pm = p + m
-
-    def signals(z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
-        x = z[:n_p]
-        s = S @ z
-        dy = np.asarray(hx(x), dtype=float) - s[:p]
-        vz = s[p:pm]
-        v = vz + Dv @ (r - dy)
-        return x, dy, vz, v, s[pm:]
-
-    def w(x: np.ndarray, dy: np.ndarray, apx: np.ndarray, up: np.ndarray,
-          ud: np.ndarray | None) -> np.ndarray:
-        if ud is not None:
-            uplant = up.copy()
-            uplant[dch] = ud
-        else:
-            uplant = up
-        nu = np.asarray(f(x, uplant), dtype=float) - apx - BpND @ up
-        return np.concatenate((dy, nu))
-
-    return Residual(signals, w)
-
 
 def integrate(
     model: LoopModel,
@@ -473,6 +243,13 @@ def integrate(
     n, p, m = model.n, model.p, model.m
     Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
     modes = ModeCache(model, h)
+    m_d = model.delayed.size
+    has_delay = m_d > 0
+    line = delay_line(model.delayed, model.tau, h) if has_delay else None
+    if model.nonlinear is not None:
+        return integrate_nonlinear(model, ref, r_const, grid, modes,
+                                   None if model.G is None else
+                                   PWLSaturation(model.G, lo, hi), line)
     if model.G is None:
         def saturate(v: np.ndarray) -> tuple[np.ndarray, bytes]:
             up = np.minimum(np.maximum(v, lo), hi)
@@ -480,40 +257,24 @@ def integrate(
     else:  # the feedthrough's algebraic loop u_p = sat(v + G u_p), solved exactly
         saturate = PWLSaturation(model.G, lo, hi)
 
-    m_d = model.delayed.size
-    has_delay = m_d > 0
     known_ud = True  # delayed inputs over a step known before the step (all τ >= h)
-    if has_delay:
-        line = delay_line(model.delayed, model.tau, h)
+    if line is not None:
         store, u_delayed, known_ud = line.store, line.at, line.known
-    nl = model.nonlinear
-    if nl is not None:
-        nl_sat, nl_extra = nonlinear_residual(model)
 
     const_r = ref is None
     # the corrector can be skipped when the mode at the predictor is unchanged
-    skip_ok = nl is None and known_ud
-    # a linear loop without dead time: a switch inside a step is located
-    locate = nl is None and not has_delay
+    skip_ok = known_ud
+    # a loop without dead time: a switch inside a step is located
+    locate = not has_delay
     # the predictor has known end-of-step inputs to account for
     has_slope = not const_r or (has_delay and known_ud)
     n_out = n_steps // every + 1
     Z = np.empty((n_out, n))
     R_out = np.empty((n_out, p))
-    R_all = np.zeros((2 * n_steps + 1, p)) if not const_r else np.empty((0, p))
+    R_all, sampled = reference_grid(ref, n_steps, h, p)
     eps = 1e-7 * h
-    if not const_r and getattr(ref, "vectorized", False):
-        # a reference that evaluates arrays of times (``vectorized = True``, e.g. the bench's
-        # ReferenceProfile): every value the steps need, at the same times, taken at once
-        t_next = np.arange(1, n_steps + 1) * h
-        R_all[1::2] = np.asarray(ref(t_next - eps), dtype=float).reshape(n_steps, p)
-        R_all[2::2] = np.asarray(ref(t_next), dtype=float).reshape(n_steps, p)
-        sampled = True
-    else:
-        sampled = False
     zeros_pm = np.zeros(p + m)
     zeros_d = np.zeros(m_d)
-    zeros_rest = np.zeros(p + model.n_p) if nl is not None else None  # [δy; ν_x] of w
 
     # --- signals at t = 0
     z = model.z0.copy()
@@ -525,14 +286,9 @@ def integrate(
     ud = None
     if has_delay:
         ud = u_delayed(0)  # zero: the plant input before t = 0
-    if nl is None:
-        vz = Cv @ z
-        v = vz + Dv @ r_n
-        up, key = saturate(v)
-    else:
-        x, dy, vz, v, apx = nl_sat(z, r_n)
-        up, key = saturate(v)
-        extra = nl_extra(x, dy, apx, up, ud)
+    vz = Cv @ z
+    v = vz + Dv @ r_n
+    up, key = saturate(v)
     if has_delay:
         store(0, up)
 
@@ -561,60 +317,44 @@ def integrate(
             else:
                 dr = r_end - r_n
                 dw_r = np.concatenate((dr, Pm @ (Dv @ dr)))
-            if nl is None:
-                if has_delay:
-                    w_n = np.concatenate((r_n, du, ud))
-                    if known_ud:
-                        ud_end = u_delayed(k + 1)
-                        dw = np.concatenate((dw_r, ud_end - ud))
-                    else:
-                        dw = np.concatenate((dw_r, zeros_d))
+            if has_delay:
+                w_n = np.concatenate((r_n, du, ud))
+                if known_ud:
+                    ud_end = u_delayed(k + 1)
+                    dw = np.concatenate((dw_r, ud_end - ud))
                 else:
-                    w_n = np.concatenate((r_n, du))
-                    dw = dw_r
+                    dw = np.concatenate((dw_r, zeros_d))
             else:
-                w_n = np.concatenate((r_n, du, extra))
-                dw = np.concatenate((dw_r, zeros_rest))
+                w_n = np.concatenate((r_n, du))
+                dw = dw_r
             if has_slope:
                 a = G123 @ np.concatenate((z, w_n, dw))
             else:
                 a = G12 @ np.concatenate((z, w_n))
 
             # state-dependent terms at the predictor
-            if nl is None:
-                vz_a = Cv @ a
-                v_a = vz_a + Dv @ r_end
-                up_a, key_a = saturate(v_a)
-                if has_delay:
-                    store(k + 1, up_a)  # tentative, for a dead time < h
-                    if not known_ud:
-                        ud_end = u_delayed(k + 1)
-            else:
-                x, dy, vz_a, v_a, apx = nl_sat(a, r_end)
-                up_a, key_a = saturate(v_a)
-                ud_end = None
-                if has_delay:
-                    store(k + 1, up_a)  # tentative, for a dead time < h
+            vz_a = Cv @ a
+            v_a = vz_a + Dv @ r_end
+            up_a, key_a = saturate(v_a)
+            if has_delay:
+                store(k + 1, up_a)  # tentative, for a dead time < h
+                if not known_ud:
                     ud_end = u_delayed(k + 1)
-                extra_a = nl_extra(x, dy, apx, up_a, ud_end)
 
             if skip_ok and key_a == key:
                 z = a
                 corrected = False
             else:
                 z_loc = None
-                if locate:  # a switch in a linear loop without dead time: located
+                if locate:  # a switch in a loop without dead time: located
                     z_loc = located_step(modes, model, z, r_n, r_end - r_n, key, h,
                                          saturate, a)
                 if z_loc is not None:
                     z = z_loc
                 else:
                     du_a = up_a - Pm @ vz_a
-                    if nl is None:
-                        w_a = np.concatenate((r_end, du_a, ud_end) if has_delay
-                                             else (r_end, du_a))
-                    else:
-                        w_a = np.concatenate((r_end, du_a, extra_a))
+                    w_a = np.concatenate((r_end, du_a, ud_end) if has_delay
+                                         else (r_end, du_a))
                     z = a + G2 @ (w_a - w_n - dw)
                 corrected = True
 
@@ -624,20 +364,12 @@ def integrate(
                 if has_delay:
                     ud = ud_end
             else:
-                if nl is None:
-                    vz = Cv @ z
-                    v = vz + Dv @ r_1
-                    up, key = saturate(v)
-                    if has_delay:
-                        store(k + 1, up)
-                        ud = ud_end if known_ud else u_delayed(k + 1)
-                else:
-                    x, dy, vz, v, apx = nl_sat(z, r_1)
-                    up, key = saturate(v)
-                    if has_delay:
-                        store(k + 1, up)
-                        ud = u_delayed(k + 1)
-                    extra = nl_extra(x, dy, apx, up, ud)
+                vz = Cv @ z
+                v = vz + Dv @ r_1
+                up, key = saturate(v)
+                if has_delay:
+                    store(k + 1, up)
+                    ud = ud_end if known_ud else u_delayed(k + 1)
             r_n = r_1
             if (k + 1) % every == 0:
                 j = (k + 1) // every
