@@ -267,17 +267,27 @@ def _gamma_near_twin(lp: LureLoop, options: SolverOptions | None) -> Margin:
     gf = allowable_uncertainty_frequency(lp).value
     if gf == 0.0:
         return Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
+    # the LMI analyses cap γ² at GAMMA_SQ_CAP: beyond the cap the twin is no target. A loop
+    # whose channel through Δ̃ is all but open (the full-order compensator on the bench: twin
+    # 1.46e4, the optimisation's γ 406) was raised toward the twin by a bisection whose
+    # feasibility SDPs above the cap all failed: toward the cap it certifies the same γ
+    # (3331.2 against 3331.0) in 23 s instead of 36 s
+    cap = float(np.sqrt(GAMMA_SQ_CAP))
+    target = min(gf, cap)
 
     def at(g: float) -> Certificate | None:
         return lure_robust_certificate(lp, g, name="robust stability (21), multiplier paper, "
                                        "at fixed gamma", options=options)
 
-    m = _near_twin(at, gf, agreement_rtol(options))
+    m = _near_twin(at, target, agreement_rtol(options))
+    if m is not None and gf > cap:
+        m = Margin(m.value, m.certificate, note=f"certified just below the cap {cap:g} of the "
+                   f"LMI analyses (its frequency twin is {gf:.4g})")
     if m is None:
         m = lure_allowable_uncertainty(
             lp, name="robust stability (21), multiplier paper",
             check_name="robust LMI of (22), L fixed, paper multiplier", options=options)
-        m = _raise_toward(m, at, gf, agreement_rtol(options))
+        m = _raise_toward(m, at, target, agreement_rtol(options))
     return m
 
 
