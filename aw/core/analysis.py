@@ -214,6 +214,8 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     For the paper's multiplier without weight the exact twin says where γ is: one
     feasibility LMI just below it first, then the optimisation, raised by bisection toward
     the twin when it stops more than ``AGREEMENT_RTOL`` below (the figure is the LMI's).
+    The LMIs are stated on the loop's minimal realisation (``LureLoop.minimal``: every
+    channel's transfer function kept; a dynamic compensator's augmented loop is not minimal).
 
     Parameters
     ----------
@@ -249,7 +251,9 @@ def allowable_uncertainty(loop: AWLoop, L: ArrayLike | None = None, *,
     if Lt is not None and multiplier == "relaxed":
         raise AWInputError("the relaxed multiplier is not offered with the feedthrough L̃ "
                            "(the paper's multiplier (20) is)")
-    lp = loop.balanced.scaled.lure(Lv, Lt)  # γ does not depend on the unit of time
+    # γ does not depend on the unit of time, nor on states that no channel sees (a
+    # compensator's augmented loop: 37 states → 11 on the bench; Table I's loops are minimal)
+    lp = loop.balanced.scaled.lure(Lv, Lt).minimal()
     what = ""
     if weight is None and multiplier == "paper":
         return _gamma_near_twin(lp, options)

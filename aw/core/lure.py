@@ -23,7 +23,13 @@ from aw.errors import (
     DimensionError,
 )
 
-__all__ = ["LureLoop"]
+__all__ = ["MINIMAL_AGREEMENT", "MINIMAL_TOL", "LureLoop"]
+
+#: tolerance of ``control.minreal`` in ``LureLoop.minimal``
+MINIMAL_TOL = 1e-9
+#: a minimal realisation is used only when its frequency responses agree with the loop's to
+#: this fraction of their largest gain
+MINIMAL_AGREEMENT = 1e-8
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,6 +268,53 @@ class LureLoop:
             Bb, Cb = np.hstack([self.B2, E]), np.vstack([self.C2, E.T])
         T, method = balancing_transformation(self.A, Bb, Cb)
         return self.transform(T), T, method
+
+    def minimal(self, tol: float = MINIMAL_TOL) -> LureLoop:
+        """The same loop without the states that no channel sees: a minimal realisation of
+        ``[B1 B2]`` → ``[C1; C2; Cz]`` (``control.minreal``), balanced.
+
+        Every transfer function of the loop (uncertainty, dead-zone and performance
+        channels) is kept, so a Lur'e analysis of the result is one of this loop, provided
+        the states removed are stable: a loop whose ``A`` is not Hurwitz is returned as it is.
+        The reduction is accepted only when the frequency responses of all channels agree
+        with this loop's to ``MINIMAL_AGREEMENT`` (relative to their largest gain) on a log
+        grid over the loop's eigenvalue range; otherwise this loop is returned. The states
+        become one partition ``("minimal", n)``. For the deviation loop of a plant-copy
+        compensator (``aw.core.compensator.deviation_loop``) the structure is exact: on the
+        bench 37 states → 11 at every tolerance from 1e-12 to 1e-6.
+
+        Parameters
+        ----------
+        tol : float, default ``MINIMAL_TOL``
+            The tolerance of ``control.minreal``.
+
+        Returns
+        -------
+        LureLoop
+            The reduced loop, or this loop.
+        """
+        if any(hasattr(M, "curvature") for M in (self.B1, self.B2, self.D22)):
+            return self  # a loop with a decision variable inside is not reduced
+        A = np.asarray(self.A, dtype=float)
+        if self.n == 0 or np.max(np.linalg.eigvals(A).real) >= 0.0:
+            return self
+        B = np.hstack([np.asarray(self.B1, dtype=float), np.asarray(self.B2, dtype=float)])
+        C = np.vstack([self.C1, self.C2, self.Cz])
+        full = control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])))
+        red = control.minreal(full, tol=tol, verbose=False)
+        if red.nstates >= self.n:
+            return self
+        Ar, Br, Cr = (np.asarray(M, dtype=float) for M in (red.A, red.B, red.C))
+        lam = np.abs(np.linalg.eigvals(A))
+        w = np.logspace(np.log10(lam.min()) - 2, np.log10(lam.max()) + 2, 200)
+        g_full = full.frequency_response(w).complex
+        g_red = control.ss(Ar, Br, Cr, np.zeros_like(full.D)).frequency_response(w).complex
+        if np.max(np.abs(g_full - g_red)) > MINIMAL_AGREEMENT * np.max(np.abs(g_full)):
+            return self
+        n1, n2, m1 = self.B1.shape[1], self.C1.shape[0], self.C2.shape[0]
+        out = replace(self, A=Ar, B1=Br[:, :n1], B2=Br[:, n1:], C1=Cr[:n2],
+                      C2=Cr[n2:n2 + m1], Cz=Cr[n2 + m1:], states=(("minimal", red.nstates),))
+        return out.balanced(Bb=Br, Cb=Cr[:n2 + m1])[0]
 
 
 def _stack(B, lower):

@@ -33,8 +33,9 @@ compensator that minimises it.
   (K < I) or the weighting (``effort``) makes F = 0 suboptimal. ``F = Y Q⁻¹``. The SDP is
   solved in the plant's balanced coordinates and unit time; its certificate is re-checked
   in numpy, and the compensator it returns is certified again, independently, by
-  ``deviation_gain`` (its own LMI, re-check and frequency twin) on the whole deviation
-  loop. Book appendix, :ref:`app-dynamic-aw`.
+  ``deviation_gain`` (its own LMI, re-check and frequency twin) on the deviation loop's
+  minimal realisation (``LureLoop.minimal``: every channel kept). Book appendix,
+  :ref:`app-dynamic-aw`.
 
   With ``ball`` b the design must also certify the actuator's ball ‖Δ̃‖∞ < b of (22)
   (Turner, Herrmann & Postlethwaite's robust full-order synthesis): with model recovery the
@@ -106,7 +107,7 @@ __all__ = ["GAIN_RTOL", "actuator_margin", "certified_deviation_gain", "deviatio
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
 #: the design's own bound: both are interior-point optima of LMIs of the same gain (the
-#: design's on the plant copy, the analysis's on the whole, non-minimal deviation loop),
+#: design's on the plant copy, the analysis's on the deviation loop's minimal realisation),
 #: each to the solver's accuracy (about 1e-7 relative at the default tolerances).
 GAIN_RTOL = 1e-4
 
@@ -144,7 +145,10 @@ def _analysed(loop: AWLoop, comp: Compensator, gamma: float, what: str,
 def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str = "sector",
                    *, options: SolverOptions | None = None, escalate: bool = True,
                    ) -> IQCResult:
-    """The certified L2 gain ``u_lin → y_unc − y`` of the loop with ``comp``.
+    """The certified L2 gain ``u_lin → y_unc − y`` of the loop with ``comp``, analysed on
+    the minimal realisation of the deviation loop (``aw.core.compensator.deviation_loop``,
+    ``LureLoop.minimal``: the same transfer functions of every channel, checked on a
+    frequency grid; the states removed are stable).
 
     Parameters
     ----------
@@ -170,7 +174,10 @@ def deviation_gain(loop: AWLoop, comp: Compensator, multiplier: Multiplier | str
         No multiplier of the class certifies a finite gain (e.g. no AW on a loop the
         circle criterion does not cover).
     """
-    return iqc_analysis(deviation_loop(loop, comp), multiplier, performance=True,
+    # the deviation loop's minimal realisation: the same channels on fewer states (for a
+    # plant-copy compensator on the bench 37 → 11, the analysis's SDP 3.1 s → 0.6 s, the gain
+    # equal to 3e-9); ``LureLoop.minimal`` keeps the loop where it cannot show that
+    return iqc_analysis(deviation_loop(loop, comp).minimal(), multiplier, performance=True,
                         options=options, escalate=escalate)
 
 
