@@ -209,7 +209,13 @@ def gamma_per_frequency(Gz: np.ndarray, Gv: np.ndarray, base: np.ndarray, KE2: n
             out[i] = 0.0
             continue
         GG = np.conj(Gz[i].T) @ Gz[i] if D is None else np.conj(Gz[i].T) @ D @ Gz[i]
-        lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
+        try:
+            lam = scipy.linalg.eigh((GG + np.conj(GG.T)) / 2, -N, eigvals_only=True).max()
+        except np.linalg.LinAlgError:
+            # −N is positive definite only to its rounding (the Cholesky factorisation
+            # fails): N ≺ 0 does not hold to working precision, so no γ > 0 here
+            out[i] = 0.0
+            continue
         out[i] = np.inf if lam <= 0 else 1.0 / np.sqrt(lam)
     return out
 
