@@ -62,7 +62,7 @@ import numpy as np
 from aw.sim.model import LoopModel, TimeGrid
 from aw.sim.nonlinear_loop import integrate_nonlinear
 from aw.sim.pwl import PWLSaturation
-from aw.sim.stepping import ModeCache, delay_line, reference_grid
+from aw.sim.stepping import ModeCache, delay_line, start
 
 __all__ = ["MAX_SWITCHES", "SWITCH_TOL", "integrate", "located_step"]
 
@@ -240,7 +240,7 @@ def integrate(
     Without such a change the corrector vanishes and is skipped.
     """
     h, n_steps, every = grid.h, grid.n_steps, grid.every
-    n, p, m = model.n, model.p, model.m
+    p, m = model.p, model.m
     Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
     modes = ModeCache(model, h)
     m_d = model.delayed.size
@@ -268,21 +268,12 @@ def integrate(
     locate = not has_delay
     # the predictor has known end-of-step inputs to account for
     has_slope = not const_r or (has_delay and known_ud)
-    n_out = n_steps // every + 1
-    Z = np.empty((n_out, n))
-    R_out = np.empty((n_out, p))
-    R_all, sampled = reference_grid(ref, n_steps, h, p)
-    eps = 1e-7 * h
+    Z, R_out, R_all, r_step, r_n = start(model, ref, r_const, grid)
     zeros_pm = np.zeros(p + m)
     zeros_d = np.zeros(m_d)
 
     # --- signals at t = 0
     z = model.z0.copy()
-    r_n = r_const if const_r else np.asarray(ref(0.0), dtype=float)
-    if not const_r:
-        R_all[0] = r_n
-    Z[0] = z
-    R_out[0] = r_n
     ud = None
     if has_delay:
         ud = u_delayed(0)  # zero: the plant input before t = 0
@@ -297,19 +288,8 @@ def integrate(
         for k in range(n_steps):
             G12, G123, G2, Pm = modes[key]
             du = up - Pm @ vz
-            if const_r:
-                r_end = r_1 = r_n
-            else:
-                # left limit r(t_{n+1}^-) closes this step's first-order hold, r(t_{n+1})
-                # opens the next one: a jump of r on the grid is taken exactly
-                if sampled:
-                    r_end, r_1 = R_all[2 * k + 1], R_all[2 * k + 2]
-                else:
-                    t1 = (k + 1) * h
-                    r_end = np.asarray(ref(t1 - eps), dtype=float)
-                    r_1 = np.asarray(ref(t1), dtype=float)
-                    R_all[2 * k + 1] = r_end
-                    R_all[2 * k + 2] = r_1
+            # r(t_{n+1}^-) closes this step's first-order hold, r(t_{n+1}) opens the next
+            r_end, r_1 = r_step(k)
             # w_n and the known change dw of w over the step (r, the feedthrough D_v r of
             # the free channels, the delayed inputs); dw = 0 for a step reference, no delay
             if const_r:

@@ -29,7 +29,7 @@ from operator import mul
 import numpy as np
 
 from aw.sim.model import LoopModel, TimeGrid
-from aw.sim.stepping import DelayLine, ModeCache, reference_grid
+from aw.sim.stepping import DelayLine, ModeCache, start
 
 __all__ = ["NonlinearModes", "integrate_nonlinear"]
 
@@ -116,7 +116,7 @@ def integrate_nonlinear(
     """
     nl = model.nonlinear
     assert nl is not None
-    h, n_steps, every = grid.h, grid.n_steps, grid.every
+    n_steps, every = grid.n_steps, grid.every
     n, p, n_p = model.n, model.p, model.n_p
     fused = NonlinearModes(model, modes)
     f, hx = nl.derivative, nl.output
@@ -162,19 +162,8 @@ def integrate_nonlinear(
         fx = np.asarray(f(z[:n_p], np.array(u)), dtype=float)
         return np.concatenate((z, r, up + y, fx))
 
-    const_r = ref is None
-    R_all, sampled = reference_grid(ref, n_steps, h, p)
-    eps = 1e-7 * h
-    n_out = n_steps // every + 1
-    Z = np.empty((n_out, n))
-    R_out = np.empty((n_out, p))
-
+    Z, R_out, R_all, r_step, r_n = start(model, ref, r_const, grid)
     z = model.z0.copy()
-    r_n = r_const if const_r else np.asarray(ref(0.0), dtype=float)
-    if not const_r:
-        R_all[0] = r_n
-    Z[0] = z
-    R_out[0] = r_n
     ud = values(0) if values is not None else None
     y, up, key = saturation(z, r_n.tolist())
     if store is not None:
@@ -184,16 +173,7 @@ def integrate_nonlinear(
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             K, C = fused[key]
-            if const_r:
-                r_end = r_1 = r_n
-            elif sampled:
-                r_end, r_1 = R_all[2 * k + 1], R_all[2 * k + 2]
-            else:
-                t1 = (k + 1) * h
-                r_end = np.asarray(ref(t1 - eps), dtype=float)
-                r_1 = np.asarray(ref(t1), dtype=float)
-                R_all[2 * k + 1] = r_end
-                R_all[2 * k + 2] = r_1
+            r_end, r_1 = r_step(k)
             a = K @ np.concatenate((pv, r_end))
             # the point at the predictor (with a tentative u_p for a dead time < h)
             y_a, up_a, _ = saturation(a, r_end.tolist())

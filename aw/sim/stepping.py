@@ -13,9 +13,10 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from aw.sim.model import LoopModel
+from aw.sim.model import LoopModel, TimeGrid
 
-__all__ = ["DelayLine", "Mode", "ModeCache", "delay_line", "foh", "reference_grid"]
+__all__ = ["DelayLine", "Mode", "ModeCache", "Start", "delay_line", "foh", "reference_grid",
+           "reference_steps", "start"]
 
 #: (Φ Γ₁), (Φ Γ₁ Γ₂), Γ₂ and P_μ (``u_p = P_μ v + c_μ``; diag(free) without feedthrough).
 Mode = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -232,3 +233,78 @@ def reference_grid(ref: Callable[[float], np.ndarray] | None, n_steps: int, h: f
     return R_all, True
 
 
+def reference_steps(ref: Callable[[float], np.ndarray] | None, r_const: np.ndarray,
+                    R_all: np.ndarray, sampled: bool, h: float,
+                    ) -> Callable[[int], tuple[np.ndarray, np.ndarray]]:
+    """The reference over step k: ``(r(t_{k+1}⁻), r(t_{k+1}))``.
+
+    The left limit closes the step's first-order hold, the value at ``t_{k+1}`` opens the
+    next step's: a jump of r on the step grid is taken exactly.
+
+    Parameters
+    ----------
+    ref : callable or None
+        ``r(t)``; ``None``: the step ``r_const``.
+    r_const : numpy.ndarray
+        (p,) the step's value.
+    R_all, sampled : as returned by ``reference_grid``; an unsampled ``R_all`` is filled
+        here as the steps evaluate ``ref``.
+    h : float
+        The step.
+
+    Returns
+    -------
+    callable
+        ``at(k) -> (r_end, r_1)``.
+    """
+    if ref is None:
+        return lambda k: (r_const, r_const)
+    if sampled:
+        return lambda k: (R_all[2 * k + 1], R_all[2 * k + 2])
+    eps = 1e-7 * h
+
+    def at(k: int) -> tuple[np.ndarray, np.ndarray]:
+        t1 = (k + 1) * h
+        r_end = np.asarray(ref(t1 - eps), dtype=float)
+        r_1 = np.asarray(ref(t1), dtype=float)
+        R_all[2 * k + 1] = r_end
+        R_all[2 * k + 2] = r_1
+        return r_end, r_1
+
+    return at
+
+
+class Start(NamedTuple):
+    """What a step loop starts from: its output buffers and the reference."""
+
+    Z: np.ndarray  # (N, n) states at the output samples, Z[0] = z0
+    R_out: np.ndarray  # (N, p) the reference at the output samples, R_out[0] = r(0)
+    R_all: np.ndarray  # every value of r(t) evaluated (``reference_grid``)
+    r_step: Callable[[int], tuple[np.ndarray, np.ndarray]]  # ``reference_steps``
+    r0: np.ndarray  # (p,) r(0)
+
+
+def start(model: LoopModel, ref: Callable[[float], np.ndarray] | None, r_const: np.ndarray,
+          grid: TimeGrid) -> Start:
+    """The output buffers of a run and its reference on the step grid, at t = 0.
+
+    Parameters
+    ----------
+    model : LoopModel
+        The stacked loop (``z0``, sizes).
+    ref, r_const, grid : as ``aw.sim.integrator.integrate``.
+
+    Returns
+    -------
+    Start
+    """
+    n_steps, p = grid.n_steps, model.p
+    n_out = n_steps // grid.every + 1
+    Z, R_out = np.empty((n_out, model.n)), np.empty((n_out, p))
+    R_all, sampled = reference_grid(ref, n_steps, grid.h, p)
+    r0 = r_const if ref is None else np.asarray(ref(0.0), dtype=float)
+    if ref is not None:
+        R_all[0] = r0
+    Z[0] = model.z0
+    R_out[0] = r0
+    return Start(Z, R_out, R_all, reference_steps(ref, r_const, R_all, sampled, grid.h), r0)
