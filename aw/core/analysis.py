@@ -272,10 +272,10 @@ def _gamma_near_twin(lp: LureLoop, options: SolverOptions | None) -> Margin:
     if gf == 0.0:
         return Margin(0.0, None, note="the frequency twin finds (21) violated for every γ > 0")
     # the LMI analyses cap γ² at GAMMA_SQ_CAP: beyond the cap the twin is no target. A loop
-    # whose channel through Δ̃ is all but open (the full-order compensator on the bench: twin
-    # 1.46e4, the optimisation's γ 406) was raised toward the twin by a bisection whose
-    # feasibility SDPs above the cap all failed: toward the cap it certifies the same γ
-    # (3331.2 against 3331.0) in 23 s instead of 36 s
+    # whose channel through Δ̃ is all but open (the full-order compensator on the bench, twin
+    # 1.46e4) is certified just below the cap; on its non-minimal 37-state realisation, before
+    # ``minimal`` was applied above, a bisection toward the twin spent 36 s on feasibility
+    # SDPs above the cap that all failed
     cap = float(np.sqrt(GAMMA_SQ_CAP))
     target = min(gf, cap)
 

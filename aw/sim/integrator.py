@@ -239,7 +239,7 @@ def integrate(
     state-dependent terms (a saturation switch, the nonlinear residual, a dead time < h).
     Without such a change the corrector vanishes and is skipped.
     """
-    h, n_steps, every = grid.h, grid.n_steps, grid.every
+    h, n_steps = grid.h, grid.n_steps
     p, m = model.p, model.m
     Cv, Dv, lo, hi = model.Cv, model.Dv, model.lower, model.upper
     modes = ModeCache(model, h)
@@ -268,7 +268,7 @@ def integrate(
     locate = not has_delay
     # the predictor has known end-of-step inputs to account for
     has_slope = not const_r or (has_delay and known_ud)
-    Z, R_out, R_all, r_step, r_n = start(model, ref, r_const, grid)
+    Z, R_out, R_all, r_step, r_n, keep = start(model, ref, r_const, grid)
     zeros_pm = np.zeros(p + m)
     zeros_d = np.zeros(m_d)
 
@@ -351,8 +351,5 @@ def integrate(
                     store(k + 1, up)
                     ud = ud_end if known_ud else u_delayed(k + 1)
             r_n = r_1
-            if (k + 1) % every == 0:
-                j = (k + 1) // every
-                Z[j] = z
-                R_out[j] = r_n
+            keep(k, z, r_n)
     return Z, R_out, R_all

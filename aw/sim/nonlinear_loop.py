@@ -116,7 +116,7 @@ def integrate_nonlinear(
     """
     nl = model.nonlinear
     assert nl is not None
-    n_steps, every = grid.n_steps, grid.every
+    n_steps = grid.n_steps
     n, p, n_p = model.n, model.p, model.n_p
     fused = NonlinearModes(model, modes)
     f, hx = nl.derivative, nl.output
@@ -162,7 +162,7 @@ def integrate_nonlinear(
         fx = np.asarray(f(z[:n_p], np.array(u)), dtype=float)
         return np.concatenate((z, r, up + y, fx))
 
-    Z, R_out, R_all, r_step, r_n = start(model, ref, r_const, grid)
+    Z, R_out, R_all, r_step, r_n, keep = start(model, ref, r_const, grid)
     z = model.z0.copy()
     ud = values(0) if values is not None else None
     y, up, key = saturation(z, r_n.tolist())
@@ -189,8 +189,5 @@ def integrate_nonlinear(
                 ud = values(k + 1)
             pv = point(z, r_1, y, up, ud)
             r_n = r_1
-            if (k + 1) % every == 0:
-                j = (k + 1) // every
-                Z[j] = z
-                R_out[j] = r_n
+            keep(k, z, r_n)
     return Z, R_out, R_all

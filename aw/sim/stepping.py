@@ -282,6 +282,7 @@ class Start(NamedTuple):
     R_all: np.ndarray  # every value of r(t) evaluated (``reference_grid``)
     r_step: Callable[[int], tuple[np.ndarray, np.ndarray]]  # ``reference_steps``
     r0: np.ndarray  # (p,) r(0)
+    keep: Callable[[int, np.ndarray, np.ndarray], None]  # keep(k, z, r): after step k
 
 
 def start(model: LoopModel, ref: Callable[[float], np.ndarray] | None, r_const: np.ndarray,
@@ -297,6 +298,9 @@ def start(model: LoopModel, ref: Callable[[float], np.ndarray] | None, r_const: 
     Returns
     -------
     Start
+        The buffers with their first sample, the reference over each step, r(0) and
+        ``keep(k, z, r)``, which stores the state and reference after step k on the output
+        grid.
     """
     n_steps, p = grid.n_steps, model.p
     n_out = n_steps // grid.every + 1
@@ -307,4 +311,14 @@ def start(model: LoopModel, ref: Callable[[float], np.ndarray] | None, r_const: 
         R_all[0] = r0
     Z[0] = model.z0
     R_out[0] = r0
-    return Start(Z, R_out, R_all, reference_steps(ref, r_const, R_all, sampled, grid.h), r0)
+    every = grid.every
+
+    def keep(k: int, z: np.ndarray, r: np.ndarray) -> None:
+        """Store the state and reference after step k when t_{k+1} is an output sample."""
+        if (k + 1) % every == 0:
+            j = (k + 1) // every
+            Z[j] = z
+            R_out[j] = r
+
+    return Start(Z, R_out, R_all, reference_steps(ref, r_const, R_all, sampled, grid.h), r0,
+                 keep)
