@@ -422,7 +422,10 @@ def test_every_reduced_order_attains_the_floor_in_the_global_sector(loop, hinf) 
     for k in (1, 2):
         d = reduced_order_design(loop, k)
         assert d.verified
-        assert hinf * (1 - SOLVER_RTOL) <= d.l2_bound <= hinf * (1 + 1e-4), (k, d.l2_bound)
+        # the floor attained to 1e-4; the design's bound is the cap of its least-gain
+        # selection, GAIN_RTOL above its optimum
+        assert hinf * (1 - SOLVER_RTOL) <= d.l2_bound <= hinf * (1 + 1e-4) * (1 + GAIN_RTOL), (
+            k, d.l2_bound)
 
 
 def test_cli_reduced_order_design_and_its_margin(tmp_path: Path, capsys) -> None:

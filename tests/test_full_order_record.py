@@ -1,4 +1,4 @@
-"""The full-order compensator's columns of a study record (``aw.study.dynamic``), on the
+"""The dynamic compensators' columns of a study record (``aw.study.dynamic``), on the
 default bench and Figure 7's manoeuvre.
 
 Independent reasons for the expected values:
@@ -14,7 +14,12 @@ Independent reasons for the expected values:
   (``aw.iqc.dynamic.actuator_margin``) certifies a γ that can only be below it, and (31) is
   certified by the record's twin exactly when the LMI of the circle criterion with (31) in
   the loop is feasible (the KYP lemma), checked here by the LMI with the relaxed
-  multiplier, which contains the circle criterion's.
+  multiplier, which contains the circle criterion's;
+* the robust full-order design certifies the ball ‖Δ̃‖∞ < ‖Δ̃_act‖∞ of (31) by the LMI (21)
+  of the plant copy's loop, so the exact twin of (20) on its augmented loop can only be at
+  least that; the reduced-order compensator has ``REDUCED_ORDER_K`` states, and its gain is
+  the least one within ``GAIN_RTOL`` of the optimum, so its bound lies between the optimum
+  of ``l2_design`` without the selection and that optimum times 1 + ``GAIN_RTOL``.
 """
 
 from __future__ import annotations
@@ -23,10 +28,20 @@ import numpy as np
 import pytest
 
 from aw.core.analysis import lure_circle_certificate
-from aw.core.compensator import augmented_loop
-from aw.iqc.dynamic import actuator_margin, full_order_design
+from aw.core.compensator import augmented_loop, reduced_model
+from aw.iqc.design import l2_design
+from aw.iqc.dynamic import GAIN_RTOL, actuator_margin, full_order_design
 from aw.sim import simulate
-from aw.study.dynamic import FULL_ORDER, FULL_ORDER_EFFORT, capped_margin, full_order_record
+from aw.study.dynamic import (
+    DYNAMIC,
+    FULL_ORDER,
+    FULL_ORDER_BALL,
+    FULL_ORDER_EFFORT,
+    REDUCED_ORDER,
+    REDUCED_ORDER_K,
+    capped_margin,
+    dynamic_record,
+)
 from aw.study.record import ACTUATORS, OUTPUTS
 from aw.study.windup import measure
 
@@ -42,7 +57,7 @@ def compensator(default_study):
 @pytest.fixture(scope="module")
 def record(default_study):
     unc = default_study.simulate(None, saturated=False)
-    return full_order_record(default_study, "fig7", unc, OUTPUTS, ACTUATORS), unc
+    return dynamic_record(default_study, "fig7", unc, OUTPUTS, ACTUATORS), unc
 
 
 def test_the_design_is_the_verified_plant_copy(record, default_study) -> None:
@@ -84,3 +99,29 @@ def test_the_robustness_twins_bound_their_lmis(record, compensator, default_stud
     if rec[f"known_certified_{FULL_ORDER}"]:
         lp = aug.with_actuator(gain, study.bench.actuator_uncertainty).balanced()[0]
         assert lure_circle_certificate(lp, relaxed=True, escalate=True) is not None
+
+
+def test_every_compensator_is_designed_and_verified(record) -> None:
+    rec, _ = record
+    for name in DYNAMIC:
+        assert f"{name}_error" not in rec
+        assert rec[f"verified_{name}"] is True and rec[f"l2_bound_{name}"] > 0
+        assert isinstance(rec[f"diverged_{name}"], bool)
+
+
+def test_the_robust_full_order_covers_the_ball_of_31(record, default_study) -> None:
+    rec, _ = record
+    ball = float(default_study.bench.delta_tilde_norm[1])
+    assert rec[f"order_{FULL_ORDER_BALL}"] == default_study.loop.n_plant
+    # certified by (21) for the ball: the exact twin of (20) is at least the ball
+    assert rec[f"gamma_{FULL_ORDER_BALL}"] >= ball * (1 - 1e-6)
+
+
+def test_the_reduced_order_gain_is_the_least_at_the_optimum(record, default_study) -> None:
+    rec, _ = record
+    loop = default_study.loop
+    assert rec[f"order_{REDUCED_ORDER}"] == REDUCED_ORDER_K
+    aug, _ = augmented_loop(loop, reduced_model(loop, REDUCED_ORDER_K))
+    optimum = l2_design(aug, output="deviation").l2_bound
+    assert optimum * (1 - 1e-6) <= rec[f"l2_bound_{REDUCED_ORDER}"]
+    assert rec[f"l2_bound_{REDUCED_ORDER}"] <= optimum * (1 + GAIN_RTOL) * (1 + 1e-6)

@@ -87,7 +87,8 @@ def sector_l2_lmi(ops: SimpleNamespace, AX, BV, XCvK, XCz, V, K: np.ndarray, g):
 
 
 def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "mismatch",
-              options: SolverOptions | None = None) -> Design:
+              least_gain: float | None = None, options: SolverOptions | None = None,
+              ) -> Design:
     """The AW gain minimising the sector-certified L2 bound of the mismatch channel (module
     docstring), in the loop's balanced coordinates.
 
@@ -103,6 +104,13 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
         ``"deviation"``: ``y_unc − y``, the measure of the dynamic compensators
         (``aw.iqc.dynamic``; ``Cz`` is then the plant output ``[Cp 0]``), so that the best
         static gain and the full-order compensator are compared on one gain.
+    least_gain : float or None, default None
+        ε > 0: the optimum is often a face (in the global sector every gain that keeps the
+        loop near the floor ‖G‖∞ attains it), so a second SDP takes, among the certificates
+        whose bound is within the relative ε of the least, the least ``L V Lᵀ``
+        (``[[s I, N], [Nᵀ, V]] ⪰ 0`` with ``N = L V``), and the gain is well defined, as
+        ``aw.iqc.dynamic.full_order_design`` does for its F; the bound returned is then the
+        capped one. ``None``: the gain of the first optimum.
     options : SolverOptions or None, default None
         Solver settings (``None``: the defaults).
 
@@ -162,11 +170,46 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
     prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
     prob.minimise(lambda val: val.g)
     sol = prob.solve(options)
+    g = float(sol.values.g)
+    if least_gain is not None:
+        if not (isinstance(least_gain, float | int) and 0 < least_gain < 1):
+            raise AWInputError(f"l2_design: least_gain must be a relative tolerance in (0, 1), "
+                               f"got {least_gain!r}")
+        sol, g = _least_gain(prob.name, lmi, (n, m, nc), g * (1.0 + least_gain) ** 2,
+                              options) or (sol, g)
     L = sol.values.N @ np.diag(1.0 / sol.values.v)
     method = "L2 (sector)" if output == "mismatch" else "L2 (sector, deviation y_unc − y)"
     return Design(L=L, h2_bound=None, gamma_certified=None, method=method, Qc=Qm,
                   Rc=None, alpha=None, certificate=sol.certificate,
-                  l2_bound=float(np.sqrt(sol.values.g)) * sq)
+                  l2_bound=float(np.sqrt(g)) * sq)
+
+
+def _least_gain(name: str, lmi, sizes: tuple[int, int, int], g_cap: float,
+                options: SolverOptions | None) -> tuple[object, float] | None:
+    """``l2_design``'s selection: the least ``L V Lᵀ`` with the bound capped at ``g_cap``
+    (γ², the solver's units), or ``None`` where the solver does not decide it (the capped
+    set is thin where the optimum sits at the strictness's edge): the optimum's own gain,
+    certified, stands then."""
+    n, m, nc = sizes
+    prob = LMIProblem(name + ", least L at the optimum")
+    prob.symmetric("X", n)
+    prob.vector("v", m)
+    prob.matrix("N", (nc, m))
+    prob.scalar("s")
+
+    def capped(val: SimpleNamespace, ops: SimpleNamespace):
+        return lmi(SimpleNamespace(X=val.X, v=val.v, N=val.N, g=g_cap), ops)
+
+    prob.add("L2 design LMI (sector), bound capped", capped)
+    prob.add("X > 0", lambda val, ops: val.X, ">0")
+    prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
+    prob.add("[[s I, N], [N^T, V]] > 0", lambda val, ops: ops.bmat(
+        [[val.s * np.eye(nc), val.N], [val.N.T, ops.diag(val.v)]]), ">0", strict=False)
+    prob.minimise(lambda val: val.s)
+    try:
+        return prob.solve(options), g_cap
+    except LMIInfeasibleError:
+        return None
 
 
 @dataclass(frozen=True)

@@ -365,7 +365,8 @@ def reduced_order_design(loop: AWLoop, order: int, *,
     """
     dyn = reduced_model(loop, order)
     aug, _ = augmented_loop(loop, dyn)
-    d = l2_design(aug, output="deviation", options=options)
+    # the least gain among the optimum's face, so the compensator is well defined
+    d = l2_design(aug, output="deviation", least_gain=GAIN_RTOL, options=options)
     comp = from_augmented_gain(loop, dyn, d.L)
     gamma = float(d.l2_bound)
     check, agrees = _analysed(loop, comp, gamma, "reduced-order AW design", options)

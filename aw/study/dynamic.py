@@ -1,41 +1,102 @@
-"""The full-order compensator on a study point: what a dynamic anti-windup buys over the
+"""The dynamic compensators on a study point: what a dynamic anti-windup buys over the
 static gains on the bench's own manoeuvre (chapter 10 reads it across the family).
 
-Where windup is present (``aw.study.windup.windup_present``), the record of a point gains the
-full-order (model-recovery) compensator of ``aw.iqc.dynamic.full_order_design`` with the
-effort weight ``FULL_ORDER_EFFORT``: its certified L2 bound u_lin → y_unc − y and whether
-the independent analysis confirmed it; its run on the nonlinear bench with the scenario
+Where windup is present (``aw.study.windup.windup_present``), the record of a point gains
+the compensators of ``DYNAMIC``, each under its name as the suffix of its columns:
+
+* ``full_order`` — the full-order (model-recovery) compensator of
+  ``aw.iqc.dynamic.full_order_design`` with the effort weight ``FULL_ORDER_EFFORT``;
+* ``full_order_ball`` — its robust version: the same design required to certify the ball
+  ‖Δ̃‖∞ < ‖Δ̃_act‖∞ of the actuator dynamics (31) (``ball=``, the joint design), the
+  requirement the α rule puts to the robust static design AW_QcRc_DeltaAct;
+* ``reduced_order`` — the compensator of order ``REDUCED_ORDER_K`` on the plant's balanced
+  truncation (``aw.iqc.dynamic.reduced_order_design``): one state per actuator channel of the
+  bench, the lowest order that gives each dead-zone channel its own dynamics.
+
+For each: its certified L2 bound u_lin → y_unc − y and whether the independent analysis
+confirmed it; its run on the nonlinear bench with the scenario
 (``Study.simulate(compensator=...)``), measured like every other run (IAE, deviation from
 the unconstrained run, saturation time); and its robustness on the augmented loop
 (``aw.core.compensator.augmented_loop``) by the exact twins the record uses for the static
 designs: Table I's allowable uncertainty γ of multiplier (20) (``capped_margin``: at most
 ``GAMMA_CAP``, as the LMI analyses) and the circle margin with the actuator (31) in the
-loop. A design that fails is a string in the record, not a failed
-point.
+loop. A design that fails is a string in the record, not a failed point.
 """
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 from aw.core.compensator import augmented_loop
 from aw.core.frequency import allowable_uncertainty_frequency, circle_margin_frequency
 from aw.core.structured import GAMMA_CAP
+from aw.core.synthesis import Design
 from aw.errors import AWInputError, LMIInfeasibleError
-from aw.iqc.dynamic import full_order_design
+from aw.iqc.dynamic import full_order_design, reduced_order_design
 from aw.sim.traces import SimulationResult
 from aw.study.bench_study import Study
 from aw.study.reproducibility import negative
 from aw.study.windup import measure
 
-__all__ = ["FULL_ORDER", "FULL_ORDER_EFFORT", "capped_margin", "full_order_record"]
+__all__ = ["DYNAMIC", "FULL_ORDER", "FULL_ORDER_BALL", "FULL_ORDER_EFFORT", "REDUCED_ORDER",
+           "REDUCED_ORDER_K", "capped_margin", "compensator_record", "dynamic_design",
+           "dynamic_record"]
 
-#: the record's name of the full-order compensator (the suffix of its columns)
+#: the record's names of the compensators (the suffixes of their columns)
 FULL_ORDER = "full_order"
+FULL_ORDER_BALL = "full_order_ball"
+REDUCED_ORDER = "reduced_order"
 #: ρ of ``full_order_design``: the compensator's own control signal charged as much as the
 #: deviation it causes through the plant's gain ‖G‖∞ (the design's default, chapter 10)
 FULL_ORDER_EFFORT = 1.0
+#: the reduced order: one state per actuator channel of the bench (pedal, dynamometer)
+REDUCED_ORDER_K = 2
+
+
+def _full_order(study: Study) -> Design:
+    return full_order_design(study.loop, effort=FULL_ORDER_EFFORT, options=study.options)
+
+
+def _full_order_ball(study: Study) -> Design:
+    return full_order_design(study.loop, effort=FULL_ORDER_EFFORT,
+                             ball=float(study.bench.delta_tilde_norm[1]), options=study.options)
+
+
+def _reduced_order(study: Study) -> Design:
+    return reduced_order_design(study.loop, REDUCED_ORDER_K, options=study.options)
+
+
+#: name → the design of a point's study (module docstring)
+DYNAMIC: dict[str, Callable[[Study], Design]] = {
+    FULL_ORDER: _full_order, FULL_ORDER_BALL: _full_order_ball, REDUCED_ORDER: _reduced_order}
+
+
+def dynamic_design(study: Study, name: str) -> Design:
+    """The compensator ``name`` of ``DYNAMIC`` designed for the study's loop.
+
+    Parameters
+    ----------
+    study : Study
+    name : str
+        A key of ``DYNAMIC``.
+
+    Returns
+    -------
+    Design
+        With ``compensator`` and ``l2_bound`` (``aw.iqc.dynamic``).
+
+    Raises
+    ------
+    AWInputError
+        An unknown name, or a loop the design does not apply to.
+    LMIInfeasibleError
+        No certificate.
+    """
+    if name not in DYNAMIC:
+        raise AWInputError(f"unknown compensator {name!r}; choose one of {', '.join(DYNAMIC)}")
+    return DYNAMIC[name](study)
 
 
 def capped_margin(value: float) -> float:
@@ -66,14 +127,16 @@ def capped_margin(value: float) -> float:
     return float(min(value, GAMMA_CAP))
 
 
-def full_order_record(study: Study, profile: str, unconstrained: SimulationResult,
-                      outputs: tuple[str, ...], actuators: tuple[str, ...]) -> dict[str, Any]:
-    """The full-order compensator's columns of a study record (module docstring).
+def compensator_record(study: Study, name: str, profile: str, unconstrained: SimulationResult,
+                       outputs: tuple[str, ...], actuators: tuple[str, ...]) -> dict[str, Any]:
+    """The columns of one compensator of ``DYNAMIC`` in a study record (module docstring).
 
     Parameters
     ----------
     study : Study
         The point's study (its loop, bench, solver options and simulations).
+    name : str
+        A key of ``DYNAMIC``: the suffix of the columns.
     profile : str
         The scenario's reference profile.
     unconstrained : SimulationResult
@@ -84,42 +147,59 @@ def full_order_record(study: Study, profile: str, unconstrained: SimulationResul
     Returns
     -------
     dict
-        ``l2_bound_full_order``, ``verified_full_order``, ``order_full_order``,
-        ``gamma_full_order``, ``known_margin_full_order``, ``known_certified_full_order``
-        (the margin negative beyond ``MARGIN_ATOL``; ``None`` within it),
-        ``iae_<output>_full_order``, ``deviation_<output>_full_order`` (``None`` for a run
-        that diverged), ``diverged_full_order``, ``saturation_s_<actuator>_full_order``; or
-        ``full_order_error`` alone when the design failed.
+        ``l2_bound_<name>``, ``verified_<name>``, ``order_<name>``, ``gamma_<name>``,
+        ``known_margin_<name>``, ``known_certified_<name>`` (the margin negative beyond
+        ``MARGIN_ATOL``; ``None`` within it), ``iae_<output>_<name>``,
+        ``deviation_<output>_<name>`` (``None`` for a run that diverged),
+        ``diverged_<name>``, ``saturation_s_<actuator>_<name>``; or ``<name>_error`` alone
+        when the design failed.
     """
-    loop = study.loop
     try:
-        design = full_order_design(loop, effort=FULL_ORDER_EFFORT, options=study.options)
-    except LMIInfeasibleError as exc:
-        return {f"{FULL_ORDER}_error": f"{type(exc).__name__}: {exc}"[:300]}
+        design = dynamic_design(study, name)
+    except (LMIInfeasibleError, AWInputError) as exc:
+        return {f"{name}_error": f"{type(exc).__name__}: {exc}"[:300]}
     comp = design.compensator
-    aug, gain = augmented_loop(loop, comp)
-    rec: dict[str, Any] = {f"l2_bound_{FULL_ORDER}": float(design.l2_bound),
-                           f"verified_{FULL_ORDER}": bool(design.verified),
-                           f"order_{FULL_ORDER}": int(comp.order),
-                           f"gamma_{FULL_ORDER}": capped_margin(allowable_uncertainty_frequency(
+    aug, gain = augmented_loop(study.loop, comp)
+    rec: dict[str, Any] = {f"l2_bound_{name}": float(design.l2_bound),
+                           f"verified_{name}": bool(design.verified),
+                           f"order_{name}": int(comp.order),
+                           f"gamma_{name}": capped_margin(allowable_uncertainty_frequency(
                                aug.lure(gain)).value)}
     try:
         margin = circle_margin_frequency(aug.with_actuator(gain, study.bench.actuator_uncertainty)
                                          ).value
     except AWInputError:  # the unsaturated loop with (31) unstable
         margin = None
-    rec[f"known_margin_{FULL_ORDER}"] = margin
-    rec[f"known_certified_{FULL_ORDER}"] = False if margin is None else negative(margin)
-    with warnings.catch_warnings():  # a run that diverges is a result: diverged_full_order
+    rec[f"known_margin_{name}"] = margin
+    rec[f"known_certified_{name}"] = False if margin is None else negative(margin)
+    with warnings.catch_warnings():  # a run that diverges is a result: diverged_<name>
         warnings.filterwarnings("ignore", "the simulated loop diverged", RuntimeWarning)
         warnings.filterwarnings("ignore", "invalid value", RuntimeWarning)
         run = study.simulate(None, profile=profile, compensator=comp)
     m = measure(run, unconstrained)
     for k, channel in enumerate(outputs):  # a diverged run has no integral
-        rec[f"iae_{channel}_{FULL_ORDER}"] = None if m.diverged else float(m.iae[k])
-        rec[f"deviation_{channel}_{FULL_ORDER}"] = (None if m.diverged
-                                                    else float(m.deviation[k]))
-    rec[f"diverged_{FULL_ORDER}"] = m.diverged
+        rec[f"iae_{channel}_{name}"] = None if m.diverged else float(m.iae[k])
+        rec[f"deviation_{channel}_{name}"] = None if m.diverged else float(m.deviation[k])
+    rec[f"diverged_{name}"] = m.diverged
     for k, actuator in enumerate(actuators):
-        rec[f"saturation_s_{actuator}_{FULL_ORDER}"] = float(m.saturation_s[k])
+        rec[f"saturation_s_{actuator}_{name}"] = float(m.saturation_s[k])
+    return rec
+
+
+def dynamic_record(study: Study, profile: str, unconstrained: SimulationResult,
+                   outputs: tuple[str, ...], actuators: tuple[str, ...]) -> dict[str, Any]:
+    """The columns of every compensator of ``DYNAMIC`` (``compensator_record`` of each).
+
+    Parameters
+    ----------
+    study, profile, unconstrained, outputs, actuators : as ``compensator_record``.
+
+    Returns
+    -------
+    dict
+        The union of the compensators' columns.
+    """
+    rec: dict[str, Any] = {}
+    for name in DYNAMIC:
+        rec.update(compensator_record(study, name, profile, unconstrained, outputs, actuators))
     return rec

@@ -35,10 +35,17 @@ from aw.core.frequency import (
 from aw.errors import AWInputError, LMIInfeasibleError, UnstablePlantError
 from aw.study.bench_study import DESIGNS, Study
 from aw.study.claims import judge
-from aw.study.dynamic import FULL_ORDER, full_order_record
+from aw.study.dynamic import DYNAMIC, dynamic_record
 from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.study.regional import regional_record
-from aw.study.reproducibility import FIGURE_RTOL, MARGIN_ATOL, UIO_RTOL, negative, within
+from aw.study.reproducibility import (
+    COMPENSATOR_GAMMA_RTOL,
+    FIGURE_RTOL,
+    MARGIN_ATOL,
+    UIO_RTOL,
+    negative,
+    within,
+)
 from aw.study.windup import measure, saturation_switches, windup_present
 
 __all__ = ["ACTUATORS", "OUTPUTS", "SCENARIO", "STALL_RPM", "actuator_runs", "compare_records",
@@ -178,8 +185,9 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
         saturated runs (``saturation_s_<actuator>`` without a suffix: no AW); ``windup``,
         the premise of C2–C4 (``aw.study.windup.windup_present``); where it holds,
         ``iae_<output>_search_<Qc>_<r_pedal>_<r_dyno>`` for every weighting of
-        ``Study.weighting_search`` (claim C2w), and the full-order compensator's columns
-        (``aw.study.dynamic.full_order_record``, suffix ``_full_order``). For the runs with (31):
+        ``Study.weighting_search`` (claim C2w), and the dynamic compensators' columns
+        (``aw.study.dynamic.dynamic_record``, suffixes ``_full_order``,
+        ``_full_order_ball``, ``_reduced_order``). For the runs with (31):
         ``oscillating_act_<run>``, ``tail_p2p_act_<run>`` and, for the saturated ones,
         ``switches_act_<run>`` (saturation switches in the detector's tail).
     """
@@ -265,7 +273,7 @@ def study_record(params: Bench | Mapping, scenario: Mapping | None = None,
                 for k, channel in enumerate(OUTPUTS):
                     rec[f"iae_{channel}_search_{tag}"] = float(trial.iae[k])
             # and what a dynamic compensator buys over the static gains (chapter 10)
-            rec.update(full_order_record(study, profile, unc, OUTPUTS, ACTUATORS))
+            rec.update(dynamic_record(study, profile, unc, OUTPUTS, ACTUATORS))
         evidence = actuator_runs(study, {name: designs[name].L
                                          for name in ("AW_QcRc", "AW_QcRc_DeltaAct")})
         for name, ev in evidence.items():
@@ -293,9 +301,9 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     """A recomputed record against its stored version, at the tolerances of
     ``aw.study.reproducibility``.
 
-    Floats agree within ``FIGURE_RTOL`` (relative; ``UIO_RTOL`` for the UIO's ratio;
-    ``MARGIN_ATOL`` absolute for the known-actuator margins, which are differences near
-    zero); strings, integers and flags
+    Floats agree within ``FIGURE_RTOL`` (relative; ``UIO_RTOL`` for the UIO's ratio,
+    ``COMPENSATOR_GAMMA_RTOL`` for the dynamic compensators' γ; ``MARGIN_ATOL`` absolute for
+    the known-actuator margins, which are differences near zero); strings, integers and flags
     exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
     whose margin lies within ``MARGIN_ATOL`` of zero on either side, and a claim's verdict
     where either side is undecided (``None``; the stored verdicts are judged again from the
@@ -315,7 +323,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     rejudged = {f"claim_{k}": v.holds for k, v in judge(stored).items()} if stored.get(
         "ok") else {}
     edge = set()
-    for design in (*DESIGNS, FULL_ORDER):
+    compensator_gammas = {f"gamma_{name}" for name in DYNAMIC}
+    for design in (*DESIGNS, *DYNAMIC):
         margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
         if any(isinstance(m, float) and negative(m) is None for m in margins):
             edge |= {f"known_certified_{design}", f"known_circle_certified_{design}"}
@@ -331,6 +340,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
         if isinstance(old, float) and isinstance(new, float):
             if key.startswith("known_margin_"):
                 ok = within(new, old, FIGURE_RTOL, MARGIN_ATOL)
+            elif key in compensator_gammas:
+                ok = within(new, old, COMPENSATOR_GAMMA_RTOL)
             else:
                 ok = within(new, old, UIO_RTOL if key == "uio_iae_ratio" else FIGURE_RTOL)
                 scale = max(abs(new), abs(old))

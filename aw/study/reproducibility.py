@@ -31,8 +31,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-__all__ = ["BOUND_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "UIO_RTOL", "exceeds", "negative", "within",
-           "within_nested"]
+__all__ = ["BOUND_RTOL", "COMPENSATOR_GAMMA_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "UIO_RTOL",
+           "exceeds", "negative", "within", "within_nested"]
 
 #: relative tolerance of a figure of a study record (a sweep row: Table I's γ and κ* from
 #: their exact twins, H2 bounds, IAE, oscillation tails; the UIO's ratio has its own,
@@ -56,6 +56,17 @@ UIO_RTOL = 1e-2
 #: larger one (``aw.core.lmi.problem``). Measured: at most 4.2e-3 (the sector-multiplier L2 bound
 #: of chapter 8's H2 design on the servo loop), 1.5e-4 elsewhere. About five times that.
 BOUND_RTOL = 2e-2
+
+#: relative tolerance of a dynamic compensator's allowable uncertainty γ of (20) by its exact
+#: twin (``gamma_<compensator>`` of a record, ``aw.study.dynamic``) recomputed against its
+#: stored value. A compensator with the plant's dynamics all but opens the loop through the
+#: actuator's error, so γ = 1 / max_ω of the small residual gain it leaves: the twin is
+#: exact for the compensator at hand (on the minimal realisation it agrees to 1e-8), but the
+#: compensator is defined only to the solver's accuracy (the least F at the optimum), and the
+#: residual magnifies that. Measured: 1.2e-2 between the Haswell and Sandybridge kernels (the
+#: robust full-order compensator of point 45, γ ≈ 1.1e3), 1.3e-3 (the full order of point 1,
+#: γ ≈ 3.9e3); above ``GAMMA_CAP`` both are capped. About five times that.
+COMPENSATOR_GAMMA_RTOL = 6e-2
 
 #: absolute tolerance of a frequency-domain margin (the largest eigenvalue over frequency of
 #: the circle condition with the actuator in the loop, ``known_margin_<design>``: negative

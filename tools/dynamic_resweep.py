@@ -1,17 +1,18 @@
-"""Give the stored sweep's winding-up points the full-order compensator's columns, in place in
-data/sweep.parquet (``aw.study.dynamic.full_order_record``, which ``study_record`` now adds
-where windup is present).
+"""Give the stored sweep's winding-up points the dynamic compensators' columns, in place in
+data/sweep.parquet (``aw.study.dynamic.dynamic_record``, which ``study_record`` adds where
+windup is present: the full-order compensator, its robust version for the ball of (31) and
+the reduced-order one).
 
 Only those columns are computed: for each row with ``windup`` true, the point's study is
 rebuilt from its index and seed exactly as ``study_point`` builds it (``bench_for``,
-``profile_for``, ``record_study``), its unconstrained run simulated again and the
+``profile_for``, ``record_study``), its unconstrained run simulated again and each
 compensator designed, simulated and analysed; every other column of the row is kept as it
 was computed. A build's probe (chapter 7) recomputes a whole winding-up point with today's
 ``study_record`` and compares every stored column, these included.
 
-    python tools/full_order_resweep.py --out data/sweep.parquet --workers 2   # about 15 min
+    python tools/dynamic_resweep.py --out data/sweep.parquet --workers 2   # about 20 min
 
-The file's metadata keeps the sweep's own entries and adds ``full_order_resweep…`` (the
+The file's metadata keeps the sweep's own entries and adds ``dynamic_resweep…`` (the
 command, the code version, the date).
 """
 
@@ -32,7 +33,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import pyarrow as pa  # noqa: E402
 import pyarrow.parquet as pq  # noqa: E402
 
-from aw.study.dynamic import full_order_record  # noqa: E402
+from aw.study.dynamic import dynamic_record  # noqa: E402
 from aw.study.record import ACTUATORS, OUTPUTS, record_study  # noqa: E402
 from aw.study.sweep.scenarios import profile_for  # noqa: E402
 from aw.study.sweep.space import ParameterSpace, bench_for  # noqa: E402
@@ -40,12 +41,13 @@ from aw.study.sweep.store import code_version  # noqa: E402
 
 
 def columns(index: int, seed: int) -> tuple[int, dict]:
-    """The full-order columns of point ``index`` (its study rebuilt as ``study_point``)."""
+    """The dynamic compensators' columns of point ``index`` (its study rebuilt as
+    ``study_point``)."""
     point = ParameterSpace.from_file().sample(index, seed)
     bench = bench_for(point)
     study, profile = record_study(bench, profile_for(point, bench))
     unc = study.simulate(None, profile=profile, saturated=False)
-    return index, full_order_record(study, profile, unc, OUTPUTS, ACTUATORS)
+    return index, dynamic_record(study, profile, unc, OUTPUTS, ACTUATORS)
 
 
 def main() -> None:
@@ -71,14 +73,14 @@ def main() -> None:
             table = table.drop_columns([key])
         table = table.append_column(key, pa.array(values))
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
-    meta.update({"full_order_resweep": "python " + " ".join(shlex.quote(a) for a in sys.argv),
-                 "full_order_resweep_code_version": code_version(),
-                 "full_order_resweep_created": datetime.now(UTC).isoformat()})
+    meta.update({"dynamic_resweep": "python " + " ".join(shlex.quote(a) for a in sys.argv),
+                 "dynamic_resweep_code_version": code_version(),
+                 "dynamic_resweep_created": datetime.now(UTC).isoformat()})
     table = table.replace_schema_metadata({k.encode(): v.encode() for k, v in meta.items()})
     tmp = Path(args.out).with_suffix(".tmp.parquet")
     pq.write_table(table, tmp)
     tmp.replace(args.out)  # nothing half-written
-    failed = sum(1 for cols in found.values() if "full_order_error" in cols)
+    failed = sum(1 for cols in found.values() for k in cols if k.endswith("_error"))
     print(f"wrote {len(keys)} columns for {len(found)} points ({failed} designs failed) in "
           f"{time.perf_counter() - t0:.0f} s")
 
