@@ -34,6 +34,8 @@ $(STAMP): requirements.lock pyproject.toml
 
 # Executes every chapter on every build (execute_notebooks: force in _config.yml, and
 # --all drops Sphinx's own cache); a warning, e.g. a raising cell, fails the build.
+# tools/build_book.py is `jupyter-book build --all -W --keep-going .` with Sphinx reading two
+# chapters at a time (one kernel each, one BLAS thread each, on the two cores).
 # tools/check_book.py then reads the pages as a reader would and fails on what must not be
 # there (unrendered roles, plumbing cells, wide output lines, duplicate scripts, ...).
 # Solver results are stored by the exact data of each SDP (aw.core.lmi.cache) in a directory that
@@ -43,7 +45,7 @@ SOLVE_CACHE := $(CURDIR)/_build/.aw_solve_cache
 
 book: $(STAMP)
 	rm -rf _build/.jupyter_cache $(SOLVE_CACHE)/book
-	AW_SOLVE_CACHE=$(SOLVE_CACHE)/book $(BIN)/jupyter-book build --all -W --keep-going .
+	AW_SOLVE_CACHE=$(SOLVE_CACHE)/book $(ONE_THREAD) $(BIN)/python tools/build_book.py 2
 	$(BIN)/python tools/check_book.py _build/html
 
 # The kernel matrix (tools/blas_kernels): numpy's and scipy's OpenBLAS choose their kernels

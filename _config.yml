@@ -44,12 +44,14 @@ sphinx:
     numfig_secnum_depth: 1
   # MathJax served from the build output (book/_ext/offline_mathjax.py): renders offline;
   # one copy of each script and caption alt texts on figures (book/_ext/page_assets.py);
-  # rerun's web viewer for the recordings, offline (book/_ext/rerun_viewer.py)
+  # rerun's web viewer for the recordings, offline (book/_ext/rerun_viewer.py); the chapters
+  # read (executed) two at a time (book/_ext/parallel_read.py, tools/build_book.py)
   local_extensions:
     offline_mathjax: book/_ext
     rerun_viewer: book/_ext
     page_assets: book/_ext
     bib_style: book/_ext
+    parallel_read: book/_ext
 
 html:
   use_repository_button: false
