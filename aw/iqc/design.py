@@ -151,65 +151,54 @@ def l2_design(loop: AWLoop, Qc: ArrayLike | None = None, *, output: str = "misma
         # the output in units of ‖G‖∞, the floor of this gain: the solver's γ is about 1
         Qm, sq = None, plant_gain(loop)
         Cz = np.hstack([loop.Cp, np.zeros((loop.p, nc))]) @ bal.T / sq
-    prob = LMIProblem("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)"
-                      if output == "mismatch" else
-                      "L2 AW design, sector multiplier (deviation y_unc − y)")
-    prob.symmetric("X", n)
-    prob.vector("v", m)
-    prob.matrix("N", (nc, m))
-    prob.scalar("g")
+    if least_gain is not None and not (isinstance(least_gain, float | int)
+                                       and 0 < least_gain < 1):
+        raise AWInputError(f"l2_design: least_gain must be a relative tolerance in (0, 1), "
+                           f"got {least_gain!r}")
+    name = ("L2 AW design, sector multiplier (mismatch channel, eqs. 12-13)"
+            if output == "mismatch" else "L2 AW design, sector multiplier (deviation y_unc − y)")
 
-    def lmi(val: SimpleNamespace, ops: SimpleNamespace):
-        V = ops.diag(val.v)
-        BV = Bw @ V + (work.B(val.N) - Bw)  # Bw V + BL N
-        return sector_l2_lmi(ops, work.A @ val.X, BV, val.X @ Cv.T @ K, val.X @ Cz.T, V, K,
-                             val.g)
+    def problem(g_cap: float | None) -> LMIProblem:
+        """The LMI with γ² free (``None``: minimised) or capped, L V Lᵀ ⪯ s I minimised."""
+        prob = LMIProblem(name + ("" if g_cap is None else ", least L at the optimum"))
+        prob.symmetric("X", n)
+        prob.vector("v", m)
+        prob.matrix("N", (nc, m))
+        prob.scalar("g" if g_cap is None else "s")
 
-    prob.add("L2 design LMI (sector)", lmi)
-    prob.add("X > 0", lambda val, ops: val.X, ">0")
-    prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
-    prob.minimise(lambda val: val.g)
-    sol = prob.solve(options)
+        def lmi(val: SimpleNamespace, ops: SimpleNamespace):
+            V = ops.diag(val.v)
+            BV = Bw @ V + (work.B(val.N) - Bw)  # Bw V + BL N
+            return sector_l2_lmi(ops, work.A @ val.X, BV, val.X @ Cv.T @ K, val.X @ Cz.T, V,
+                                 K, val.g if g_cap is None else g_cap)
+
+        prob.add("L2 design LMI (sector)" + ("" if g_cap is None else ", bound capped"), lmi)
+        prob.add("X > 0", lambda val, ops: val.X, ">0")
+        prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
+        if g_cap is None:
+            prob.minimise(lambda val: val.g)
+        else:  # L V Lᵀ ⪯ s I, the Schur complement with N = L V
+            prob.add("[[s I, N], [N^T, V]] > 0", lambda val, ops: ops.bmat(
+                [[val.s * np.eye(nc), val.N], [val.N.T, ops.diag(val.v)]]), ">0", strict=False)
+            prob.minimise(lambda val: val.s)
+        return prob
+
+    sol = problem(None).solve(options)
     g = float(sol.values.g)
     if least_gain is not None:
-        if not (isinstance(least_gain, float | int) and 0 < least_gain < 1):
-            raise AWInputError(f"l2_design: least_gain must be a relative tolerance in (0, 1), "
-                               f"got {least_gain!r}")
-        sol, g = _least_gain(prob.name, lmi, (n, m, nc), g * (1.0 + least_gain) ** 2,
-                              options) or (sol, g)
+        # the selection among the optimum's face; where the solver does not decide it (the
+        # capped set is thin where the optimum sits at the strictness's edge) the optimum's
+        # own gain, certified, stands
+        g_cap = g * (1.0 + least_gain) ** 2
+        try:
+            sol, g = problem(g_cap).solve(options), g_cap
+        except LMIInfeasibleError:
+            pass
     L = sol.values.N @ np.diag(1.0 / sol.values.v)
     method = "L2 (sector)" if output == "mismatch" else "L2 (sector, deviation y_unc − y)"
     return Design(L=L, h2_bound=None, gamma_certified=None, method=method, Qc=Qm,
                   Rc=None, alpha=None, certificate=sol.certificate,
                   l2_bound=float(np.sqrt(g)) * sq)
-
-
-def _least_gain(name: str, lmi, sizes: tuple[int, int, int], g_cap: float,
-                options: SolverOptions | None) -> tuple[object, float] | None:
-    """``l2_design``'s selection: the least ``L V Lᵀ`` with the bound capped at ``g_cap``
-    (γ², the solver's units), or ``None`` where the solver does not decide it (the capped
-    set is thin where the optimum sits at the strictness's edge): the optimum's own gain,
-    certified, stands then."""
-    n, m, nc = sizes
-    prob = LMIProblem(name + ", least L at the optimum")
-    prob.symmetric("X", n)
-    prob.vector("v", m)
-    prob.matrix("N", (nc, m))
-    prob.scalar("s")
-
-    def capped(val: SimpleNamespace, ops: SimpleNamespace):
-        return lmi(SimpleNamespace(X=val.X, v=val.v, N=val.N, g=g_cap), ops)
-
-    prob.add("L2 design LMI (sector), bound capped", capped)
-    prob.add("X > 0", lambda val, ops: val.X, ">0")
-    prob.add("V > 0", lambda val, ops: ops.diag(val.v), ">0")
-    prob.add("[[s I, N], [N^T, V]] > 0", lambda val, ops: ops.bmat(
-        [[val.s * np.eye(nc), val.N], [val.N.T, ops.diag(val.v)]]), ">0", strict=False)
-    prob.minimise(lambda val: val.s)
-    try:
-        return prob.solve(options), g_cap
-    except LMIInfeasibleError:
-        return None
 
 
 @dataclass(frozen=True)
