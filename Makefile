@@ -19,7 +19,7 @@ export RERUN_ANALYTICS := false
 export PYTHONDONTWRITEBYTECODE :=
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test unit nbval lint bench clean env
+.PHONY: book test kernels unit nbval lint bench clean env
 
 env: $(STAMP)
 
@@ -50,9 +50,12 @@ book: $(STAMP)
 
 # The kernel matrix (tools/blas_kernels): numpy's and scipy's OpenBLAS choose their kernels
 # from the CPU, so a tolerance met by one kernel's bits only would pass here and fail on the
-# next machine. `make test` runs every test and chapter under the first kernel, then the
-# number-pinning tests (marker `pins`) and every chapter again under the others. One BLAS
-# thread per process, two pytest workers (pytest-xdist) on the two cores.
+# next machine. `make test` runs ruff and every test under the first kernel; `make kernels`
+# (CI's second half, .ci/run) runs every chapter under nbval under the first kernel, then the
+# number-pinning tests (marker `pins`) and every chapter again under the others. `make book`
+# executes every chapter as well (a raising cell fails the build), so the README's two
+# commands run every test and every chapter's assertions once. One BLAS thread per process,
+# two pytest workers (pytest-xdist) on the two cores.
 KERNELS ?= $(shell tools/blas_kernels)
 FIRST := $(firstword $(KERNELS))
 OTHERS := $(wordlist 2,9,$(KERNELS))
@@ -71,8 +74,18 @@ lint: $(STAMP)
 
 test: $(STAMP) lint
 	rm -rf $(SOLVE_CACHE)/test
+	AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$(FIRST) OPENBLAS_CORETYPE=$(FIRST) $(PYTEST) tests
+	mkdir -p $(SOLVE_CACHE)/test && touch $(SOLVE_CACHE)/test/.fresh
+
+# After `make test` in the same checkout (as .ci/run does) the first kernel's chapters read
+# the SDP results of that run's tests (chapter 5's Table I from the regression test's); run
+# alone, each kernel's cache starts empty.
+kernels: $(STAMP)
+	@test -f $(SOLVE_CACHE)/test/.fresh || rm -rf $(SOLVE_CACHE)/test
+	rm -f $(SOLVE_CACHE)/test/.fresh
+	@echo "kernel matrix: the chapters under OPENBLAS_CORETYPE=$(FIRST)"
 	AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$(FIRST) OPENBLAS_CORETYPE=$(FIRST) \
-	  $(PYTEST) $(NBVAL) tests book
+	  $(PYTEST) $(NBVAL) book
 	@for k in $(OTHERS); do \
 	  echo "kernel matrix: the pinning tests and the chapters under OPENBLAS_CORETYPE=$$k"; \
 	  AW_SOLVE_CACHE=$(SOLVE_CACHE)/test/$$k OPENBLAS_CORETYPE=$$k \
