@@ -19,7 +19,13 @@ Independent reasons for the expected values:
   of the plant copy's loop, so the exact twin of (20) on its augmented loop can only be at
   least that; the reduced-order compensator has ``REDUCED_ORDER_K`` states, and its gain is
   the least one within ``GAIN_RTOL`` of the optimum, so its bound lies between the optimum
-  of ``l2_design`` without the selection and that optimum times 1 + ``GAIN_RTOL``.
+  of ``l2_design`` without the selection and that optimum times 1 + ``GAIN_RTOL``;
+* the robust reduced order is the robust LMI (22) on the truncation's augmented loop at the
+  α the rule chose: the γ its LMI certifies is below the exact twin of the same multiplier
+  (20), the rule's choice follows from that γ and the ball, the most performance-weighted
+  grid point certifies no more than the most robust one (the scalarisation's monotonicity
+  that lets the rule solve the most robust point first), and no compensator certifies an L2
+  gain below the floor ‖G‖∞ in the global sector.
 """
 
 from __future__ import annotations
@@ -28,9 +34,9 @@ import numpy as np
 import pytest
 
 from aw.core.analysis import lure_circle_certificate
-from aw.core.compensator import augmented_loop, reduced_model
+from aw.core.compensator import augmented_loop, plant_gain, reduced_model
 from aw.iqc.design import l2_design
-from aw.iqc.dynamic import GAIN_RTOL, actuator_margin, full_order_design
+from aw.iqc.dynamic import GAIN_RTOL, actuator_margin, full_order_design, robust_compensator
 from aw.sim import simulate
 from aw.study.dynamic import (
     DYNAMIC,
@@ -39,6 +45,7 @@ from aw.study.dynamic import (
     FULL_ORDER_EFFORT,
     REDUCED_ORDER,
     REDUCED_ORDER_K,
+    REDUCED_ORDER_ROBUST,
     capped_margin,
     dynamic_record,
 )
@@ -46,6 +53,9 @@ from aw.study.record import ACTUATORS, OUTPUTS
 from aw.study.windup import measure
 
 pytestmark = [pytest.mark.pins, pytest.mark.xdist_group("study")]
+#: relative accuracy of an interior-point optimum at the default tolerances (a certified
+#: figure against one it cannot exceed)
+SOLVER_RTOL = 1e-5
 
 
 @pytest.fixture(scope="module")
@@ -101,11 +111,13 @@ def test_the_robustness_twins_bound_their_lmis(record, compensator, default_stud
         assert lure_circle_certificate(lp, relaxed=True, escalate=True) is not None
 
 
-def test_every_compensator_is_designed_and_verified(record) -> None:
+def test_every_compensator_is_designed_and_verified(record, default_study) -> None:
     rec, _ = record
     for name in DYNAMIC:
         assert f"{name}_error" not in rec
-        assert rec[f"verified_{name}"] is True and rec[f"l2_bound_{name}"] > 0
+        assert rec[f"verified_{name}"] is True
+        # no compensator certifies less than the floor ||G||_inf in the global sector
+        assert rec[f"l2_bound_{name}"] >= plant_gain(default_study.loop) * (1 - SOLVER_RTOL)
         assert isinstance(rec[f"diverged_{name}"], bool)
 
 
@@ -125,3 +137,23 @@ def test_the_reduced_order_gain_is_the_least_at_the_optimum(record, default_stud
     optimum = l2_design(aug, output="deviation").l2_bound
     assert optimum * (1 - 1e-6) <= rec[f"l2_bound_{REDUCED_ORDER}"]
     assert rec[f"l2_bound_{REDUCED_ORDER}"] <= optimum * (1 + GAIN_RTOL) * (1 + 1e-6)
+
+
+def test_the_robust_reduced_order_is_22_at_the_rules_alpha(record, default_study) -> None:
+    rec, _ = record
+    study, name = default_study, REDUCED_ORDER_ROBUST
+    ball = float(study.bench.delta_tilde_norm[1])
+    assert rec[f"order_{name}"] == REDUCED_ORDER_K
+    a2, g_lmi = rec[f"alpha2_{name}"], rec[f"gamma_lmi_{name}"]
+    assert a2 in study.alpha_grid
+    # the LMI's γ below the exact twin of the same multiplier (capped as the analyses)
+    assert g_lmi <= rec[f"gamma_{name}"] * (1 + SOLVER_RTOL)
+    # the rule: the first grid point that certifies the ball, else the most robust one
+    if a2 != study.alpha_grid[-1]:
+        assert g_lmi > ball
+    if a2 == study.alpha_grid[-1] and g_lmi <= ball:
+        # the shortcut's premise on this loop: the most performance-weighted point
+        # certifies no more than the most robust one
+        dyn = reduced_model(study.loop, REDUCED_ORDER_K)
+        first = robust_compensator(study.loop, dyn, alpha=(1.0, study.alpha_grid[0]))
+        assert first.gamma_certified <= g_lmi * (1 + SOLVER_RTOL)

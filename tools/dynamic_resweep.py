@@ -11,6 +11,10 @@ was computed. A build's probe (chapter 7) recomputes a whole winding-up point wi
 ``study_record`` and compares every stored column, these included.
 
     python tools/dynamic_resweep.py --out data/sweep.parquet --workers 2   # about 20 min
+    python tools/dynamic_resweep.py --out data/sweep.parquet --only reduced_order_robust
+
+``--only`` computes the named compensators alone (a compensator added to ``DYNAMIC``); the
+other compensators' columns are kept as stored.
 
 The file's metadata keeps the sweep's own entries and adds ``dynamic_resweep…`` (the
 command, the code version, the date).
@@ -33,28 +37,34 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import pyarrow as pa  # noqa: E402
 import pyarrow.parquet as pq  # noqa: E402
 
-from aw.study.dynamic import dynamic_record  # noqa: E402
+from aw.study.dynamic import DYNAMIC, compensator_record  # noqa: E402
 from aw.study.record import ACTUATORS, OUTPUTS, record_study  # noqa: E402
 from aw.study.sweep.scenarios import profile_for  # noqa: E402
 from aw.study.sweep.space import ParameterSpace, bench_for  # noqa: E402
 from aw.study.sweep.store import code_version  # noqa: E402
 
 
-def columns(index: int, seed: int) -> tuple[int, dict]:
-    """The dynamic compensators' columns of point ``index`` (its study rebuilt as
+def columns(index: int, seed: int, names: tuple[str, ...]) -> tuple[int, dict]:
+    """The columns of the compensators ``names`` at point ``index`` (its study rebuilt as
     ``study_point``)."""
     point = ParameterSpace.from_file().sample(index, seed)
     bench = bench_for(point)
     study, profile = record_study(bench, profile_for(point, bench))
     unc = study.simulate(None, profile=profile, saturated=False)
-    return index, dynamic_record(study, profile, unc, OUTPUTS, ACTUATORS)
+    rec: dict = {}
+    for name in names:
+        rec.update(compensator_record(study, name, profile, unc, OUTPUTS, ACTUATORS))
+    return index, rec
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", nargs="+", choices=sorted(DYNAMIC), default=list(DYNAMIC),
+                    help="the compensators to compute (default: every one of DYNAMIC)")
     args = ap.parse_args()
+    names = tuple(args.only)
     t0 = time.perf_counter()
     table = pq.read_table(args.out)
     rows = table.to_pylist()
@@ -62,7 +72,8 @@ def main() -> None:
     print(f"{len(todo)} winding-up points", flush=True)
     found: dict[int, dict] = {}
     with ProcessPoolExecutor(args.workers) as pool:
-        for k, (index, cols) in enumerate(pool.map(columns, *zip(*todo, strict=True))):
+        for k, (index, cols) in enumerate(pool.map(columns, *zip(*todo, strict=True),
+                                                         [names] * len(todo))):
             found[index] = cols
             if (k + 1) % 25 == 0:
                 print(f"{k + 1}/{len(todo)} in {time.perf_counter() - t0:.0f} s", flush=True)
@@ -73,9 +84,11 @@ def main() -> None:
             table = table.drop_columns([key])
         table = table.append_column(key, pa.array(values))
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
-    meta.update({"dynamic_resweep": "python " + " ".join(shlex.quote(a) for a in sys.argv),
-                 "dynamic_resweep_code_version": code_version(),
-                 "dynamic_resweep_created": datetime.now(UTC).isoformat()})
+    # a run for some compensators keeps the entries of the run that computed the others
+    tag = "dynamic_resweep" + ("" if set(names) == set(DYNAMIC) else "_" + "+".join(names))
+    meta.update({tag: "python " + " ".join(shlex.quote(a) for a in sys.argv),
+                 f"{tag}_code_version": code_version(),
+                 f"{tag}_created": datetime.now(UTC).isoformat()})
     table = table.replace_schema_metadata({k.encode(): v.encode() for k, v in meta.items()})
     tmp = Path(args.out).with_suffix(".tmp.parquet")
     pq.write_table(table, tmp)

@@ -21,6 +21,7 @@ Designs (all on the linearised, scaled bench loop ``Bench.loop``):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -69,6 +70,7 @@ __all__ = [
     "Study",
     "Weights",
     "WeightingTrial",
+    "alpha_rule",
     "iae",
     "peak_to_peak",
 ]
@@ -140,6 +142,58 @@ class BenchUIO:
     margin: Margin
     margin_frequency: float
     tried: tuple[tuple[float, bool], ...]  # (input_noise, circle certified)
+
+
+def alpha_rule(design_at: Callable[[tuple[float, float]], Design], grid: tuple[float, ...],
+               target: float, *, most_robust_first: bool = False,
+               ) -> tuple[AlphaChoice, Design]:
+    """The α rule of the robust designs: α1 = 1 and the first α2 of ``grid`` (from the most
+    performance-weighted to the most robust) whose design certifies γ > ``target``; if none
+    does, the last grid point.
+
+    For exact optima of the objective ``α1 γ_Δ + α2 γ_p`` the optimal γ_Δ does not increase
+    as α2 falls (the two optimality inequalities at α2 > α2' add to
+    ``(α2 − α2')(γ_p − γ_p') ≤ 0``, so γ_p ≤ γ_p', and then γ_Δ' ≤ γ_Δ): the last grid point
+    certifies the largest γ. With ``most_robust_first`` it is solved first, and where it does
+    not certify the target it is the choice at once (one design instead of the grid's; the
+    others could certify more only by the solver's inaccuracy). ``tried`` lists the designs
+    solved, in grid order.
+
+    Parameters
+    ----------
+    design_at : callable
+        ``(α1, α2) ↦ Design`` with ``gamma_certified`` (e.g. ``robust_design`` with the
+        study's weights).
+    grid : tuple of float
+        The α2 values, most performance-weighted first (``ALPHA_GRID``).
+    target : float
+        The γ to certify (‖Δ̃_act‖∞ of eq. (31)).
+    most_robust_first : bool, default False
+        Solve the last grid point first (above).
+
+    Returns
+    -------
+    (AlphaChoice, Design)
+        The choice with every design tried, and the chosen design.
+    """
+    done: dict[float, Design] = {}
+
+    def at(a2: float) -> Design:
+        if a2 not in done:
+            done[a2] = design_at((1.0, a2))
+        return done[a2]
+
+    def choice(a2: float, covers: bool) -> tuple[AlphaChoice, Design]:
+        tried = tuple((a, float(done[a].gamma_certified), done[a].h2_bound)
+                      for a in grid if a in done)
+        return AlphaChoice((1.0, a2), covers, tried), done[a2]
+
+    if most_robust_first and not at(grid[-1]).gamma_certified > target:
+        return choice(grid[-1], False)
+    for a2 in grid:
+        if at(a2).gamma_certified > target:
+            return choice(a2, True)
+    return choice(grid[-1], False)
 
 
 def _spread(v: np.ndarray, span: float) -> np.ndarray:
@@ -265,19 +319,12 @@ class Study:
     @cached_property
     def alpha_choice(self) -> tuple[AlphaChoice, Design]:
         """α1 = 1 and the largest α2 of the grid whose robust design certifies
-        γ > ‖Δ̃_act‖∞ of eq. (31); if none does, the last (most robust) grid point."""
+        γ > ‖Δ̃_act‖∞ of eq. (31); if none does, the last (most robust) grid point
+        (``alpha_rule``, every grid point tried in turn)."""
         w = self.weights
-        target = self.bench.delta_tilde_norm[1]
-        tried = []
-        chosen = None
-        for a2 in self.alpha_grid:
-            d = robust_design(self.loop, w.Qc, w.Rc, alpha=(1.0, a2), options=self.options)
-            tried.append((a2, float(d.gamma_certified), d.h2_bound))
-            chosen = d
-            if d.gamma_certified > target:
-                return AlphaChoice((1.0, a2), True, tuple(tried)), d
-        assert chosen is not None
-        return AlphaChoice((1.0, self.alpha_grid[-1]), False, tuple(tried)), chosen
+        return alpha_rule(lambda a: robust_design(self.loop, w.Qc, w.Rc, alpha=a,
+                                                  options=self.options),
+                          self.alpha_grid, float(self.bench.delta_tilde_norm[1]))
 
     @cached_property
     def designs(self) -> dict[str, Design]:

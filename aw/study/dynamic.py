@@ -11,7 +11,17 @@ the compensators of ``DYNAMIC``, each under its name as the suffix of its column
   requirement the α rule puts to the robust static design AW_QcRc_DeltaAct;
 * ``reduced_order`` — the compensator of order ``REDUCED_ORDER_K`` on the plant's balanced
   truncation (``aw.iqc.dynamic.reduced_order_design``): one state per actuator channel of the
-  bench, the lowest order that gives each dead-zone channel its own dynamics.
+  bench, the lowest order that gives each dead-zone channel its own dynamics;
+* ``reduced_order_robust`` — its robust version: the same dynamics with the input matrices
+  of the robust LMI (22) on the augmented loop (``aw.iqc.dynamic.robust_compensator``,
+  identity weights, as chapter 10's robust compensator on the plant's copy), α by the rule
+  of the static AW_QcRc_DeltaAct (``aw.study.bench_study.alpha_rule``) with the most robust
+  grid point solved first. The L2 design with a ball, as for the full order, asks a common
+  Lyapunov matrix of the two LMIs that is linear in the gain only with the paper's sector
+  weight in both, and that pair certified no gain for the ball of (31) on the probe points;
+  (22) always returns a design and says how much of the ball it certifies. Its L2 bound
+  u_lin → y_unc − y is that of the independent analysis (``deviation_gain``), the one
+  measure of every compensator (``None`` where it certifies none).
 
 For each: its certified L2 bound u_lin → y_unc − y and whether the independent analysis
 confirmed it; its run on the nonlinear bench with the scenario
@@ -27,27 +37,34 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
-from aw.core.compensator import augmented_loop
+from aw.core.compensator import augmented_loop, reduced_model
 from aw.core.frequency import allowable_uncertainty_frequency, circle_margin_frequency
 from aw.core.structured import GAMMA_CAP
 from aw.core.synthesis import Design
-from aw.errors import AWInputError, LMIInfeasibleError
-from aw.iqc.dynamic import full_order_design, reduced_order_design
+from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
+from aw.iqc.dynamic import (
+    deviation_gain,
+    full_order_design,
+    reduced_order_design,
+    robust_compensator,
+)
 from aw.sim.traces import SimulationResult
-from aw.study.bench_study import Study
+from aw.study.bench_study import Study, alpha_rule
 from aw.study.reproducibility import negative
 from aw.study.windup import measure
 
 __all__ = ["DYNAMIC", "FULL_ORDER", "FULL_ORDER_BALL", "FULL_ORDER_EFFORT", "REDUCED_ORDER",
-           "REDUCED_ORDER_K", "capped_margin", "compensator_record", "dynamic_design",
-           "dynamic_record"]
+           "REDUCED_ORDER_K", "REDUCED_ORDER_ROBUST", "capped_margin", "compensator_record",
+           "dynamic_design", "dynamic_record"]
 
 #: the record's names of the compensators (the suffixes of their columns)
 FULL_ORDER = "full_order"
 FULL_ORDER_BALL = "full_order_ball"
 REDUCED_ORDER = "reduced_order"
+REDUCED_ORDER_ROBUST = "reduced_order_robust"
 #: ρ of ``full_order_design``: the compensator's own control signal charged as much as the
 #: deviation it causes through the plant's gain ‖G‖∞ (the design's default, chapter 10)
 FULL_ORDER_EFFORT = 1.0
@@ -68,9 +85,23 @@ def _reduced_order(study: Study) -> Design:
     return reduced_order_design(study.loop, REDUCED_ORDER_K, options=study.options)
 
 
+def _reduced_order_robust(study: Study) -> Design:
+    loop = study.loop
+    dyn = reduced_model(loop, REDUCED_ORDER_K)
+    _, d = alpha_rule(lambda a: robust_compensator(loop, dyn, alpha=a, options=study.options),
+                      study.alpha_grid, float(study.bench.delta_tilde_norm[1]),
+                      most_robust_first=True)
+    try:  # the one measure of every compensator, by the independent analysis
+        check = deviation_gain(loop, d.compensator, options=study.options)
+    except (LMIInfeasibleError, NumericalTroubleError):
+        return d
+    return replace(d, l2_bound=check.l2_gain if check.verified else None, deviation=check)
+
+
 #: name → the design of a point's study (module docstring)
 DYNAMIC: dict[str, Callable[[Study], Design]] = {
-    FULL_ORDER: _full_order, FULL_ORDER_BALL: _full_order_ball, REDUCED_ORDER: _reduced_order}
+    FULL_ORDER: _full_order, FULL_ORDER_BALL: _full_order_ball, REDUCED_ORDER: _reduced_order,
+    REDUCED_ORDER_ROBUST: _reduced_order_robust}
 
 
 def dynamic_design(study: Study, name: str) -> Design:
@@ -147,7 +178,9 @@ def compensator_record(study: Study, name: str, profile: str, unconstrained: Sim
     Returns
     -------
     dict
-        ``l2_bound_<name>``, ``verified_<name>``, ``order_<name>``, ``gamma_<name>``,
+        ``l2_bound_<name>`` (``None`` where no gain is certified), ``verified_<name>``,
+        ``order_<name>``, ``gamma_<name>``; for a design by (22) ``alpha2_<name>`` and
+        ``gamma_lmi_<name>`` (the γ its own LMI certifies on the augmented loop);
         ``known_margin_<name>``, ``known_certified_<name>`` (the margin negative beyond
         ``MARGIN_ATOL``; ``None`` within it), ``iae_<output>_<name>``,
         ``deviation_<output>_<name>`` (``None`` for a run that diverged),
@@ -160,11 +193,15 @@ def compensator_record(study: Study, name: str, profile: str, unconstrained: Sim
         return {f"{name}_error": f"{type(exc).__name__}: {exc}"[:300]}
     comp = design.compensator
     aug, gain = augmented_loop(study.loop, comp)
-    rec: dict[str, Any] = {f"l2_bound_{name}": float(design.l2_bound),
+    rec: dict[str, Any] = {f"l2_bound_{name}": None if design.l2_bound is None
+                           else float(design.l2_bound),
                            f"verified_{name}": bool(design.verified),
                            f"order_{name}": int(comp.order),
                            f"gamma_{name}": capped_margin(allowable_uncertainty_frequency(
                                aug.lure(gain)).value)}
+    if design.alpha is not None:  # a design by (22): its α and the γ it certifies itself
+        rec[f"alpha2_{name}"] = float(design.alpha[1])
+        rec[f"gamma_lmi_{name}"] = float(design.gamma_certified)
     try:
         margin = circle_margin_frequency(aug.with_actuator(gain, study.bench.actuator_uncertainty)
                                          ).value

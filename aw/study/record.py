@@ -39,6 +39,7 @@ from aw.study.dynamic import DYNAMIC, dynamic_record
 from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.study.regional import regional_record
 from aw.study.reproducibility import (
+    BOUND_RTOL,
     COMPENSATOR_GAMMA_RTOL,
     FIGURE_RTOL,
     MARGIN_ATOL,
@@ -302,7 +303,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     ``aw.study.reproducibility``.
 
     Floats agree within ``FIGURE_RTOL`` (relative; ``UIO_RTOL`` for the UIO's ratio,
-    ``COMPENSATOR_GAMMA_RTOL`` for the dynamic compensators' γ; ``MARGIN_ATOL`` absolute for
+    ``COMPENSATOR_GAMMA_RTOL`` for the dynamic compensators' γ, ``BOUND_RTOL`` for the γ a
+    compensator's own LMI (22) certifies; ``MARGIN_ATOL`` absolute for
     the known-actuator margins, which are differences near zero); strings, integers and flags
     exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
     whose margin lies within ``MARGIN_ATOL`` of zero on either side, and a claim's verdict
@@ -324,6 +326,7 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
         "ok") else {}
     edge = set()
     compensator_gammas = {f"gamma_{name}" for name in DYNAMIC}
+    compensator_lmis = {f"gamma_lmi_{name}" for name in DYNAMIC}
     for design in (*DESIGNS, *DYNAMIC):
         margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
         if any(isinstance(m, float) and negative(m) is None for m in margins):
@@ -342,6 +345,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
                 ok = within(new, old, FIGURE_RTOL, MARGIN_ATOL)
             elif key in compensator_gammas:
                 ok = within(new, old, COMPENSATOR_GAMMA_RTOL)
+            elif key in compensator_lmis:  # an SDP's optimum with no exact twin
+                ok = within(new, old, BOUND_RTOL)
             else:
                 ok = within(new, old, UIO_RTOL if key == "uio_iae_ratio" else FIGURE_RTOL)
                 scale = max(abs(new), abs(old))
