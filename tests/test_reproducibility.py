@@ -163,3 +163,19 @@ def test_compare_records_skips_a_flag_on_a_knife_edge():
     stored = _row(known_margin_AW=MARGIN_ATOL / 2)
     fresh = _row(known_margin_AW=-MARGIN_ATOL / 2, known_certified_AW=True)
     assert compare_records(stored, fresh)[1] == []
+
+
+def test_compare_records_skips_the_saturation_times_of_a_diverged_run_not_its_flag():
+    run = {"diverged_full_order": True, "saturation_s_pedal_full_order": 4.63,
+           "saturation_s_dyno_full_order": 0.16, "saturation_s_pedal_AW": 1.0}
+    moved = {**run, "saturation_s_pedal_full_order": 4.72, "saturation_s_dyno_full_order": 0.21}
+    assert compare_records(_row(**run), _row(**moved))[1] == []
+    # a finite run's saturation time is a figure, and the flag is compared
+    _, bad = compare_records(_row(**run), _row(**{**moved, "saturation_s_pedal_AW": 1.1}))
+    assert bad == ["saturation_s_pedal_AW: 1.0 → 1.1"]
+    _, bad = compare_records(_row(**run), _row(**{**run, "diverged_full_order": False}))
+    assert bad == ["diverged_full_order: True → False"]
+    finite = {**run, "diverged_full_order": False}
+    _, bad = compare_records(_row(**finite), _row(**{**finite,
+                                                     "saturation_s_pedal_full_order": 4.72}))
+    assert len(bad) == 1 and bad[0].startswith("saturation_s_pedal_full_order")

@@ -96,13 +96,15 @@ from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import AWLoop
 from aw.core.lure import LureLoop
 from aw.core.scaling import time_scale
+from aw.core.structured import GAMMA_CAP, structured_margin
 from aw.core.synthesis import Design, nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError, NumericalTroubleError
 from aw.iqc.analysis import IQCResult, iqc_analysis
 from aw.iqc.design import l2_design, sector_l2_lmi
 from aw.iqc.multipliers import Multiplier
 
-__all__ = ["GAIN_RTOL", "actuator_margin", "certified_deviation_gain", "deviation_gain",
+__all__ = ["GAIN_RTOL", "actuator_margin", "actuator_margins", "certified_deviation_gain",
+           "deviation_gain",
            "full_order_design", "h2_compensator", "reduced_order_design", "robust_compensator"]
 
 #: relative amount by which the independent analysis of a designed compensator may exceed
@@ -504,3 +506,62 @@ def actuator_margin(loop: AWLoop, comp: Compensator, *, options: SolverOptions |
     aug, L_hat = augmented_loop(loop, comp)
     margin = allowable_uncertainty(aug, L_hat, options=options)
     return margin, float(allowable_uncertainty_frequency(aug.lure(L_hat)).value)
+
+
+def actuator_margins(loop: AWLoop, comp: Compensator, *, enough: float | None = None,
+                     options: SolverOptions | None = None) -> dict[str, Margin]:
+    """A compensator's certified allowable actuator uncertainty under each of Table I's three
+    descriptions of ``Δ_act = I + Δ̃``, on the augmented loop (``augmented_loop``):
+
+    * ``"paper"``: ‖Δ̃‖∞ < γ by (21) with the multiplier (20) (``actuator_margin``);
+    * ``"relaxed"``: the same with a free diagonal sector weight
+      (``aw.core.analysis.allowable_uncertainty(..., multiplier="relaxed")``);
+    * ``"dscaled"``: a diagonal Δ̃, each channel ‖δ_i‖∞ < γ, with constant D-scales
+      (``aw.core.structured.structured_margin``).
+
+    Both larger classes contain the paper's multiplier (sector weight I, scales I), so its
+    certificate certifies its γ under them too: each is the larger of its own search and the
+    paper's γ, with the certificate of the one reported (the note says which). Where a
+    compensator all but opens the loop through Δ̃ the paper's γ reaches the analyses' cap
+    ``GAMMA_CAP`` (γ_Δ = 1/γ² at the solver's tolerance, where a search stops short of it for
+    want of precision, not of a certificate); no description reports more than the cap, so
+    no search is run there. With ``enough`` none is run either where the paper's γ already
+    exceeds it (e.g. ‖Δ̃_act‖∞ of (31): the ball is certified under every description, and
+    the value reported is the paper's, a lower bound, as the note says).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop of eq. (9) with its sector.
+    comp : Compensator
+        Any order (``Compensator.static(L)`` for an observer gain).
+    enough : float or None, default None
+        A γ beyond which the larger classes are not searched (above).
+    options : SolverOptions or None, default None
+        Solver settings.
+
+    Returns
+    -------
+    dict of str to Margin
+        ``"paper"``, ``"relaxed"``, ``"dscaled"``: each γ with its certificate (value 0 and
+        no certificate where nothing is certified).
+    """
+    aug, L_hat = augmented_loop(loop, comp)
+    paper = allowable_uncertainty(aug, L_hat, options=options)
+    out = {"paper": paper}
+    at_cap = paper.verified and paper.value >= GAMMA_CAP * (1.0 - 1e-6)
+    settled = at_cap or (enough is not None and paper.verified and paper.value > enough)
+    searches = {"relaxed": lambda: allowable_uncertainty(aug, L_hat, multiplier="relaxed",
+                                                         options=options),
+                "dscaled": lambda: structured_margin(aug, L_hat, options=options)}
+    for name, search in searches.items():
+        own = None if settled else search()
+        if own is not None and own.verified and own.value >= paper.value:
+            out[name] = Margin(own.value, own.certificate, f"{name}: its own certificate")
+        else:
+            out[name] = Margin(paper.value, paper.certificate,
+                               f"{name}: the paper's certificate (sector weight I, scales I)"
+                               + (" at the cap" if at_cap else
+                                  ", beyond what is asked" if settled else
+                                  ", above the search's"))
+    return out

@@ -18,8 +18,9 @@ the compensators of ``DYNAMIC``, each under its name as the suffix of its column
   of the static AW_QcRc_DeltaAct (``aw.study.bench_study.alpha_rule``) with the most robust
   grid point solved first. The L2 design with a ball, as for the full order, asks a common
   Lyapunov matrix of the two LMIs that is linear in the gain only with the paper's sector
-  weight in both, and that pair certified no gain for the ball of (31) on the probe points;
-  (22) always returns a design and says how much of the ball it certifies. Its L2 bound
+  weight in both (on sweep points 1 and 45 the solver found no certificate of that pair for
+  the ball of (31), which proves nothing); (22) always returns a design and says how much
+  of the ball it certifies. Its L2 bound
   u_lin → y_unc − y is that of the independent analysis (``deviation_gain``), the one
   measure of every compensator (``None`` where it certifies none).
 

@@ -307,7 +307,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     compensator's own LMI (22) certifies; ``MARGIN_ATOL`` absolute for
     the known-actuator margins, which are differences near zero); strings, integers and flags
     exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
-    whose margin lies within ``MARGIN_ATOL`` of zero on either side, and a claim's verdict
+    whose margin lies within ``MARGIN_ATOL`` of zero on either side, the saturation times of a
+    run that diverged on either side (its flag is compared), and a claim's verdict
     where either side is undecided (``None``; the stored verdicts are judged again from the
     stored numbers by ``aw.study.claims.judge``, so a record stored before a claim's rule changed
     is judged by today's rule).
@@ -331,8 +332,16 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
         margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
         if any(isinstance(m, float) and negative(m) is None for m in margins):
             edge |= {f"known_certified_{design}", f"known_circle_certified_{design}"}
+    # a run that diverged has no figure but the flag (compared): how long it saturated before
+    # it left every bound follows the rounding of a trajectory that is growing without limit
+    runs = {k[len("diverged_"):] for k in stored if k.startswith("diverged_")}
+    for run in runs:
+        if stored.get(f"diverged_{run}") or fresh.get(f"diverged_{run}"):
+            edge |= {f"saturation_s_{a}_{run}" for a in ACTUATORS}
+            if run == "no_AW":  # also the columns without a suffix
+                edge |= {f"saturation_s_{a}" for a in ACTUATORS}
     for key, old in stored.items():
-        if key in RUN_ENTRIES:
+        if key in RUN_ENTRIES or key in edge:
             continue
         new = fresh.get(key)
         if key.startswith("claim_"):
@@ -354,8 +363,6 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
                     worst = max(worst, abs(new - old) / scale)
             if not ok:
                 bad.append(f"{key}: {old!r} → {new!r}")
-        elif key in edge:
-            continue
         elif old != new and not (old is None and new is None):
             bad.append(f"{key}: {old!r} → {new!r}")
     return worst, bad
