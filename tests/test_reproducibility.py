@@ -18,6 +18,8 @@ from aw.study.claims import C2_TORQUE_GAIN, CLAIMS
 from aw.study.record import compare_records
 from aw.study.reproducibility import (
     BOUND_RTOL,
+    COMPENSATOR_GAMMA_LARGE,
+    COMPENSATOR_RUN_RTOL,
     FIGURE_RTOL,
     MARGIN_ATOL,
     UIO_RTOL,
@@ -179,3 +181,43 @@ def test_compare_records_skips_the_saturation_times_of_a_diverged_run_not_its_fl
     _, bad = compare_records(_row(**finite), _row(**{**finite,
                                                      "saturation_s_pedal_full_order": 4.72}))
     assert len(bad) == 1 and bad[0].startswith("saturation_s_pedal_full_order")
+
+
+def test_compare_records_a_compensators_large_gamma_agrees_and_a_small_one_is_a_figure():
+    # above COMPENSATOR_GAMMA_LARGE both values say "large" (measured 3.3x apart between
+    # kernels); below it the figure's tolerance
+    big = COMPENSATOR_GAMMA_LARGE
+    assert compare_records(_row(gamma_full_order=1.5 * big),
+                           _row(gamma_full_order=5.0 * big))[1] == []
+    _, bad = compare_records(_row(gamma_full_order=0.5 * big), _row(gamma_full_order=1.5 * big))
+    assert len(bad) == 1 and bad[0].startswith("gamma_full_order")
+    _, bad = compare_records(_row(gamma_reduced_order=0.8),
+                             _row(gamma_reduced_order=0.8 * (1 + 3 * FIGURE_RTOL)))
+    assert len(bad) == 1 and bad[0].startswith("gamma_reduced_order")
+
+
+def test_compare_records_a_compensators_run_at_its_own_tolerance():
+    old = _row(iae_torque_full_order=1.0, iae_torque_AW=1.0)
+    assert compare_records(old, _row(iae_torque_full_order=1 + COMPENSATOR_RUN_RTOL / 2,
+                                     iae_torque_AW=1.0))[1] == []
+    _, bad = compare_records(old, _row(iae_torque_full_order=1.0,
+                                       iae_torque_AW=1 + COMPENSATOR_RUN_RTOL / 2))
+    assert len(bad) == 1 and bad[0].startswith("iae_torque_AW")
+
+
+def test_the_compensator_tolerances_cover_their_measured_spread():
+    spread = json.loads((Path(__file__).resolve().parents[1] / "data"
+                         / "compensator_spread.json").read_text())
+    for between in spread["between"].values():
+        worst = between["worst_relative"]
+        assert max(worst["iae"]["rel"], worst["deviation"]["rel"]) <= COMPENSATOR_RUN_RTOL
+        assert worst["gamma_lmi"]["rel"] <= BOUND_RTOL and worst["l2_bound"]["rel"] <= FIGURE_RTOL
+        assert not between["differing"]  # no flag moved
+    records = spread["records"]
+    first, *others = records.values()
+    for other in others:
+        for index, rec in first.items():
+            for key, v in rec.items():
+                w = other[index].get(key)
+                if key.startswith("gamma_") and not key.startswith("gamma_lmi_"):
+                    assert min(v, w) >= COMPENSATOR_GAMMA_LARGE or within(v, w), (index, key)

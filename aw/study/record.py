@@ -40,7 +40,8 @@ from aw.study.oscillation import DEFAULT_WINDOW, sustained_oscillation
 from aw.study.regional import regional_record
 from aw.study.reproducibility import (
     BOUND_RTOL,
-    COMPENSATOR_GAMMA_RTOL,
+    COMPENSATOR_GAMMA_LARGE,
+    COMPENSATOR_RUN_RTOL,
     FIGURE_RTOL,
     MARGIN_ATOL,
     UIO_RTOL,
@@ -303,8 +304,9 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     ``aw.study.reproducibility``.
 
     Floats agree within ``FIGURE_RTOL`` (relative; ``UIO_RTOL`` for the UIO's ratio,
-    ``COMPENSATOR_GAMMA_RTOL`` for the dynamic compensators' γ, ``BOUND_RTOL`` for the γ a
-    compensator's own LMI (22) certifies; ``MARGIN_ATOL`` absolute for
+    ``COMPENSATOR_RUN_RTOL`` for the dynamic compensators' runs, ``BOUND_RTOL`` for the γ a
+    compensator's own LMI (22) certifies; two compensator γ of (20) both at or above
+    ``COMPENSATOR_GAMMA_LARGE`` agree; ``MARGIN_ATOL`` absolute for
     the known-actuator margins, which are differences near zero); strings, integers and flags
     exactly, except the flags and verdicts that turn on a knife edge: a known-actuator flag
     whose margin lies within ``MARGIN_ATOL`` of zero on either side, the saturation times of a
@@ -328,6 +330,8 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
     edge = set()
     compensator_gammas = {f"gamma_{name}" for name in DYNAMIC}
     compensator_lmis = {f"gamma_lmi_{name}" for name in DYNAMIC}
+    compensator_runs = {f"{fig}_{ch}_{name}" for name in DYNAMIC for ch in OUTPUTS
+                        for fig in ("iae", "deviation")}
     for design in (*DESIGNS, *DYNAMIC):
         margins = (stored.get(f"known_margin_{design}"), fresh.get(f"known_margin_{design}"))
         if any(isinstance(m, float) and negative(m) is None for m in margins):
@@ -353,7 +357,9 @@ def compare_records(stored: Mapping, fresh: Mapping) -> tuple[float, list[str]]:
             if key.startswith("known_margin_"):
                 ok = within(new, old, FIGURE_RTOL, MARGIN_ATOL)
             elif key in compensator_gammas:
-                ok = within(new, old, COMPENSATOR_GAMMA_RTOL)
+                ok = min(new, old) >= COMPENSATOR_GAMMA_LARGE or within(new, old)
+            elif key in compensator_runs:
+                ok = within(new, old, COMPENSATOR_RUN_RTOL)
             elif key in compensator_lmis:  # an SDP's optimum with no exact twin
                 ok = within(new, old, BOUND_RTOL)
             else:

@@ -31,8 +31,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-__all__ = ["BOUND_RTOL", "COMPENSATOR_GAMMA_RTOL", "FIGURE_RTOL", "MARGIN_ATOL", "UIO_RTOL",
-           "exceeds", "negative", "within", "within_nested"]
+__all__ = ["BOUND_RTOL", "COMPENSATOR_GAMMA_LARGE", "COMPENSATOR_RUN_RTOL", "FIGURE_RTOL",
+           "MARGIN_ATOL", "UIO_RTOL", "exceeds", "negative", "within", "within_nested"]
 
 #: relative tolerance of a figure of a study record (a sweep row: Table I's γ and κ* from
 #: their exact twins, H2 bounds, IAE, oscillation tails; the UIO's ratio has its own,
@@ -57,16 +57,26 @@ UIO_RTOL = 1e-2
 #: of chapter 8's H2 design on the servo loop), 1.5e-4 elsewhere. About five times that.
 BOUND_RTOL = 2e-2
 
-#: relative tolerance of a dynamic compensator's allowable uncertainty γ of (20) by its exact
-#: twin (``gamma_<compensator>`` of a record, ``aw.study.dynamic``) recomputed against its
-#: stored value. A compensator with the plant's dynamics all but opens the loop through the
-#: actuator's error, so γ = 1 / max_ω of the small residual gain it leaves: the twin is
-#: exact for the compensator at hand (on the minimal realisation it agrees to 1e-8), but the
-#: compensator is defined only to the solver's accuracy (the least F at the optimum), and the
-#: residual magnifies that. Measured: 1.2e-2 between the Haswell and Sandybridge kernels (the
-#: robust full-order compensator of point 45, γ ≈ 1.1e3), 1.3e-3 (the full order of point 1,
-#: γ ≈ 3.9e3); above ``GAMMA_CAP`` both are capped. About five times that.
-COMPENSATOR_GAMMA_RTOL = 6e-2
+#: a dynamic compensator's allowable uncertainty γ of (20) by its exact twin
+#: (``gamma_<compensator>`` of a record, ``aw.study.dynamic``) at or above this value is
+#: large, and two recomputed values that both are agree; below it ``FIGURE_RTOL`` applies. A
+#: compensator with the plant's dynamics all but opens the loop through the actuator's error,
+#: so its γ is the reciprocal of the residual of a near-cancellation, which the least F at the
+#: solver's accuracy sets: the twin is exact for the compensator at hand, but the compensator
+#: is defined only to that accuracy. Measured (``data/compensator_spread.json``, 17 winding-up
+#: points of the stored sweep, ``tools/compensator_spread.py``): the two full-order designs'
+#: γ lie between 945 and the cap 1e4 over the whole stored sweep and the Haswell and
+#: Sandybridge kernels give values up to 3.3 times apart (point 609: 1579 and 3489); the two
+#: reduced orders' γ are at most 4.4 and the kernels agree to 3.7e-6. No verdict turns on a γ
+#: above 100: the ball of (31) is 1.655.
+COMPENSATOR_GAMMA_LARGE = 1e2
+#: relative tolerance of the figures of a dynamic compensator's run on the nonlinear bench
+#: (``iae_<output>_<compensator>``, ``deviation_<output>_<compensator>``) recomputed against
+#: their stored values: the compensator moves with the kernel as its γ does (above), and its
+#: run with it. Measured (``data/compensator_spread.json``): 1.0e-2 (the full order at point
+#: 186, whose γ is 1882 under one kernel and 1756 under the other), at most 3e-5 elsewhere.
+#: Five times that.
+COMPENSATOR_RUN_RTOL = 5e-2
 
 #: absolute tolerance of a frequency-domain margin (the largest eigenvalue over frequency of
 #: the circle condition with the actuator in the loop, ``known_margin_<design>``: negative
