@@ -531,14 +531,9 @@ def actuator_margins(loop: AWLoop, comp: Compensator, *, enough: float | None = 
 
     Parameters
     ----------
-    loop : AWLoop
-        The loop of eq. (9) with its sector.
-    comp : Compensator
-        Any order (``Compensator.static(L)`` for an observer gain).
+    loop, comp, options : as ``actuator_margin``.
     enough : float or None, default None
         A γ beyond which the larger classes are not searched (above).
-    options : SolverOptions or None, default None
-        Solver settings.
 
     Returns
     -------
