@@ -450,6 +450,11 @@ def test_reference_profiles(bench: Bench) -> None:
     assert prof.physical(1.25)[1] == pytest.approx(2150.0)
     ts = np.linspace(0, prof.duration, 7)
     np.testing.assert_allclose(prof(ts), np.array([prof(t) for t in ts]))
+    # an array of times gives each time's value bit for bit (the simulator samples the
+    # reference at once): before, on and just before every breakpoint, and past both ends
+    ts = np.concatenate([np.linspace(-1.0, prof.duration + 1.0, 4001), prof.times,
+                         np.array(prof.times) - 1e-7 * 1e-3])
+    np.testing.assert_array_equal(prof.physical(ts), np.array([prof.physical(t) for t in ts]))
     # the profile carries its own scaling: the bench's operating point and output ranges
     np.testing.assert_array_equal(prof.y0, bench.operating_point.y)
     assert prof.y_range == bench.parameters.y_range

@@ -63,6 +63,22 @@ class ReferenceProfile:
         return (self.shaft_torque[k] + f * (self.shaft_torque[k + 1] - self.shaft_torque[k]),
                 self.speed[k] + f * (self.speed[k + 1] - self.speed[k]))
 
+    def _at_array(self, t: np.ndarray) -> np.ndarray:
+        """``_at`` of every time at once: the same segment (``searchsorted`` on the right is
+        ``bisect_right``) and the same arithmetic, elementwise, so the same IEEE results."""
+        times = np.asarray(self.times)
+        ys = np.column_stack([self.shaft_torque, self.speed])
+        k = np.searchsorted(times, t, side="right") - 1
+        out = np.empty((t.size, 2))
+        before, after = k < 0, k >= len(times) - 1
+        out[before] = ys[0]
+        out[after] = ys[-1]
+        mid = ~(before | after)
+        km, tm = k[mid], t[mid]
+        f = (tm - times[km]) / (times[km + 1] - times[km])
+        out[mid] = ys[km] + f[:, None] * (ys[km + 1] - ys[km])
+        return out
+
     def physical(self, t: float | np.ndarray) -> np.ndarray:
         """The reference in physical units.
 
@@ -78,7 +94,7 @@ class ReferenceProfile:
         """
         if np.ndim(t) == 0:
             return np.array(self._at(float(t)))
-        return np.array([self._at(float(v)) for v in np.asarray(t, dtype=float).ravel()])
+        return self._at_array(np.asarray(t, dtype=float).ravel())
 
     def scaled(self, t: float | np.ndarray) -> np.ndarray:
         """(r_phys − y0)/y_range, the reference in the controller's coordinates.
