@@ -64,7 +64,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import control  # noqa: E402
 import scipy.linalg  # noqa: E402
 
-from aw import synthesis  # noqa: E402
+from aw.core import synthesis  # noqa: E402
 from aw.core.lmi import DEFAULT_STRICTNESS, SolverOptions  # noqa: E402
 from aw.core.loop import assemble_loop, mismatch_system  # noqa: E402
 from aw.errors import LMIInfeasibleError, UnstablePlantError  # noqa: E402
@@ -80,8 +80,9 @@ REPEAT_MAX_SECONDS = 10.0
 M = P = 2
 DEFAULT_OUTPUT = Path(__file__).resolve().parent / "results_synthesis.md"
 #: the modules a design runs through (hashed, so that a result names the code it timed)
-DESIGN_MODULES = ("synthesis.py", "lmi/problem.py", "lmi/conditions.py", "lmi/certificate.py",
-                  "lmi/options.py", "loop.py", "linalg.py", "errors.py")
+DESIGN_MODULES = ("core/synthesis.py", "core/kyp.py", "core/lmi/problem.py",
+                  "core/lmi/conditions.py", "core/lmi/certificate.py", "core/lmi/options.py",
+                  "core/loop.py", "core/linalg.py", "errors.py")
 
 
 # --------------------------------------------------------------------------- random loops

@@ -105,13 +105,17 @@ def test_huge_weight_is_scaled_not_overflowed(siso, tmp_path, capsys):
 
 def test_alpha_extremes_do_not_crash_the_solver(siso, tmp_path):
     """α = (1e300, 1) once drove Clarabel into a Rust panic; α is now normalised (only its
-    ratio matters), so the design succeeds — and equals the one with α scaled down."""
+    ratio matters), so the design succeeds — and equals the one with α scaled down: the
+    two problems differ in the rounding of the objective's coefficients (1e-16), so the
+    certified figures agree to the route's accuracy (its small SDPs stop at a relative gap
+    of 1e-8; a bound agrees to about that, the gain, at a flat optimum, to its square root)."""
     codes = [main(["design", str(siso), "--robust", "--alpha", a,
                    "--out", str(tmp_path / f"{i}.json")])
              for i, a in enumerate(["1e300,1e290", "1e10,1"])]
     assert codes == [0, 0]
     a, b = (json.loads((tmp_path / f"{i}.json").read_text()) for i in range(2))
-    np.testing.assert_allclose(a["L"], b["L"], rtol=1e-9)
+    assert a["h2_bound"] == pytest.approx(b["h2_bound"], rel=1e-6)
+    np.testing.assert_allclose(a["L"], b["L"], rtol=1e-4)
 
 
 def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):
@@ -136,18 +140,24 @@ def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):
 
 
 def test_solver_panic_is_numerical_trouble_in_one_line(siso, tmp_path, monkeypatch, capsys):
-    """A solver that raises a BaseException (as pyo3's PanicException is) maps to exit 3."""
-    from cvxpy.reductions.solvers.solving_chain import SolvingChain
+    """A solver that raises a BaseException (as pyo3's PanicException is) maps to exit 3:
+    Clarabel's solve panics both on the frequency route (whose failure leads to the SDP)
+    and in the SDP."""
+    import clarabel
 
     class Panic(BaseException):
         pass
 
-    def boom(self, *a, **k):
-        raise Panic("Eigval error: Eigen(1)")
+    class Boom:
+        def __init__(self, *a, **k):
+            pass
+
+        def solve(self):
+            raise Panic("Eigval error: Eigen(1)")
 
     # the solver itself must run: no result read back from a solve cache
     monkeypatch.delenv("AW_SOLVE_CACHE", raising=False)
-    monkeypatch.setattr(SolvingChain, "solve_via_data", boom)
+    monkeypatch.setattr(clarabel, "DefaultSolver", Boom)
     out = tmp_path / "o.json"
     code = main(["design", str(siso), "--out", str(out)])
     err = capsys.readouterr().err

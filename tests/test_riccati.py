@@ -172,8 +172,13 @@ def test_design_bound_is_tightened_by_the_constructed_gramian():
     # the design's own Gramian carries the solver's slack; the least Gramian of its gain,
     # re-checked at δ = 1e-8, bounds the exact H2 norm (control.norm) to within 1e-5
     loop = servo_loop()
-    d = nominal_design(loop)
+    d = nominal_design(loop, solve_by="sdp")
     norm = float(control.norm(mismatch_system(loop, d.L), p=2))
     assert norm <= d.h2_bound <= norm * (1 + 1e-5)
     assert d.h2_certificate is not None and d.h2_certificate.solver == "riccati"
     assert d.verified
+    # the frequency route's own W is already the least Gramian of its gain: nothing to tighten
+    f = nominal_design(loop)
+    norm = float(control.norm(mismatch_system(loop, f.L), p=2))
+    assert norm <= f.h2_bound <= norm * (1 + 1e-5)
+    assert f.h2_certificate is None and f.certificate.solver == "kyp" and f.verified

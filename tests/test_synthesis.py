@@ -26,6 +26,7 @@ import scipy.linalg
 from loops import random_loop
 
 from aw.core.lmi import SolverOptions
+from aw.core.lmi.options import CONSTRUCTED_STRICTNESS
 from aw.core.loop import assemble_loop, mismatch_system
 from aw.core.synthesis import nominal_design, robust_design
 from aw.errors import AWInputError, LMIInfeasibleError
@@ -105,10 +106,16 @@ WEIGHTS = [(None, None), ([2.0, 0.5], [1.0, 3.0]),
            (np.array([[1.0, 0.4], [0.4, 2.0]]), np.array([[2.0, -0.3], [-0.3, 0.7]]))]
 
 
+@pytest.mark.parametrize("route", ["frequency", "sdp"])
 @pytest.mark.parametrize("Qc, Rc", WEIGHTS)
-def test_nominal_bound_above_h2_norm(loop, Qc, Rc):
-    d = nominal_design(loop, Qc, Rc)
-    assert d.verified and d.certificate.status.startswith("optimal")
+def test_nominal_bound_above_h2_norm(loop, Qc, Rc, route):
+    d = nominal_design(loop, Qc, Rc, solve_by=route)
+    assert d.verified
+    if route == "sdp":
+        assert d.certificate.status.startswith("optimal")
+    else:  # X and W constructed at the route's gain and every LMI re-checked at δ = 1e-8
+        assert (d.certificate.solver, d.certificate.status) == ("kyp", "given")
+        assert d.certificate.strictness == SolverOptions().constructed_delta
     assert d.method == "nominal (14)" and d.gamma_certified is None
     assert d.L.shape == (loop.n_controller, loop.m)
     h2_control = float(control.norm(mismatch_system(loop, d.L, Qc, Rc), p=2))
@@ -264,13 +271,19 @@ def test_options_reach_the_certificate():
     spare (δ = 1e-5 on this loop) no escalation is needed, for either design."""
     loop = random_loop(4)
     opts = SolverOptions(strictness=1e-5, attempts=1)
-    d = nominal_design(loop, options=opts)
+    d = nominal_design(loop, options=opts, solve_by="sdp")
     assert d.verified and d.certificate.strictness == 1e-5
     assert d.certificate.solver == "clarabel"
-    r = robust_design(loop, options=opts)
+    r = robust_design(loop, options=opts, solve_by="sdp")
     assert r.verified and r.certificate.strictness == 1e-5
     # the default is the solver's δ
-    assert nominal_design(loop).certificate.strictness == SolverOptions().delta == 1e-6
+    assert nominal_design(loop, solve_by="sdp").certificate.strictness == \
+        SolverOptions().delta == 1e-6
+    # the frequency route imposes δ on (K.2) and re-checks its constructed certificate at
+    # the given δ, else at the constructed strictness 1e-8
+    for design in (nominal_design, robust_design):
+        assert design(loop, options=opts).certificate.strictness == 1e-5
+        assert design(loop).certificate.strictness == CONSTRUCTED_STRICTNESS
 
 
 def test_paper_h2_form_agrees_with_gramian_form():

@@ -591,7 +591,9 @@ def structured_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike |
     if not (isinstance(iterations, int) and iterations >= 0):
         raise AWInputError(f"iterations must be a non-negative integer, got {iterations!r}")
     check_h2_form(h2_form)
-    kw = dict(alpha=alpha, options=options, h2_form=h2_form, weight=weight)
+    # the design steps by the SDP, at the strictness of the analyses they alternate with (a
+    # constructed certificate's smaller δ would put a design's γ above its own analysis)
+    kw = dict(alpha=alpha, options=options, h2_form=h2_form, weight=weight, solve_by="sdp")
     d, S_used = _first_design(loop, Qc, Rc, kw, options)
     a1, a2 = d.alpha
 

@@ -10,13 +10,15 @@ from types import SimpleNamespace
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg as sla
 
 from aw.core.lmi import conditions as lmis
 from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
-__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "check_h2_form", "h2_gramian_bound"]
+__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "check_h2_form", "h2_gramian_bound",
+           "h2_gramian_residual"]
 
 H2_FORMS = ("gramian", "paper")
 
@@ -147,3 +149,36 @@ def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLo
     prob.add("H2 controllability-Gramian LMI",
              lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
     prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
+
+
+def h2_gramian_residual(lp: LureLoop, Qc: np.ndarray, Rc: np.ndarray):
+    """``F B2 Rc`` with ``FᵀF = Wo`` the observability Gramian of ``(A, Qc Cz)``: its squared
+    Frobenius norm is the least bound² of the Gramian form for the loop's B2, the H2 part of
+    (14) minimised over W alone.
+
+    For fixed B2 the infimum over W of ``trace(Qc Cz W Czᵀ Qcᵀ)`` subject to
+    ``h2_controllability_lmi`` is ``trace(Qc Cz Wc Czᵀ Qcᵀ)`` with Wc the controllability
+    Gramian of ``(A, B2 Rc)``, which equals ``trace(Rcᵀ B2ᵀ Wo B2 Rc) = ‖F B2 Rc‖_F²`` (the
+    two Gramians' duality). A and Cz do not depend on the gain, so the residual is affine
+    in L: the objective of the frequency route of the designs (``aw.core.kyp``), whose bound
+    is certified afterwards by a constructed W.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop with numeric matrices (A Hurwitz).
+    Qc : numpy.ndarray
+        The output weight of eq. (13).
+    Rc : numpy.ndarray
+        The input weight of eq. (13), m × r.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``F B2 Rc`` (n × r).
+    """
+    M = Qc @ lp.Cz
+    Wo = sla.solve_continuous_lyapunov(np.asarray(lp.A, dtype=float).T, -(M.T @ M))
+    lam, V = np.linalg.eigh(0.5 * (Wo + Wo.T))
+    F = np.sqrt(np.clip(lam, 0.0, None))[:, None] * V.T
+    return F @ lp.B2 @ Rc

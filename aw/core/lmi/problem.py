@@ -452,8 +452,8 @@ class LMIProblem:
                            delta, tuple(checks))
         return Solution(values(X), cert.require())
 
-    def recheck(self, values: SimpleNamespace, options: SolverOptions | None = None,
-                ) -> Solution | None:
+    def recheck(self, values: SimpleNamespace, options: SolverOptions | None = None, *,
+                source: str = "recheck", elapsed: float | None = None) -> Solution | None:
         """The numpy re-check of every inequality at ``values`` found elsewhere (by another
         problem's solve), as a solver's values are re-checked: the certificate, or ``None``.
 
@@ -464,11 +464,17 @@ class LMIProblem:
         options : SolverOptions, optional
             Its strictness ``delta`` is the margin of the check (default
             ``SolverOptions()``).
+        source : str, optional
+            What found the values, recorded as the certificate's solver (default
+            ``"recheck"``; ``"kyp"`` for the frequency route of ``aw.core.kyp``).
+        elapsed : float, optional
+            The time spent finding the values, added to the re-check's in the certificate's
+            ``solve_time`` (default: the re-check's alone).
 
         Returns
         -------
         Solution or None
-            The values with their verified certificate (solver ``"recheck"``, status
+            The values with their verified certificate (solver ``source``, status
             ``"given"``), or ``None`` when an inequality fails its check.
 
         Examples
@@ -489,7 +495,8 @@ class LMIProblem:
         checks = tuple(self._checks(values, options.delta))
         if not all(c.passed for c in checks):
             return None
-        cert = Certificate(self.name, "recheck", "given", time.perf_counter() - t0,
+        cert = Certificate(self.name, source, "given",
+                           time.perf_counter() - t0 + (elapsed or 0.0),
                            options.delta, checks)
         return Solution(values, cert.require())
 

@@ -1,0 +1,342 @@
+"""A design LMI of the dual KYP shape solved in the frequency domain, by cutting planes.
+
+The stability LMIs of the static-gain designs — the circle criterion (11) of (14) and the
+robust LMI of (22) — are, for fixed values θ of the other variables (the gain L, γ_Δ),
+affine in one symmetric X with the dual KYP shape of ``aw.core.lmi.riccati``::
+
+    F(X, θ) = [[A X + X Aᵀ,  B(θ) + X Cᵀ],
+               [    *     ,  R(θ)       ]] ≺ 0,                               (K.1)
+
+with A and C fixed and B, R affine in θ (in ``AWLoop.lure(L)`` the gain enters only the
+input matrices). By the KYP lemma (A Hurwitz), an X exists exactly when::
+
+    T(ω, θ) = R(θ) + B(θ)ᵀ Ψ(ω) + Ψ(ω)* B(θ) ≺ 0   for every ω ∈ ℝ ∪ {∞},
+    Ψ(ω) = (jωI − Aᵀ)⁻¹ Cᵀ                                                    (K.2)
+
+(the P-form of (K.1) for the pair (Aᵀ, Cᵀ), whose multiplier has a zero (1, 1) block; at
+ω = ∞, R ≺ 0). (K.2) is affine in θ: X is eliminated, and with it the n(n + 1)/2 unknowns
+that make an interior-point solve of (K.1) cost O(n⁶) per iteration. What is left is a
+semi-infinite LMI of the size of R (2 m, or 3 m for (22)) in the few entries of θ.
+
+It is solved by cutting planes: impose (K.2) with the strictness δ at a finite set of
+frequencies (each a real symmetric block of twice R's size: ``[[Re T, −Im T], [Im T, Re T]]``),
+solve the small SDP, evaluate ``λmax T(ω, θ)`` at the result on the package's frequency grid
+(``aw.core.frequency``, refined by its one sup-over-frequency routine), add the frequencies
+where it exceeds −δ/2, and repeat until it does nowhere. The result is a value of θ, no
+proof: the caller builds X from the Riccati equation at θ fixed and re-checks the design's
+own LMIs in numpy (``aw.core.synthesis``), and solves the SDP of (K.1) instead when anything
+here fails. Derivation: book appendix, :ref:`app-kyp`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import clarabel
+import numpy as np
+from scipy import sparse
+
+from aw.core.frequency import frequency_grid, frequency_response, sup_over_frequency
+from aw.core.linalg import sym
+from aw.core.lmi.inequality import NUMPY_OPS
+from aw.core.lmi.options import SolverOptions
+from aw.core.lmi.riccati import dual_kyp_form
+
+__all__ = ["KYPSolution", "frequency_cutting_plane"]
+
+#: frequencies of the first cuts: ω = 0 and this many log-spaced between the least and the
+#: largest |λ(A)| (the loop's band; the grid's decades below and above it are flat)
+FIRST_CUT = 12
+#: at most this many new frequencies per round (the largest violations first)
+CUTS_PER_ROUND = 8
+#: a cut whose ``λmax T`` at the current values is below −PRUNE ‖T(∞)‖ leaves the small SDP
+#: (each cut costs the solver a cone; one violated again returns as a new cut)
+PRUNE = 1e-2
+#: rounds before the method gives up (the caller then solves the SDP)
+MAX_ROUNDS = 40
+#: local maxima of the samples refined to find the supremum (the largest first)
+REFINE = 4
+#: points of the frequency grid the condition is evaluated on (``frequency_grid``)
+GRID_POINTS = 1500
+
+
+@dataclass(frozen=True)
+class KYPSolution:
+    """The values of the variables other than X at which (K.2) holds with margin.
+
+    Attributes
+    ----------
+    values : types.SimpleNamespace
+        The numeric value of each variable of θ, by name.
+    objective : float
+        The small SDP's optimal value.
+    margin : float
+        ``−sup_ω λmax T(ω, θ)`` at the values (≥ δ/2), over the grid and its refinement.
+    omega : float
+        Where that supremum is attained [rad/s] (``inf`` for the limit ω → ∞).
+    rounds : int
+        How many SDPs were solved.
+    frequencies : int
+        How many frequencies the last SDP imposed (ω = ∞ included).
+    """
+
+    values: SimpleNamespace
+    objective: float
+    margin: float
+    omega: float
+    rounds: int
+    frequencies: int
+
+
+def _sizes(theta: dict[str, tuple[int, ...]]) -> list[int]:
+    return [int(np.prod(shape)) if shape else 1 for shape in theta.values()]
+
+
+def _values(theta: dict[str, tuple[int, ...]], flat: np.ndarray) -> dict[str, object]:
+    """The variables' values from their entries stacked in column-major order."""
+    out, i = {}, 0
+    for (k, shape), size in zip(theta.items(), _sizes(theta), strict=True):
+        chunk = np.asarray(flat[i:i + size], dtype=float)
+        out[k] = float(chunk[0]) if shape == () else chunk.reshape(shape, order="F")
+        i += size
+    return out
+
+
+def _affine(f: Callable[[np.ndarray], np.ndarray], p: int, at: np.ndarray,
+            ) -> np.ndarray | None:
+    """The coefficients ``(p + 1, …)`` of ``f`` (constant first, then one per entry), or
+    ``None`` when f is not affine (confirmed at ``at`` to 1e-10 relative)."""
+    f0 = np.asarray(f(np.zeros(p)), dtype=float)
+    out = np.empty((p + 1,) + f0.shape)
+    out[0] = f0
+    for i in range(p):
+        out[i + 1] = np.asarray(f(np.eye(p)[i]), dtype=float) - f0
+    ref = np.asarray(f(at), dtype=float)
+    if np.abs(ref - f0 - np.tensordot(at, out[1:], 1)).max() > 1e-10 * max(
+            1.0, float(np.abs(ref).max())):
+        return None
+    return out
+
+
+def _stability_data(stability: Callable, n: int, theta: dict[str, tuple[int, ...]],
+                    at: np.ndarray,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """A, C and the coefficients of θ ↦ B(θ), R(θ) of (K.1) (``(p + 1, n, k)``,
+    ``(p + 1, k, k)``), read from the builder in numpy; ``None`` when (K.1) has not the dual
+    KYP shape with A, C free of θ and B, R affine in θ (confirmed at ``at``)."""
+    def build(flat: np.ndarray, X: np.ndarray) -> np.ndarray:
+        return sym(np.asarray(stability(SimpleNamespace(X=X, **_values(theta, flat)),
+                                        NUMPY_OPS), dtype=float))
+
+    forms = [dual_kyp_form(lambda X, flat=flat: build(flat, X), n)
+             for flat in (np.zeros(at.size), at)]
+    if forms[0] is None or forms[1] is None:
+        return None
+    A, C = forms[0].A, forms[0].C
+    scale = max(1.0, float(np.abs(A).max()), float(np.abs(C).max()))
+    if (np.abs(A - forms[1].A).max() > 1e-12 * scale
+            or np.abs(C - forms[1].C).max() > 1e-12 * scale):
+        return None
+    Fs = _affine(lambda flat: build(flat, np.zeros((n, n))), at.size, at)
+    return None if Fs is None else (A, C, Fs[:, :n, n:], Fs[:, n:, n:])
+
+
+#: the modal form of Ψ is used when the eigenvector matrix of A is conditioned below this
+#: (its error is about cond · eps of Ψ); else python-control's evaluation
+#: (``frequency_response``), exact to rounding whatever the eigenvectors
+MODAL_COND = 1e6
+
+
+def _psi_of(A: np.ndarray, C: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """``omegas -> Ψ(ω) = (jωI − Aᵀ)⁻¹ Cᵀ`` for each ω, (len ω, n, k): in the modal form
+    ``V diag(1/(jω − λ)) V⁻¹ Cᵀ`` (Aᵀ = V Λ V⁻¹) when V is well conditioned — O(n² k) per
+    frequency, which the refinement of each supremum calls some hundred times — else by
+    ``frequency_response``."""
+    lam, V = np.linalg.eig(A.T)
+    if np.linalg.cond(V) < MODAL_COND:
+        W = np.linalg.solve(V, C.T.astype(complex))
+
+        def modal(omegas: np.ndarray) -> np.ndarray:
+            d = 1.0 / (1j * np.atleast_1d(np.asarray(omegas, dtype=float))[:, None] - lam)
+            return (V[None] * d[:, None, :]) @ W
+
+        return modal
+    return lambda omegas: frequency_response(A.T, C.T, np.eye(A.shape[0]), omegas)
+
+
+def _T(Bs: np.ndarray, Rs: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """T(ω) of (K.2) per coefficient: ``(len ω, p + 1, k, k)`` complex."""
+    BP = np.swapaxes(Bs, 1, 2)[None] @ psi[:, None]
+    return Rs[None] + BP + np.conj(np.swapaxes(BP, -1, -2))
+
+
+def _lam_max(B: np.ndarray, R: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """``λmax T(ω)`` for numeric B, R at each Ψ(ω) of ``psi``."""
+    T = _T(B[None], R[None], psi)[:, 0]
+    return np.linalg.eigvalsh(0.5 * (T + np.conj(np.swapaxes(T, -1, -2))))[:, -1]
+
+
+def _cut(T: np.ndarray, delta: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """``T(ω, θ) ⪯ −δ I`` at one frequency in its real form ``[[Re T, −Im T], [Im T, Re T]]``
+    as Clarabel's ``b − A x ∈ PSD`` (triangle, off-diagonal × √2): ``(A rows, b, size)``
+    from the coefficients ``T`` ``(p + 1, k, k)``."""
+    M = np.block([[T.real, -T.imag], [T.imag, T.real]]) if np.any(T.imag) else T.real
+    M = 0.5 * (M + np.swapaxes(M, -1, -2))
+    size = M.shape[-1]
+    r, c = np.tril_indices(size)
+    w = np.where(r == c, 1.0, np.sqrt(2.0))
+    V = M[:, r, c] * w                              # (p + 1, size(size + 1)/2)
+    b = -V[0] - delta * np.where(r == c, 1.0, 0.0)  # −T0 − δI
+    return V[1:].T, b, size
+
+
+def _solve_small(P: np.ndarray, q: np.ndarray, cuts: list, lower: list[tuple[int, float]],
+                 ) -> np.ndarray | None:
+    """``min ½ xᵀPx + qᵀx`` subject to the cuts and the lower bounds, by Clarabel; ``None``
+    unless it reports solved (or almost)."""
+    A_rows, b_rows, cones = [], [], []
+    p = q.size
+    if lower:
+        Al = np.zeros((len(lower), p))
+        for j, (i, _) in enumerate(lower):
+            Al[j, i] = -1.0
+        A_rows.append(Al)
+        b_rows.append(-np.array([lo for _, lo in lower]))
+        cones.append(clarabel.NonnegativeConeT(len(lower)))
+    for Ac, bc, size in cuts:
+        A_rows.append(Ac)
+        b_rows.append(bc)
+        cones.append(clarabel.PSDTriangleConeT(size))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_threads = 1
+    solver = clarabel.DefaultSolver(sparse.csc_matrix(np.triu(P)), q,
+                                    sparse.csc_matrix(np.vstack(A_rows)),
+                                    np.concatenate(b_rows), cones, settings)
+    try:
+        sol = solver.solve()
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException:  # noqa: BLE001 — a Rust panic inside the solver: the SDP decides
+        return None
+    if str(sol.status) not in ("Solved", "AlmostSolved"):
+        return None
+    x = np.asarray(sol.x, dtype=float)
+    return x if np.all(np.isfinite(x)) else None
+
+
+def frequency_cutting_plane(stability: Callable[[SimpleNamespace, SimpleNamespace], object],
+                            n: int, theta: dict[str, tuple[int, ...]],
+                            residual: Callable[[SimpleNamespace], np.ndarray], *,
+                            linear: dict[str, float] | None = None,
+                            lower: dict[str, float] | None = None,
+                            options: SolverOptions | None = None, seed: int = 0,
+                            ) -> KYPSolution | None:
+    """Minimise ``‖residual(θ)‖² + Σ linear[k] θ_k`` subject to (K.2) — the LMI ``stability``
+    with X eliminated — by cutting planes in frequency; ``None`` when the method does not
+    apply or fails.
+
+    Parameters
+    ----------
+    stability : callable
+        ``(v, ops) -> F``, the LMI (K.1) as the design states it (``aw.core.lmi.conditions``),
+        with ``v.X`` the n × n symmetric variable and the other attributes of ``v`` those of
+        ``theta``; evaluated in numpy only (at X = 0 and unit values of θ's entries for
+        B(θ), R(θ); at X = e_j e_jᵀ for A and C, which must not depend on θ).
+    n : int
+        The size of X.
+    theta : dict
+        The shape of each other variable by name (a matrix, or ``()`` for a scalar).
+    residual : callable
+        ``v -> array``, affine in θ (numpy): the quadratic part of the objective is the sum of
+        its squared entries.
+    linear : dict, optional
+        The coefficient of each scalar variable in the objective's linear part.
+    lower : dict, optional
+        A lower bound on scalar variables (e.g. γ_Δ ≥ δ).
+    options : SolverOptions, optional
+        Its strictness δ is imposed on (K.2) at every frequency (default
+        ``SolverOptions()``); the small SDPs are solved by Clarabel whatever its solver.
+    seed : int, optional
+        Seed of the random θ at which the shape and affinity are confirmed.
+
+    Returns
+    -------
+    KYPSolution or None
+        θ with ``sup_ω λmax T(ω, θ) ≤ −δ/2``; ``None`` when (K.1) has not the dual KYP shape
+        with A, C free of θ, A is not Hurwitz, the residual is not affine, a small SDP is
+        not solved, or the cuts do not converge within ``MAX_ROUNDS`` (none of which proves
+        anything).
+    """
+    options = SolverOptions() if options is None else options
+    delta = options.delta
+    p = sum(_sizes(theta))
+    at = np.random.default_rng(seed).standard_normal(p)
+    data = _stability_data(stability, n, theta, at)
+    res = _affine(lambda flat: np.ravel(residual(SimpleNamespace(**_values(theta, flat)))),
+                  p, at)
+    if data is None or res is None:
+        return None
+    A, C, Bs, Rs = data
+    if np.linalg.eigvals(A).real.max() >= 0:
+        return None
+    G, g = res[1:].T, res[0]                         # residual = G x + g
+    P = 2.0 * G.T @ G
+    q = 2.0 * G.T @ g
+    starts = np.cumsum([0] + _sizes(theta))
+    index = dict(zip(theta, starts[:-1], strict=True))
+    for k, c in (linear or {}).items():
+        q[index[k]] += c
+    bounds = [(int(index[k]), float(lo)) for k, lo in (lower or {}).items()]
+    grid = frequency_grid(A, GRID_POINTS)
+    psi = _psi_of(A, C)
+    psi_grid = psi(grid)
+    mags = np.abs(np.linalg.eigvals(A))
+    band = np.logspace(np.log10(max(mags.min(), 1e-8)), np.log10(max(mags.max(), 1e-8)),
+                       FIRST_CUT)
+    coef = {np.inf: Rs.astype(complex)}              # ω = ∞: T = R
+    coef.update(zip([0.0, *band.tolist()], _T(Bs, Rs, psi(np.r_[0.0, band])),
+                    strict=True))
+    cuts = {w: _cut(T, delta) for w, T in coef.items()}
+    active = set(cuts)
+    for rounds in range(1, MAX_ROUNDS + 1):
+        x = _solve_small(P, q, [cuts[w] for w in sorted(active)], bounds)
+        if x is None:
+            return None
+        Bv = Bs[0] + np.tensordot(x, Bs[1:], 1)
+        Rv = sym(Rs[0] + np.tensordot(x, Rs[1:], 1))
+        lam = _lam_max(Bv, Rv, psi_grid)
+        top = float(np.linalg.eigvalsh(Rv).max())
+        sup = sup_over_frequency(lambda w, Bv=Bv, Rv=Rv: _lam_max(Bv, Rv, psi(w)), grid,
+                                 peaks=REFINE)
+        worst, omega = (sup.value, sup.omega) if sup.value >= top else (top, np.inf)
+        if worst <= -0.5 * delta:
+            value = float(np.sum((G @ x + g) ** 2) + (q - 2.0 * G.T @ g) @ x)
+            return KYPSolution(SimpleNamespace(**_values(theta, x)), value, -worst, omega,
+                               rounds, len(active))
+        # cuts far from active at x leave; ω = ∞ stays
+        floor = -PRUNE * max(1.0, float(np.abs(Rv).max()))
+        slack = {w: float(np.linalg.eigvalsh(sym(_embed(coef[w], x))).max()) for w in active}
+        active = {w for w in active if not np.isfinite(w) or slack[w] >= floor}
+        # the violated local maxima of the samples, largest first, and the refined supremum
+        left, right = np.r_[-np.inf, lam[:-1]], np.r_[lam[1:], -np.inf]
+        peaks = np.flatnonzero((lam >= left) & (lam >= right) & (lam > -0.5 * delta))
+        new = [float(grid[i]) for i in peaks[np.argsort(-lam[peaks])][:CUTS_PER_ROUND]]
+        if np.isfinite(omega):
+            new.append(float(omega))
+        back = [w for w in dict.fromkeys(new) if w in cuts and w not in active]
+        new = [w for w in dict.fromkeys(new) if w not in cuts]
+        if not new and not back:
+            return None  # violated only where a cut already is: the small SDP's inaccuracy
+        for w, T in zip(new, _T(Bs, Rs, psi(np.array(new))), strict=True):
+            coef[w], cuts[w] = T, _cut(T, delta)
+        active.update(new + back)
+    return None
+
+
+def _embed(T: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The real form of ``T(ω, θ)`` at θ = x from its coefficients ``(p + 1, k, k)``."""
+    M = T[0] + np.tensordot(x, T[1:], 1)
+    return np.block([[M.real, -M.imag], [M.imag, M.real]])
