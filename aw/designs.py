@@ -60,8 +60,8 @@ __all__ = ["METHODS", "design"]
 
 #: the synthesis methods and the settings each takes (besides the loop and ``options``)
 METHODS: dict[str, tuple[str, ...]] = {
-    "nominal": ("Qc", "Rc", "h2_form", "feedthrough"),
-    "robust": ("Qc", "Rc", "alpha", "h2_form", "weight", "dscale", "feedthrough"),
+    "nominal": ("Qc", "Rc", "h2_form", "feedthrough", "solve_by"),
+    "robust": ("Qc", "Rc", "alpha", "h2_form", "weight", "dscale", "feedthrough", "solve_by"),
     "structured": ("Qc", "Rc", "alpha", "h2_form", "weight"),
     "l2": ("Qc", "output"),
     "regional": ("objective", "directions"),
@@ -80,7 +80,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
            objective: str | None = None, directions: ArrayLike | None = None,
            output: str | None = None, effort: float | None = None,
            ball: float | None = None, order: int | None = None,
-           options: SolverOptions | None = None) -> Design:
+           solve_by: str | None = None, options: SolverOptions | None = None) -> Design:
     """The AW gain of ``loop`` by ``method``, certified (module docstring).
 
     Parameters
@@ -121,6 +121,9 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
     order : int, optional
         The compensator's order (``aw.core.compensator.reduced_model``; ``reduced_order``,
         required; ``robust_dynamic`` and ``h2_dynamic``, default n_p, the plant's copy).
+    solve_by : str, optional
+        How (14) or (22) is solved (``nominal``, ``robust``): ``"auto"`` (default),
+        ``"frequency"`` or ``"sdp"`` (``aw.core.synthesis.SOLVE_ROUTES``).
     options : SolverOptions, optional
         Solver settings, for every method (``None``: the defaults).
 
@@ -158,7 +161,7 @@ def design(loop: AWLoop, method: str = "nominal", *, Qc: ArrayLike | None = None
         ("Qc", Qc), ("Rc", Rc), ("alpha", alpha), ("h2_form", h2_form), ("weight", weight),
         ("dscale", dscale), ("feedthrough", feedthrough), ("objective", objective),
         ("directions", directions), ("output", output), ("effort", effort),
-        ("ball", ball), ("order", order)) if v is not None}
+        ("ball", ball), ("order", order), ("solve_by", solve_by)) if v is not None}
     unknown = [k for k in given if k not in METHODS[method]]
     if unknown:
         raise AWInputError(f"method {method!r} does not take {', '.join(unknown)} (it takes "

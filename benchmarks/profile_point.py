@@ -4,7 +4,9 @@ solver time), every simulation, and the rest.
 It wraps, for the duration of one run and without changing any result, the calls that cost:
 ``aw.core.lmi.problem._run_solver`` (the canonicalisation cvxpy does before the solver, and
 the solver's own time from ``solver_stats``), ``aw.core.lmi.problem.LMIProblem._solve_once``
-(which problem each solve belongs to) and ``aw.sim.api.simulate_system``. Usage::
+(which problem each solve belongs to), ``aw.sim.api.simulate_system`` and the designs' solve
+(``aw.core.kyp.solve_design``: how each design of (14) and (22) was solved, by the
+frequency route with its cutting planes, ``aw.core.kyp``, or by the SDP). Usage::
 
     python benchmarks/profile_point.py [--index I] [--seed S] [--default-study]
 
@@ -28,7 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
+import aw.core.kyp as kyp_module  # noqa: E402
 import aw.core.lmi.problem as lmi_problem  # noqa: E402
+import aw.core.synthesis as synthesis  # noqa: E402
 import aw.sim.api as sim_api  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -40,13 +44,17 @@ class Recorder:
     def __init__(self) -> None:
         self.solves: list[dict] = []
         self.sims: list[float] = []
+        self.designs: list[dict] = []
+        self.cuts: list[dict] = []
         self._problem: list[str] = []
         self._orig = {}
 
     def install(self) -> None:
         self._orig = {"solve": lmi_problem._run_solver,
                       "once": lmi_problem.LMIProblem._solve_once,
-                      "sim": sim_api.simulate_system}
+                      "sim": sim_api.simulate_system,
+                      "design": synthesis.solve_design,
+                      "kyp": kyp_module.frequency_cutting_plane}
         rec = self
 
         def solve(prob, *args, **kwargs):  # aw.core.lmi.problem._run_solver: every SDP
@@ -80,14 +88,34 @@ class Recorder:
             finally:
                 rec.sims.append(time.perf_counter() - t0)
 
+        def design(loop, prob, *args, **kwargs):
+            t0 = time.perf_counter()
+            n_sdp = len(rec.solves)
+            sol = rec._orig["design"](loop, prob, *args, **kwargs)
+            rec.designs.append({"problem": prob.name, "wall": time.perf_counter() - t0,
+                                "by": sol.certificate.solver,
+                                "sdp": sum(s["wall"] for s in rec.solves[n_sdp:])})
+            return sol
+
+        def kyp(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = rec._orig["kyp"](*args, **kwargs)
+            rec.cuts.append({"wall": time.perf_counter() - t0,
+                             "rounds": None if out is None else out.rounds})
+            return out
+
         lmi_problem._run_solver = solve
         lmi_problem.LMIProblem._solve_once = once
         sim_api.simulate_system = sim
+        synthesis.solve_design = design
+        kyp_module.frequency_cutting_plane = kyp
 
     def remove(self) -> None:
         lmi_problem._run_solver = self._orig["solve"]
         lmi_problem.LMIProblem._solve_once = self._orig["once"]
         sim_api.simulate_system = self._orig["sim"]
+        synthesis.solve_design = self._orig["design"]
+        kyp_module.frequency_cutting_plane = self._orig["kyp"]
 
 
 def run(default_study: bool, index: int, seed: int) -> tuple[float, Recorder, str]:
@@ -117,6 +145,11 @@ def tables(total: float, rec: Recorder, what: str) -> str:
     solver = sum(s["solver"] or 0.0 for s in rec.solves)
     failed = [s for s in rec.solves if s["status"] in ("error", "None")]
     sims = sum(rec.sims)
+    kyp = [d for d in rec.designs if d["by"] == "kyp"]
+    route = sum(d["wall"] for d in kyp)
+    cutting = sum(c["wall"] for c in rec.cuts)
+    rounds = sum(c["rounds"] or 0 for c in rec.cuts)
+    rest = total - solve_wall - sims - route
     lines = [f"{what}: {total:.1f} s in all.", "",
              "| part | count | time | share |", "| --- | ---: | ---: | ---: |",
              f"| SDP solves (cvxpy compile + solver) | {len(rec.solves)} | {solve_wall:.1f} s | "
@@ -126,9 +159,12 @@ def tables(total: float, rec: Recorder, what: str) -> str:
              f"{sum(s['wall'] for s in failed):.1f} s | "
              f"{sum(s['wall'] for s in failed) / total:.0%} |",
              f"| simulations | {len(rec.sims)} | {sims:.1f} s | {sims / total:.0%} |",
+             f"| designs (14)/(22) by the frequency route (cutting planes, constructions, "
+             f"re-check) | {len(kyp)} | {route:.1f} s | {route / total:.0%} |",
+             f"| of which in the cutting planes ({rounds} small SDPs) | | {cutting:.1f} s | "
+             f"{cutting / total:.0%} |",
              f"| the rest (frequency twins, Riccati certificates, balancing, trim, H∞ "
-             f"synthesis, …) | | {total - solve_wall - sims:.1f} s | "
-             f"{(total - solve_wall - sims) / total:.0%} |", "",
+             f"synthesis, …) | | {rest:.1f} s | {rest / total:.0%} |", "",
              "| problem | solves | failed | constraint entries (max) | wall | solver |",
              "| --- | ---: | ---: | ---: | ---: | ---: |"]
     groups: dict[str, list[dict]] = collections.defaultdict(list)

@@ -362,3 +362,23 @@ def test_subprocess_success_and_errors(tmp_path):
     assert "Traceback" not in res.stderr
     one_line(res.stderr)
 
+
+
+def test_design_route(capsys, tmp_path):
+    """``--route frequency`` takes the frequency route (certificate solver ``kyp``) to the
+    SDP's bound within 1e-3 (two certified bounds of one infimum); ``--route`` with a
+    compensator is refused."""
+    system = write(tmp_path / "siso.json", siso_system_obj())
+    assert run(capsys, "design", system, "--route", "sdp", "--out", tmp_path / "s.json")[0] == 0
+    rc, _, err = run(capsys, "design", system, "--route", "frequency", "--out",
+                     tmp_path / "f.json")
+    assert rc == 0 and err == ""
+    s = json.loads((tmp_path / "s.json").read_text())
+    f = json.loads((tmp_path / "f.json").read_text())
+    assert s["certificate"]["solver"] == "clarabel" and f["certificate"]["solver"] == "kyp"
+    assert f["verified"] is True
+    assert f["h2_bound"] == pytest.approx(s["h2_bound"], rel=1e-3)
+    assert f["h2_bound"] >= h2_norm(siso_system_obj(), np.array(f["L"]))
+    rc, _, err = run(capsys, "design", system, "--order", "full", "--route", "frequency",
+                     "--out", tmp_path / "c.json")
+    assert rc == 2 and "--route" in err and not (tmp_path / "c.json").exists()

@@ -105,17 +105,13 @@ def test_huge_weight_is_scaled_not_overflowed(siso, tmp_path, capsys):
 
 def test_alpha_extremes_do_not_crash_the_solver(siso, tmp_path):
     """α = (1e300, 1) once drove Clarabel into a Rust panic; α is now normalised (only its
-    ratio matters), so the design succeeds — and equals the one with α scaled down: the
-    two problems differ in the rounding of the objective's coefficients (1e-16), so the
-    certified figures agree to the route's accuracy (its small SDPs stop at a relative gap
-    of 1e-8; a bound agrees to about that, the gain, at a flat optimum, to its square root)."""
+    ratio matters), so the design succeeds — and equals the one with α scaled down."""
     codes = [main(["design", str(siso), "--robust", "--alpha", a,
                    "--out", str(tmp_path / f"{i}.json")])
              for i, a in enumerate(["1e300,1e290", "1e10,1"])]
     assert codes == [0, 0]
     a, b = (json.loads((tmp_path / f"{i}.json").read_text()) for i in range(2))
-    assert a["h2_bound"] == pytest.approx(b["h2_bound"], rel=1e-6)
-    np.testing.assert_allclose(a["L"], b["L"], rtol=1e-4)
+    np.testing.assert_allclose(a["L"], b["L"], rtol=1e-9)
 
 
 def test_stiff_loop_is_numerical_trouble_that_says_why(tmp_path, capsys):

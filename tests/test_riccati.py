@@ -177,8 +177,9 @@ def test_design_bound_is_tightened_by_the_constructed_gramian():
     assert norm <= d.h2_bound <= norm * (1 + 1e-5)
     assert d.h2_certificate is not None and d.h2_certificate.solver == "riccati"
     assert d.verified
-    # the frequency route's own W is already the least Gramian of its gain: nothing to tighten
-    f = nominal_design(loop)
+    # the frequency route's solution has no Gramian: its bound is the least Gramian's
+    f = nominal_design(loop, solve_by="frequency")
     norm = float(control.norm(mismatch_system(loop, f.L), p=2))
     assert norm <= f.h2_bound <= norm * (1 + 1e-5)
-    assert f.h2_certificate is None and f.certificate.solver == "kyp" and f.verified
+    assert f.certificate.solver == "kyp" and f.verified
+    assert f.h2_certificate is not None and f.h2_certificate.solver == "riccati"

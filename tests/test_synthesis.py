@@ -276,14 +276,14 @@ def test_options_reach_the_certificate():
     assert d.certificate.solver == "clarabel"
     r = robust_design(loop, options=opts, solve_by="sdp")
     assert r.verified and r.certificate.strictness == 1e-5
-    # the default is the solver's δ
-    assert nominal_design(loop, solve_by="sdp").certificate.strictness == \
-        SolverOptions().delta == 1e-6
+    # the default is the solver's δ (and on this small loop the default route is the SDP)
+    assert nominal_design(loop).certificate.strictness == SolverOptions().delta == 1e-6
     # the frequency route imposes δ on (K.2) and re-checks its constructed certificate at
     # the given δ, else at the constructed strictness 1e-8
     for design in (nominal_design, robust_design):
-        assert design(loop, options=opts).certificate.strictness == 1e-5
-        assert design(loop).certificate.strictness == CONSTRUCTED_STRICTNESS
+        assert design(loop, options=opts, solve_by="frequency").certificate.strictness == 1e-5
+        assert design(loop, solve_by="frequency").certificate.strictness == \
+            CONSTRUCTED_STRICTNESS
 
 
 def test_paper_h2_form_agrees_with_gramian_form():

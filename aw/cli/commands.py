@@ -36,6 +36,7 @@ from aw.cli.arguments import alpha_pair, number_list
 from aw.cli.dynamic import compensator_margin, deviation_bound, dynamic_design
 from aw.core.analysis import Margin, allowable_uncertainty, analyse, known_actuator
 from aw.core.channels import Channels
+from aw.core.kyp import AUTO_STATES, SOLVE_ROUTES
 from aw.core.lmi import SOLVERS, SolverOptions
 from aw.core.loop import AWLoop
 from aw.core.synthesis import Design
@@ -150,7 +151,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         dynamic = [flag for flag, given in (("--order", args.order is not None),
                                             ("--h2", args.h2),
                                             ("--effort", args.effort is not None),
-                                            ("--ball", args.ball is not None)) if given]
+                                            ("--ball", args.ball is not None),
+                                            ("--route", args.route is not None)) if given]
         if dynamic:
             raise AWInputError(f"--regional does not combine with {', '.join(dynamic)} (the "
                                "regional design is of a static gain)")
@@ -159,6 +161,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
         return regional.design(args)
     _no_regional_options(args)
     if args.order is not None:
+        if args.route is not None:
+            raise AWInputError("--route is for the static designs (14) and (22); a "
+                               "compensator's design is an SDP")
         return dynamic_design(args)
     if args.effort is not None:
         raise AWInputError("--effort needs --order")
@@ -187,7 +192,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     design = synthesise(loop, "robust" if args.robust else "nominal", Qc=Qc, Rc=Rc,
                         alpha=None if alpha is None else (alpha[0], alpha[1]),
                         weight=None if weight is None else weight.statespace(),
-                        feedthrough=feedthrough, options=options)
+                        feedthrough=feedthrough, options=options,
+                        solve_by=args.route or "auto")
     record = design_record(loop, design, options)
     summary = ["h2_bound", "gamma_margin", "verified"]
     if feedthrough is not None:
@@ -308,6 +314,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "actuator's ball ‖Δ̃_act‖∞ < BALL of (22) (the robust LMI of the plant "
                    "copy's loop with the synthesis variables)")
     d.add_argument("--solver", choices=SOLVERS, default="clarabel")
+    d.add_argument("--route", choices=SOLVE_ROUTES,
+                   help="how (14) or (22) is solved: 'frequency' (X eliminated by the KYP "
+                   "lemma, cutting planes in frequency, X then constructed and every LMI "
+                   "re-checked), 'sdp', or 'auto' (default: the frequency route from "
+                   f"{AUTO_STATES} loop states on)")
     d.add_argument("--out", required=True, help="DESIGN.json to write")
     d.set_defaults(func=_cmd_design, inputs=("system", "weight", "directions"),
                    outputs=("out",))

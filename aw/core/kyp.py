@@ -30,6 +30,7 @@ here fails. Derivation: book appendix, :ref:`app-kyp`.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -40,11 +41,16 @@ from scipy import sparse
 
 from aw.core.frequency import frequency_grid, frequency_response, sup_over_frequency
 from aw.core.linalg import sym
+from aw.core.lmi.h2 import H2_GRAMIAN_INEQUALITIES, h2_gramian_residual
 from aw.core.lmi.inequality import NUMPY_OPS
 from aw.core.lmi.options import SolverOptions
+from aw.core.lmi.problem import LMIProblem, Solution
 from aw.core.lmi.riccati import dual_kyp_form
+from aw.core.loop import AWLoop, LureLoop, solve_on
+from aw.errors import AWInputError
 
-__all__ = ["KYPSolution", "frequency_cutting_plane"]
+__all__ = ["AUTO_STATES", "SOLVE_ROUTES", "KYPSolution", "design_route",
+           "frequency_cutting_plane", "solve_design"]
 
 #: frequencies of the first cuts: ω = 0 and this many log-spaced between the least and the
 #: largest |λ(A)| (the loop's band; the grid's decades below and above it are flat)
@@ -58,6 +64,9 @@ PRUNE = 1e-2
 MAX_ROUNDS = 40
 #: local maxima of the samples refined to find the supremum (the largest first)
 REFINE = 4
+#: besides the violated ones, local maxima of ``λmax T`` above NEAR × the pruning level are cut
+#: (a frequency nearly active now is likely violated next)
+NEAR = 0.1
 #: points of the frequency grid the condition is evaluated on (``frequency_grid``)
 GRID_POINTS = 1500
 
@@ -322,7 +331,7 @@ def frequency_cutting_plane(stability: Callable[[SimpleNamespace, SimpleNamespac
         active = {w for w in active if not np.isfinite(w) or slack[w] >= floor}
         # the violated local maxima of the samples, largest first, and the refined supremum
         left, right = np.r_[-np.inf, lam[:-1]], np.r_[lam[1:], -np.inf]
-        peaks = np.flatnonzero((lam >= left) & (lam >= right) & (lam > -0.5 * delta))
+        peaks = np.flatnonzero((lam >= left) & (lam >= right) & (lam > NEAR * floor))
         new = [float(grid[i]) for i in peaks[np.argsort(-lam[peaks])][:CUTS_PER_ROUND]]
         if np.isfinite(omega):
             new.append(float(omega))
@@ -340,3 +349,129 @@ def _embed(T: np.ndarray, x: np.ndarray) -> np.ndarray:
     """The real form of ``T(ω, θ)`` at θ = x from its coefficients ``(p + 1, k, k)``."""
     M = T[0] + np.tensordot(x, T[1:], 1)
     return np.block([[M.real, -M.imag], [M.imag, M.real]])
+
+
+#: how a design's problem is solved: ``"frequency"`` — X eliminated by the KYP lemma and the
+#: semi-infinite LMI in the gain solved by cutting planes (``aw.core.kyp``), X then
+#: constructed from a Riccati equation and every LMI of the problem re-checked in numpy, the
+#: SDP solved whenever any of that fails —, ``"sdp"``: the SDP in X and the gain together, or
+#: ``"auto"`` (the default): the frequency route for a loop of ``AUTO_STATES`` states or more
+SOLVE_ROUTES = ("auto", "frequency", "sdp")
+#: from this many states of X on, ``"auto"`` takes the frequency route. Measured on the
+#: random loops of ``benchmarks/bench_synthesis.py`` (``bench_design_scaling.py``): at 20
+#: states the robust design's SDP takes 0.16 s and the route 0.9 s (the nominal 0.2 and
+#: 0.09 s); at 40 the SDPs take 2.5 and 3.3 s, the route 0.5 and 0.8 s; the SDP's cost grows
+#: like n⁶ per iteration, the route's like n³. (Both are certified; at a flat optimum they
+#: return different gains of the same certified bound, to the solvers' accuracy.)
+AUTO_STATES = 40
+
+
+def design_route(solve_by: str, h2_form: str, options: SolverOptions | None, n: int) -> str:
+    """The route a design takes for a loop of ``n`` states: the frequency route needs the
+    Gramian form (its objective is the least Gramian's bound) and Clarabel
+    (``SolverOptions("scs")`` asks for SCS's SDP); ``"auto"`` takes it from ``AUTO_STATES``
+    states on.
+
+    Parameters
+    ----------
+    solve_by : str
+        The route asked for (``SOLVE_ROUTES``).
+    h2_form : str
+        The H2 form of the design (``"gramian"`` or ``"paper"``).
+    options : SolverOptions or None
+        The solver settings (``None``: the defaults, Clarabel).
+    n : int
+        The loop's states.
+
+    Returns
+    -------
+    str
+        ``"frequency"`` or ``"sdp"``.
+
+    Raises
+    ------
+    AWInputError
+        ``solve_by`` is not one of ``SOLVE_ROUTES``.
+    """
+    if solve_by not in SOLVE_ROUTES:
+        raise AWInputError(f"solve_by must be one of {', '.join(SOLVE_ROUTES)}, got "
+                           f"{solve_by!r}")
+    clarabel = options is None or options.solver == "clarabel"
+    if solve_by == "auto":
+        solve_by = "frequency" if n >= AUTO_STATES else "sdp"
+    return solve_by if h2_form == "gramian" and clarabel else "sdp"
+
+
+def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
+                  solve_by: str, stability: Callable, theta: tuple[str, ...],
+                  h2_lure_of: Callable[[SimpleNamespace], LureLoop], Qn: np.ndarray,
+                  Rn: np.ndarray, c: tuple[float, float] = (0.0, 1.0)) -> Solution:
+    """The design problem ``prob`` solved by its route (``SOLVE_ROUTES``); its objective is
+    ``c1 γ_Δ + c2 γ_p²`` (``c = (0, 1)``: γ_p² alone, no γ_Δ), in the Gramian form.
+
+    The frequency route minimises that objective with W eliminated
+    (``h2_gramian_residual``) over the variables ``theta`` subject to the LMI ``stability``
+    with X eliminated (``aw.core.kyp.frequency_cutting_plane``), builds X from the Riccati
+    equation of ``stability`` at the values found, and re-checks every inequality of
+    ``prob`` but the H2 part's at them with the strictness of a constructed certificate
+    (certificate solver ``"kyp"``; the solution then holds no W: the caller certifies the
+    H2 bound of the gain, ``aw.core.synthesis``). Anything failing on that route — which
+    proves nothing — leads to the SDP (``aw.core.loop.solve_on``).
+
+    Parameters
+    ----------
+    loop : AWLoop
+        The loop the problem is stated on (for the SDP's stiffness note).
+    prob : LMIProblem
+        The design problem, stated in full (its X, the variables ``theta``, the H2 part).
+    options : SolverOptions or None
+        Solver settings (``None``: the defaults).
+    solve_by : str
+        ``"frequency"`` or ``"sdp"`` (``design_route``).
+    stability : callable
+        ``(v, ops) -> F``, the problem's stability LMI (K.1) as registered on ``prob``.
+    theta : tuple of str
+        The variables other than X that ``stability`` reads (the gain, γ_Δ, L̃).
+    h2_lure_of : callable
+        ``v -> LureLoop``, the loop whose H2 bound the objective holds.
+    Qn, Rn : numpy.ndarray
+        The weights of the H2 part as the problem states them.
+    c : tuple of float, optional
+        The objective's coefficients of γ_Δ and γ_p² (default ``(0, 1)``).
+
+    Returns
+    -------
+    Solution
+        The values and their verified certificate (solver ``"kyp"`` for the route: no W).
+
+    Raises
+    ------
+    InfeasibleStatusError, NumericalTroubleError
+        From the SDP, as ``aw.core.loop.solve_on``.
+    """
+    if solve_by == "frequency":
+        t0 = time.perf_counter()
+        options_ = SolverOptions() if options is None else options
+        n = prob.variables.X.shape[0]
+        shapes = {k: getattr(prob.variables, k).shape for k in theta}
+        c1, c2 = c
+        scalars = {k: c1 for k in theta if shapes[k] == ()}
+        found = frequency_cutting_plane(
+            stability, n, shapes,
+            lambda v: np.sqrt(c2) * h2_gramian_residual(h2_lure_of(v), Qn, Rn),
+            linear=scalars, lower={k: options_.delta for k in scalars}, options=options_)
+        if found is not None:
+            fixed = vars(found.values)
+            px = LMIProblem(f"{prob.name}: X at the values of the frequency route")
+            px.symmetric("X", n)
+            px.add("stability LMI", lambda v, o: stability(SimpleNamespace(X=v.X, **fixed), o))
+            sx = px.construct(options_)
+            if sx is not None:
+                strict = SolverOptions(options_.solver, options_.constructed_delta,
+                                       options_.attempts, options_.cache)
+                sol = prob.recheck(SimpleNamespace(X=sx.values.X, **fixed), strict,
+                                   source="kyp", elapsed=time.perf_counter() - t0,
+                                   skip=H2_GRAMIAN_INEQUALITIES)
+                if sol is not None:
+                    return sol
+    return solve_on(loop, prob, options)

@@ -11,7 +11,6 @@ certificate does not verify raises ``LMIInfeasibleError``: a solver's "optimal" 
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -23,11 +22,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.analysis import h2_bound
-from aw.core.kyp import frequency_cutting_plane
+from aw.core.kyp import design_route, solve_design
 from aw.core.linalg import unit_scale
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
-from aw.core.lmi.h2 import add_h2_bound, add_h2_gramian, h2_gramian_residual
+from aw.core.lmi.h2 import add_h2_bound
 from aw.core.lmi.problem import Solution
 from aw.core.loop import AWLoop, BalancedLoop, LureLoop, mismatch_system, solve_on
 from aw.core.scaling import time_scaled_system
@@ -38,8 +37,8 @@ from aw.errors import (
     NumericalTroubleError,
 )
 
-__all__ = ["FEEDTHROUGH_STRUCTURES", "SOLVE_ROUTES", "Design", "best_small_gain", "h2_floor",
-           "h2_scaling", "in_time_scales", "nominal_design", "robust_design"]
+__all__ = ["FEEDTHROUGH_STRUCTURES", "Design", "best_small_gain", "h2_floor", "h2_scaling",
+           "in_time_scales", "nominal_design", "robust_design"]
 
 @dataclass(frozen=True)
 class Design:
@@ -58,11 +57,12 @@ class Design:
         for the regional and the small-gain designs).
     alpha : (α1, α2) of (22), or ``None``.
     certificate : numpy re-check of every LMI at the returned variables.
-    h2_certificate : for a design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the
-        Gramian form, 1e-3 otherwise: the optimum is flat and the solver stops with a slack
-        W), the certificate of the tighter bound ``h2_bound`` of the H2 LMIs with L fixed
-        (``aw.core.analysis.h2_bound``: constructed, or re-solved); ``None`` when the design's own
-        bound is reported.
+    h2_certificate : the certificate of ``h2_bound`` when it is not the design's own: for a
+        design by the frequency route (``solve_by``), whose solution has no Gramian, and for
+        an SDP design whose own H2 bound exceeded ``h2norm`` (by 1e-5 in the Gramian form,
+        1e-3 otherwise: the optimum is flat and the solver stops with a slack W), the
+        certificate of the bound of the H2 LMIs with L fixed (``aw.core.analysis.h2_bound``:
+        constructed, or re-solved); ``None`` when the design's own bound is reported.
     L_tilde : the direct feedthrough L̃ (m × m) designed with L (``feedthrough=`` of the
         designs; the paper's conjecture, Section VII.D), ``None`` without.
     feedthrough : the structure imposed on L̃ (``FEEDTHROUGH_STRUCTURES``), ``None`` without.
@@ -127,74 +127,6 @@ def _gain_problem(name: str, bal: BalancedLoop, extra_states: int = 0,
     prob.symmetric("X", work.n + extra_states)
     prob.matrix("L", (work.n_controller, work.m))
     return prob, work, bal.gain_scale
-
-
-#: how a design's problem is solved: ``"frequency"`` — X eliminated by the KYP lemma and the
-#: semi-infinite LMI in the gain solved by cutting planes (``aw.core.kyp``), X and the
-#: Gramian then constructed from Riccati equations and every LMI of the problem re-checked
-#: in numpy, the SDP solved whenever any of that fails —, or ``"sdp"``: the SDP in X and the
-#: gain together
-SOLVE_ROUTES = ("frequency", "sdp")
-
-
-def _route(solve_by: str, h2_form: str, options: SolverOptions | None) -> str:
-    """The route taken: the frequency route needs the Gramian form (its objective is the
-    least Gramian's bound) and Clarabel (``SolverOptions("scs")`` asks for SCS's SDP)."""
-    if solve_by not in SOLVE_ROUTES:
-        raise AWInputError(f"solve_by must be one of {', '.join(SOLVE_ROUTES)}, got "
-                           f"{solve_by!r}")
-    clarabel = options is None or options.solver == "clarabel"
-    return solve_by if h2_form == "gramian" and clarabel else "sdp"
-
-
-def _solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
-                  solve_by: str, stability: Callable, theta: tuple[str, ...],
-                  h2_lure_of: Callable[[SimpleNamespace], LureLoop], Qn: np.ndarray,
-                  Rn: np.ndarray, c: tuple[float, float] = (0.0, 1.0)) -> Solution:
-    """The design problem ``prob`` solved by its route (``SOLVE_ROUTES``); its objective is
-    ``c1 γ_Δ + c2 γ_p²`` (``c = (0, 1)``: γ_p² alone, no γ_Δ).
-
-    The frequency route minimises that objective with W eliminated
-    (``h2_gramian_residual``) over the variables ``theta`` subject to the LMI ``stability``
-    with X eliminated (``aw.core.kyp.frequency_cutting_plane``), then builds X (the Riccati
-    equation of ``stability`` at the values found) and the least Gramian W
-    (``add_h2_gramian`` on ``h2_lure_of``), and re-checks every inequality of ``prob`` at
-    those values with the strictness of a constructed certificate (certificate solver
-    ``"kyp"``). Anything failing on that route — which proves nothing — leads to the SDP."""
-    if solve_by == "frequency":
-        t0 = time.perf_counter()
-        options_ = SolverOptions() if options is None else options
-        n = prob.variables.X.shape[0]
-        shapes = {k: getattr(prob.variables, k).shape for k in theta}
-        c1, c2 = c
-        scalars = {k: c1 for k in theta if shapes[k] == ()}
-        found = frequency_cutting_plane(
-            stability, n, shapes,
-            lambda v: np.sqrt(c2) * h2_gramian_residual(h2_lure_of(v), Qn, Rn),
-            linear=scalars, lower={k: options_.delta for k in scalars}, options=options_)
-        if found is not None:
-            fixed = vars(found.values)
-            px = LMIProblem(f"{prob.name}: X at the values of the frequency route")
-            px.symmetric("X", n)
-            px.add("stability LMI", lambda v, o: stability(SimpleNamespace(X=v.X, **fixed), o))
-            sx = px.construct(options_)
-            lp = h2_lure_of(found.values)
-            pw = LMIProblem(f"{prob.name}: least Gramian at the gain of the frequency route")
-            add_h2_gramian(pw, lambda v: lp, Rn)
-            sw = None if sx is None else pw.construct(options_, minimal=True)
-            if sw is not None:
-                W = sw.values.W
-                values = SimpleNamespace(
-                    X=sx.values.X, W=W,
-                    gamma_p_squared=float(lmis.h2_controllability_trace(lp, W, Qn, np.trace)),
-                    **fixed)
-                strict = SolverOptions(options_.solver, options_.constructed_delta,
-                                       options_.attempts, options_.cache)
-                sol = prob.recheck(values, strict, source="kyp",
-                                   elapsed=time.perf_counter() - t0)
-                if sol is not None:
-                    return sol
-    return solve_on(loop, prob, options)
 
 
 #: the structures of L̃ a design may impose: free, diagonal, zero diagonal, L̃ = 0
@@ -299,7 +231,7 @@ def in_time_scales(loop: AWLoop, attempt: Callable[[BalancedLoop], T_]) -> T_:
 
 def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | None = None, *,
                    options: SolverOptions | None = None, h2_form: str = "gramian",
-                   feedthrough: str | None = None, solve_by: str = "frequency") -> Design:
+                   feedthrough: str | None = None, solve_by: str = "auto") -> Design:
     """The AW gain of eq. (14): minimise γ subject to::
 
         [[X Aᵀ + A X, B(L) + X Cᵀ K], [*, −2I]] ≺ 0,   X ≻ 0          (circle criterion, 11)
@@ -329,13 +261,14 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
         L̃ enters B2, D21, D22 and the uncertainty channel's D11, D12 affinely
         (``AWLoop.lure``), so the LMIs stay linear (book appendix, :ref:`app-ft-lmis`).
     solve_by : str, optional
-        ``"frequency"`` (default): X eliminated by the KYP lemma and the gain found by
-        cutting planes in frequency (``aw.core.kyp``), X and the Gramian constructed and
-        every LMI re-checked at the constructed strictness, the SDP solved whenever that
-        route fails (it applies to the Gramian form with Clarabel; with SCS, or the paper's
-        H2 form, the SDP is solved); ``"sdp"``: the SDP (``SOLVE_ROUTES``). Both minimise the
-        same bound over the same set; the certificate's ``solver`` says which route gave it
-        (``"kyp"`` for the frequency route).
+        ``"frequency"``: X eliminated by the KYP lemma and the gain found by cutting planes
+        in frequency (``aw.core.kyp``), X and the Gramian constructed and every LMI
+        re-checked at the constructed strictness, the SDP solved whenever that route fails
+        (it applies to the Gramian form with Clarabel; with SCS, or the paper's H2 form, the
+        SDP is solved); ``"sdp"``: the SDP; ``"auto"`` (default): the frequency route from
+        ``aw.core.kyp.AUTO_STATES`` states on (``aw.core.kyp.SOLVE_ROUTES``). Both minimise
+        the same bound over the same set; the certificate's ``solver`` says which route
+        gave it (``"kyp"`` for the frequency route).
 
     Returns
     -------
@@ -360,7 +293,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     Qc_m, Rc_m = loop.weights(Qc, Rc)
     mask = _feedthrough_mask(feedthrough, loop.m)
     what = "nominal (14)" + ("" if feedthrough is None else " with L̃")
-    route = _route(solve_by, h2_form, options)
+    route = design_route(solve_by, h2_form, options, loop.n)
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(bal.omega))
@@ -381,11 +314,10 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
         objective, gamma = add_h2_bound(prob, lure_of, Qn, Rn, h2_form)
         prob.minimise(objective)
         theta = ("L",) if mask is None else ("L", "L_tilde")
-        sol = _solve_design(loop, prob, options, route, stability, theta, lure_of, Qn, Rn)
+        sol = solve_design(loop, prob, options, route, stability, theta, lure_of, Qn, Rn)
         L = ls * sol.values.L
         Lt, wp = _well_posed_gain(feedthrough, L_tilde_of(sol.values), loop.m, what)
-        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
-                                h2_form, Lt)
+        h2, h2_cert = _design_h2(loop, sol, L, Lt, gamma, scale, Qc_m, Rc_m, options, h2_form)
         return Design(L=L, h2_bound=h2, gamma_certified=None, method=what,
                       Qc=Qc_m, Rc=Rc_m, alpha=None, certificate=sol.certificate,
                       h2_certificate=h2_cert, L_tilde=Lt, feedthrough=feedthrough,
@@ -475,7 +407,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
                   alpha: tuple[float, float] = (1.0, 1.0), options: SolverOptions | None = None,
                   h2_form: str = "gramian", weight: control.StateSpace | None = None,
                   dscale: ArrayLike | None = None, feedthrough: str | None = None,
-                  solve_by: str = "frequency") -> Design:
+                  solve_by: str = "auto") -> Design:
     """The robust AW gain of eq. (22): minimise ``α1 γ_Δ + α2 γ_p`` subject to::
 
         [[X Aᵀ + A X, −B, B + X Cᵀ K, X Cᵀ], [*, −I, K, 0], [*, *, −2I, 0],
@@ -510,8 +442,9 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
         A direct feedthrough L̃ designed jointly with L, with its structure, as for
         ``nominal_design``; ``None`` (default): none.
     solve_by : str, optional
-        ``"frequency"`` (default) or ``"sdp"``, as for ``nominal_design`` (the frequency
-        route also eliminates X of a weighted loop when the weight leaves A free of L).
+        ``"auto"`` (default), ``"frequency"`` or ``"sdp"``, as for ``nominal_design`` (the
+        frequency route also eliminates X of a weighted loop when the weight leaves A free
+        of L).
 
     Returns
     -------
@@ -530,7 +463,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     S = None if dscale is None else _dscale(dscale, loop.m)
     mask = _feedthrough_mask(feedthrough, loop.m)
     what = "robust (22)" + ("" if feedthrough is None else " with L̃")
-    route = _route(solve_by, h2_form, options)
+    route = design_route(solve_by, h2_form, options, loop.n)
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,
@@ -563,19 +496,33 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
         objective, gamma = add_h2_bound(prob, nominal_of, Qn, Rn, h2_form)
         prob.minimise(lambda v: c1 * v.gamma_Delta + c2 * objective(v))
         theta = ("L", "gamma_Delta") if mask is None else ("L", "L_tilde", "gamma_Delta")
-        sol = _solve_design(loop, prob, options, route, stability, theta, nominal_of, Qn, Rn,
+        sol = solve_design(loop, prob, options, route, stability, theta, nominal_of, Qn, Rn,
                             (c1, c2))
         gdv = float(sol.values.gamma_Delta)
         L = ls * sol.values.L
         Lt, wp = _well_posed_gain(feedthrough, L_tilde_of(sol.values), loop.m, what)
-        h2, h2_cert = _tight_h2(loop, L, gamma(sol.values) * scale, Qc_m, Rc_m, options,
-                                h2_form, Lt)
+        h2, h2_cert = _design_h2(loop, sol, L, Lt, gamma, scale, Qc_m, Rc_m, options, h2_form)
         return Design(L=L, h2_bound=h2,
                       gamma_certified=float(1.0 / np.sqrt(gdv)), method=what, Qc=Qc_m,
                       Rc=Rc_m, alpha=(a1, a2), certificate=sol.certificate, h2_certificate=h2_cert,
                       L_tilde=Lt, feedthrough=feedthrough, well_posedness=wp)
 
     return in_time_scales(loop, attempt)
+
+
+def _design_h2(loop: AWLoop, sol: Solution, L: np.ndarray, L_tilde: np.ndarray | None,
+               gamma: Callable[[SimpleNamespace], float], scale: float, Qc: np.ndarray,
+               Rc: np.ndarray, options: SolverOptions | None, h2_form: str,
+               ) -> tuple[float, Certificate | None]:
+    """The H2 bound of a design and its certificate when it is not the design's own: for
+    the frequency route (no W in the solution, ``aw.core.kyp.solve_design``) the least
+    Gramian of the gain, constructed (``aw.core.analysis.h2_bound``: on unit-scaled data;
+    its SDP when no Gramian passes);
+    for the SDP the design's own bound, tightened as ``_tight_h2`` says."""
+    if sol.certificate.solver == "kyp":
+        m = h2_bound(loop, L, Qc, Rc, L_tilde=L_tilde, options=options)
+        return m.value, m.certificate
+    return _tight_h2(loop, L, gamma(sol.values) * scale, Qc, Rc, options, h2_form, L_tilde)
 
 
 def _tight_h2(loop: AWLoop, L: np.ndarray, bound: float, Qc: np.ndarray,

@@ -17,10 +17,12 @@ from aw.core.lmi.problem import LMIProblem
 from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
-__all__ = ["H2_FORMS", "add_h2_bound", "add_h2_gramian", "check_h2_form", "h2_gramian_bound",
-           "h2_gramian_residual"]
+__all__ = ["H2_FORMS", "H2_GRAMIAN_INEQUALITIES", "add_h2_bound", "add_h2_gramian",
+           "check_h2_form", "h2_gramian_bound", "h2_gramian_residual"]
 
 H2_FORMS = ("gramian", "paper")
+#: the names of the inequalities ``add_h2_gramian`` registers
+H2_GRAMIAN_INEQUALITIES = ("H2 controllability-Gramian LMI", "W > 0")
 
 
 def check_h2_form(form: str) -> None:
@@ -146,9 +148,9 @@ def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLo
         The validated input weight of eq. (13), m × m.
     """
     prob.symmetric("W", lure_of(prob.variables).n)
-    prob.add("H2 controllability-Gramian LMI",
-             lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
-    prob.add("W > 0", lambda v, o: v.W, ">0", imposed=False, strict=False)
+    lmi, positive = H2_GRAMIAN_INEQUALITIES
+    prob.add(lmi, lambda v, o: lmis.h2_controllability_lmi(lure_of(v), v.W, Rc, o.bmat))
+    prob.add(positive, lambda v, o: v.W, ">0", imposed=False, strict=False)
 
 
 def h2_gramian_residual(lp: LureLoop, Qc: np.ndarray, Rc: np.ndarray):

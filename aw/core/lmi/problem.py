@@ -325,10 +325,11 @@ class LMIProblem:
             setattr(vals, key, np.array(var.value, dtype=float))
         return vals
 
-    def _checks(self, vals: SimpleNamespace, delta: float) -> list[LMICheck]:
+    def _checks(self, vals: SimpleNamespace, delta: float, skip: tuple[str, ...] = (),
+                ) -> list[LMICheck]:
         checks = []
         for ineq in self._items:
-            if not isinstance(ineq, Inequality):
+            if not isinstance(ineq, Inequality) or ineq.name in skip:
                 continue
             F = ineq.builder(vals, NUMPY_OPS)
             d = delta if ineq.strict else 0.0
@@ -453,7 +454,8 @@ class LMIProblem:
         return Solution(values(X), cert.require())
 
     def recheck(self, values: SimpleNamespace, options: SolverOptions | None = None, *,
-                source: str = "recheck", elapsed: float | None = None) -> Solution | None:
+                source: str = "recheck", elapsed: float | None = None,
+                skip: tuple[str, ...] = ()) -> Solution | None:
         """The numpy re-check of every inequality at ``values`` found elsewhere (by another
         problem's solve), as a solver's values are re-checked: the certificate, or ``None``.
 
@@ -470,6 +472,9 @@ class LMIProblem:
         elapsed : float, optional
             The time spent finding the values, added to the re-check's in the certificate's
             ``solve_time`` (default: the re-check's alone).
+        skip : tuple of str, optional
+            Names of inequalities certified elsewhere, left out of this re-check (their
+            variables need no value; default: none).
 
         Returns
         -------
@@ -492,7 +497,7 @@ class LMIProblem:
         """
         options = SolverOptions() if options is None else options
         t0 = time.perf_counter()
-        checks = tuple(self._checks(values, options.delta))
+        checks = tuple(self._checks(values, options.delta, skip))
         if not all(c.passed for c in checks):
             return None
         cert = Certificate(self.name, source, "given",
