@@ -119,7 +119,8 @@ def command(N: int, robust: bool, workdir: Path) -> dict:
     if run.returncode:
         return {"seconds": seconds, "error": run.stderr.strip().splitlines()[-1:]}
     rec = json.loads(out.read_text())
-    return {"seconds": seconds, "h2": rec.get("h2_bound"), "gamma": rec.get("gamma_certified")}
+    return {"seconds": seconds, "h2": rec.get("h2_bound"),
+            "gamma": rec.get("gamma_certified_by_design"), "by": rec["certificate"]["solver"]}
 
 
 def child(kind: str, N: int, extra: int) -> None:

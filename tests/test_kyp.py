@@ -140,3 +140,35 @@ def test_a_builder_without_the_dual_kyp_shape_is_declined():
     assert sol is not None
     # T(ω) = −1 + 2 (1 + a) Re(1/(jω + 1)) ≺ 0 for all ω ⇔ 1 + a < 1/2: the least |a| is −1/2
     assert sol.values.a == pytest.approx(-0.5, abs=1e-5)
+
+
+@pytest.mark.parametrize("kind", ["sector", "popov"])
+def test_routes_agree_on_an_iqc_l2_bound(kind):
+    """The L2 bound of a sector or Popov multiplier by the frequency route (P eliminated)
+    equals the SDP's to 1e-3 (one infimum, two certified bounds) and is certified: the
+    result verifies (numpy re-check, the multiplier's validity, the frequency twin)."""
+    from aw.iqc import iqc_analysis
+    from aw.iqc.loops import kothare_morari
+
+    km = kothare_morari()
+    f = iqc_analysis(km, kind, performance=True, solve_by="frequency")
+    s = iqc_analysis(km, kind, performance=True, solve_by="sdp")
+    assert f.verified and s.verified
+    assert f.certificate.solver == "kyp" and s.certificate.solver == "clarabel"
+    assert f.l2_gain == pytest.approx(s.l2_gain, rel=1e-3)
+    # the twin at the route's multiplier is its bound (KYP), up to the strictness
+    assert f.twin.gain <= f.l2_gain * (1 + 1e-6)
+
+
+def test_infeasible_cuts_are_a_status_as_the_sdps():
+    """ẋ = −x + 1.1 w, v = x: the circle criterion fails at ω = 0 (Re G(0) = 1.1 > 1), so no
+    sector multiplier bounds the L2 gain. The route's small SDP says so at its first cuts and
+    raises the SDP's own error: a status, not a proof (``certify()`` is the full problem's)."""
+    from aw.errors import InfeasibleStatusError
+    from aw.iqc import iqc_analysis, lure_system
+
+    bad = lure_system([[-1.0]], [[1.1]], [[1.0]], [[0.0]], 1)
+    with pytest.raises(InfeasibleStatusError, match="frequency route"):
+        iqc_analysis(bad, "sector", performance=True, solve_by="frequency")
+    with pytest.raises(InfeasibleStatusError):
+        iqc_analysis(bad, "sector", performance=True, solve_by="sdp")

@@ -57,7 +57,28 @@ def test_form_recovers_the_data():
         assert np.allclose(got, want, atol=1e-13)
 
 
-@pytest.mark.parametrize("bad", ["constant (1,1)", "X in R", "quadratic"])
+def test_form_reads_a_constant_11_block_and_constructs_with_it():
+    """A constant (1, 1) block Q (an analysis' performance term, Q ⪰ 0) is read as Q, and
+    the Riccati equation with q = Q + εI gives F(X) ⪯ −εI (checked on the builder itself)."""
+    rng = np.random.default_rng(5)
+    n = 4
+    A = -2.0 * np.eye(n) + 0.3 * rng.standard_normal((n, n))
+    B, C = 0.3 * rng.standard_normal((n, 2)), rng.standard_normal((2, n))
+    M = 0.5 * rng.standard_normal((1, n))
+    Q = M.T @ M
+
+    def builder(X):
+        off = B + X @ C.T
+        return np.block([[A @ X + X @ A.T + Q, off], [off.T, -np.eye(2)]])
+
+    form = dual_kyp_form(builder, n)
+    assert form is not None and np.allclose(form.Q, Q, atol=1e-13)
+    X = riccati_solution(form, lambda X: np.linalg.eigvalsh(builder(X)).max() < -1e-9,
+                         floor=1e-8)
+    assert X is not None and np.linalg.eigvalsh(builder(X)).max() < -1e-9
+
+
+@pytest.mark.parametrize("bad", ["X in R", "quadratic"])
 def test_form_refuses_other_shapes(bad):
     rng = np.random.default_rng(4)
     n = 3
@@ -66,9 +87,7 @@ def test_form_refuses_other_shapes(bad):
     def builder(X):
         d11 = A @ X + X @ A.T
         r = -np.eye(1)
-        if bad == "constant (1,1)":
-            d11 = d11 + np.eye(n)
-        elif bad == "X in R":
+        if bad == "X in R":
             r = r + X[:1, :1]
         else:
             d11 = d11 + X @ X

@@ -47,10 +47,10 @@ from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem, Solution
 from aw.core.lmi.riccati import dual_kyp_form
 from aw.core.loop import AWLoop, LureLoop, solve_on
-from aw.errors import AWInputError
+from aw.errors import AWInputError, InfeasibleStatusError
 
 __all__ = ["AUTO_STATES", "SOLVE_ROUTES", "KYPSolution", "design_route",
-           "frequency_cutting_plane", "solve_design"]
+           "frequency_cutting_plane", "solve_by_frequency", "solve_design"]
 
 #: frequencies of the first cuts: ω = 0 and this many log-spaced between the least and the
 #: largest |λ(A)| (the loop's band; the grid's decades below and above it are flat)
@@ -67,6 +67,10 @@ REFINE = 4
 #: besides the violated ones, local maxima of ``λmax T`` above NEAR × the pruning level are cut
 #: (a frequency nearly active now is likely violated next)
 NEAR = 0.1
+#: Clarabel's statuses of an infeasible small SDP (dual infeasible — unbounded — too: the
+#: objectives here are bounded below on the feasible set, as ``aw.core.lmi.problem`` reads it)
+INFEASIBLE = ("PrimalInfeasible", "AlmostPrimalInfeasible", "DualInfeasible",
+              "AlmostDualInfeasible")
 #: points of the frequency grid the condition is evaluated on (``frequency_grid``)
 GRID_POINTS = 1500
 
@@ -129,15 +133,45 @@ def _affine(f: Callable[[np.ndarray], np.ndarray], p: int, at: np.ndarray,
     return out
 
 
+@dataclass(frozen=True)
+class _Form:
+    """(K.1) with its θ-affine blocks as coefficient arrays (constant first, then one per
+    entry of θ): ``Q`` ``(p + 1, n, n)`` or ``None`` (zero), ``B`` ``(p + 1, n, k)``, ``R``
+    ``(p + 1, k, k)``; A and C free of θ."""
+
+    A: np.ndarray
+    C: np.ndarray
+    Q: np.ndarray | None
+    B: np.ndarray
+    R: np.ndarray
+
+    def at(self, x: np.ndarray) -> _Form:
+        """The numeric blocks at θ = x (a form with one coefficient each)."""
+        def one(M: np.ndarray | None) -> np.ndarray | None:
+            return None if M is None else (M[0] + np.tensordot(x, M[1:], 1))[None]
+        return _Form(self.A, self.C, one(self.Q), one(self.B), one(self.R))
+
+    def T(self, psi: np.ndarray) -> np.ndarray:
+        """T(ω) of (K.2) per coefficient at each Ψ(ω): ``(len ω, p + 1, k, k)`` complex."""
+        BP = np.swapaxes(self.B, 1, 2)[None] @ psi[:, None]
+        T = self.R[None] + BP + np.conj(np.swapaxes(BP, -1, -2))
+        if self.Q is not None:
+            T = T + np.conj(np.swapaxes(psi, -1, -2))[:, None] @ (self.Q[None] @ psi[:, None])
+        return T
+
+    def lam_max(self, psi: np.ndarray) -> np.ndarray:
+        """``λmax T(ω)`` of a numeric form (``at``) at each Ψ(ω)."""
+        T = self.T(psi)[:, 0]
+        return np.linalg.eigvalsh(0.5 * (T + np.conj(np.swapaxes(T, -1, -2))))[:, -1]
+
+
 def _stability_data(stability: Callable, n: int, theta: dict[str, tuple[int, ...]],
-                    at: np.ndarray,
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """A, C and the coefficients of θ ↦ B(θ), R(θ) of (K.1) (``(p + 1, n, k)``,
-    ``(p + 1, k, k)``), read from the builder in numpy; ``None`` when (K.1) has not the dual
-    KYP shape with A, C free of θ and B, R affine in θ (confirmed at ``at``)."""
+                    at: np.ndarray, var: str = "X") -> _Form | None:
+    """(K.1) of the builder, read in numpy; ``None`` when it has not the dual KYP shape with A,
+    C free of θ and Q, B, R affine in θ (confirmed at ``at``)."""
     def build(flat: np.ndarray, X: np.ndarray) -> np.ndarray:
-        return sym(np.asarray(stability(SimpleNamespace(X=X, **_values(theta, flat)),
-                                        NUMPY_OPS), dtype=float))
+        v = SimpleNamespace(**{var: X}, **_values(theta, flat))
+        return sym(np.asarray(stability(v, NUMPY_OPS), dtype=float))
 
     forms = [dual_kyp_form(lambda X, flat=flat: build(flat, X), n)
              for flat in (np.zeros(at.size), at)]
@@ -149,7 +183,10 @@ def _stability_data(stability: Callable, n: int, theta: dict[str, tuple[int, ...
             or np.abs(C - forms[1].C).max() > 1e-12 * scale):
         return None
     Fs = _affine(lambda flat: build(flat, np.zeros((n, n))), at.size, at)
-    return None if Fs is None else (A, C, Fs[:, :n, n:], Fs[:, n:, n:])
+    if Fs is None:
+        return None
+    Q = Fs[:, :n, :n]
+    return _Form(A, C, Q if np.any(Q) else None, Fs[:, :n, n:], Fs[:, n:, n:])
 
 
 #: the modal form of Ψ is used when the eigenvector matrix of A is conditioned below this
@@ -173,18 +210,6 @@ def _psi_of(A: np.ndarray, C: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
 
         return modal
     return lambda omegas: frequency_response(A.T, C.T, np.eye(A.shape[0]), omegas)
-
-
-def _T(Bs: np.ndarray, Rs: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """T(ω) of (K.2) per coefficient: ``(len ω, p + 1, k, k)`` complex."""
-    BP = np.swapaxes(Bs, 1, 2)[None] @ psi[:, None]
-    return Rs[None] + BP + np.conj(np.swapaxes(BP, -1, -2))
-
-
-def _lam_max(B: np.ndarray, R: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """``λmax T(ω)`` for numeric B, R at each Ψ(ω) of ``psi``."""
-    T = _T(B[None], R[None], psi)[:, 0]
-    return np.linalg.eigvalsh(0.5 * (T + np.conj(np.swapaxes(T, -1, -2))))[:, -1]
 
 
 def _cut(T: np.ndarray, delta: float) -> tuple[np.ndarray, np.ndarray, int]:
@@ -230,7 +255,14 @@ def _solve_small(P: np.ndarray, q: np.ndarray, cuts: list, lower: list[tuple[int
         raise
     except BaseException:  # noqa: BLE001 — a Rust panic inside the solver: the SDP decides
         return None
-    if str(sol.status) not in ("Solved", "AlmostSolved"):
+    status = str(sol.status)
+    if status in INFEASIBLE:
+        # a relaxation of (K.2) (finitely many frequencies) reported infeasible: so would the
+        # SDP be, and neither status is a proof
+        raise InfeasibleStatusError(f"the small SDP of the frequency cuts is infeasible "
+                                    f"(Clarabel, status '{status}')", solver="clarabel",
+                                    status=status)
+    if status not in ("Solved", "AlmostSolved"):
         return None
     x = np.asarray(sol.x, dtype=float)
     return x if np.all(np.isfinite(x)) else None
@@ -238,36 +270,40 @@ def _solve_small(P: np.ndarray, q: np.ndarray, cuts: list, lower: list[tuple[int
 
 def frequency_cutting_plane(stability: Callable[[SimpleNamespace, SimpleNamespace], object],
                             n: int, theta: dict[str, tuple[int, ...]],
-                            residual: Callable[[SimpleNamespace], np.ndarray], *,
-                            linear: dict[str, float] | None = None,
+                            residual: Callable[[SimpleNamespace], np.ndarray] | None = None,
+                            *, linear: dict[str, float] | None = None,
                             lower: dict[str, float] | None = None,
-                            options: SolverOptions | None = None, seed: int = 0,
-                            ) -> KYPSolution | None:
-    """Minimise ``‖residual(θ)‖² + Σ linear[k] θ_k`` subject to (K.2) — the LMI ``stability``
-    with X eliminated — by cutting planes in frequency; ``None`` when the method does not
-    apply or fails.
+                            options: SolverOptions | None = None, var: str = "X",
+                            seed: int = 0) -> KYPSolution | None:
+    """Minimise ``‖residual(θ)‖² + Σ linear[k] · Σ θ_k`` subject to (K.2) — the LMI
+    ``stability`` with X eliminated — by cutting planes in frequency; ``None`` when the
+    method does not apply or fails.
 
     Parameters
     ----------
     stability : callable
-        ``(v, ops) -> F``, the LMI (K.1) as the design states it (``aw.core.lmi.conditions``),
-        with ``v.X`` the n × n symmetric variable and the other attributes of ``v`` those of
-        ``theta``; evaluated in numpy only (at X = 0 and unit values of θ's entries for
-        B(θ), R(θ); at X = e_j e_jᵀ for A and C, which must not depend on θ).
+        ``(v, ops) -> F``, the LMI (K.1) as the problem states it (``aw.core.lmi.conditions``,
+        ``aw.iqc.analysis``), with ``v.<var>`` the n × n symmetric variable and the other
+        attributes of ``v`` those of ``theta``; evaluated in numpy only (at X = 0 and unit
+        values of θ's entries for Q(θ), B(θ), R(θ); at X = e_j e_jᵀ for A and C, which must
+        not depend on θ).
     n : int
         The size of X.
     theta : dict
-        The shape of each other variable by name (a matrix, or ``()`` for a scalar).
-    residual : callable
+        The shape of each other variable by name (a matrix, a vector, or ``()``).
+    residual : callable, optional
         ``v -> array``, affine in θ (numpy): the quadratic part of the objective is the sum of
-        its squared entries.
+        its squared entries (``None``: no quadratic part).
     linear : dict, optional
-        The coefficient of each scalar variable in the objective's linear part.
+        The coefficient of each named variable's entries in the objective's linear part.
     lower : dict, optional
-        A lower bound on scalar variables (e.g. γ_Δ ≥ δ).
+        A lower bound on every entry of the named variables (e.g. γ_Δ ≥ δ, t ≥ 0).
     options : SolverOptions, optional
         Its strictness δ is imposed on (K.2) at every frequency (default
         ``SolverOptions()``); the small SDPs are solved by Clarabel whatever its solver.
+    var : str, optional
+        The name of X in ``stability``'s namespace (default ``"X"``; ``"P"`` for a P-form
+        LMI, which has the shape (K.1) with A and C for Aᵀ and Bᵀ).
     seed : int, optional
         Seed of the random θ at which the shape and affinity are confirmed.
 
@@ -278,48 +314,57 @@ def frequency_cutting_plane(stability: Callable[[SimpleNamespace, SimpleNamespac
         with A, C free of θ, A is not Hurwitz, the residual is not affine, a small SDP is
         not solved, or the cuts do not converge within ``MAX_ROUNDS`` (none of which proves
         anything).
+
+    Raises
+    ------
+    InfeasibleStatusError
+        The small SDP at the frequencies cut so far is infeasible (a relaxation of (K.2):
+        the SDP of (K.1) would be too; a status, not a proof, and without ``certify`` here).
     """
     options = SolverOptions() if options is None else options
     delta = options.delta
-    p = sum(_sizes(theta))
+    sizes = _sizes(theta)
+    p = sum(sizes)
     at = np.random.default_rng(seed).standard_normal(p)
-    data = _stability_data(stability, n, theta, at)
-    res = _affine(lambda flat: np.ravel(residual(SimpleNamespace(**_values(theta, flat)))),
-                  p, at)
-    if data is None or res is None:
+    form = _stability_data(stability, n, theta, at, var)
+    if residual is None:
+        res = np.zeros((p + 1, 0))
+    else:
+        res = _affine(lambda flat: np.ravel(residual(SimpleNamespace(**_values(theta, flat)))),
+                      p, at)
+    if form is None or res is None:
         return None
-    A, C, Bs, Rs = data
+    A, C = form.A, form.C
     if np.linalg.eigvals(A).real.max() >= 0:
         return None
     G, g = res[1:].T, res[0]                         # residual = G x + g
     P = 2.0 * G.T @ G
     q = 2.0 * G.T @ g
-    starts = np.cumsum([0] + _sizes(theta))
-    index = dict(zip(theta, starts[:-1], strict=True))
+    starts = dict(zip(theta, np.cumsum([0] + sizes)[:-1], strict=True))
+    size = dict(zip(theta, sizes, strict=True))
     for k, c in (linear or {}).items():
-        q[index[k]] += c
-    bounds = [(int(index[k]), float(lo)) for k, lo in (lower or {}).items()]
+        q[starts[k]:starts[k] + size[k]] += c
+    bounds = [(int(starts[k]) + i, float(lo)) for k, lo in (lower or {}).items()
+              for i in range(size[k])]
     grid = frequency_grid(A, GRID_POINTS)
     psi = _psi_of(A, C)
     psi_grid = psi(grid)
     mags = np.abs(np.linalg.eigvals(A))
     band = np.logspace(np.log10(max(mags.min(), 1e-8)), np.log10(max(mags.max(), 1e-8)),
                        FIRST_CUT)
-    coef = {np.inf: Rs.astype(complex)}              # ω = ∞: T = R
-    coef.update(zip([0.0, *band.tolist()], _T(Bs, Rs, psi(np.r_[0.0, band])),
-                    strict=True))
+    coef = {np.inf: form.R.astype(complex)}          # ω = ∞: T = R
+    coef.update(zip([0.0, *band.tolist()], form.T(psi(np.r_[0.0, band])), strict=True))
     cuts = {w: _cut(T, delta) for w, T in coef.items()}
     active = set(cuts)
     for rounds in range(1, MAX_ROUNDS + 1):
         x = _solve_small(P, q, [cuts[w] for w in sorted(active)], bounds)
         if x is None:
             return None
-        Bv = Bs[0] + np.tensordot(x, Bs[1:], 1)
-        Rv = sym(Rs[0] + np.tensordot(x, Rs[1:], 1))
-        lam = _lam_max(Bv, Rv, psi_grid)
+        num = form.at(x)
+        lam = num.lam_max(psi_grid)
+        Rv = sym(num.R[0])
         top = float(np.linalg.eigvalsh(Rv).max())
-        sup = sup_over_frequency(lambda w, Bv=Bv, Rv=Rv: _lam_max(Bv, Rv, psi(w)), grid,
-                                 peaks=REFINE)
+        sup = sup_over_frequency(lambda w, num=num: num.lam_max(psi(w)), grid, peaks=REFINE)
         worst, omega = (sup.value, sup.omega) if sup.value >= top else (top, np.inf)
         if worst <= -0.5 * delta:
             value = float(np.sum((G @ x + g) ** 2) + (q - 2.0 * G.T @ g) @ x)
@@ -339,7 +384,7 @@ def frequency_cutting_plane(stability: Callable[[SimpleNamespace, SimpleNamespac
         new = [w for w in dict.fromkeys(new) if w not in cuts]
         if not new and not back:
             return None  # violated only where a cut already is: the small SDP's inaccuracy
-        for w, T in zip(new, _T(Bs, Rs, psi(np.array(new))), strict=True):
+        for w, T in zip(new, form.T(psi(np.array(new))), strict=True):
             coef[w], cuts[w] = T, _cut(T, delta)
         active.update(new + back)
     return None
@@ -349,6 +394,78 @@ def _embed(T: np.ndarray, x: np.ndarray) -> np.ndarray:
     """The real form of ``T(ω, θ)`` at θ = x from its coefficients ``(p + 1, k, k)``."""
     M = T[0] + np.tensordot(x, T[1:], 1)
     return np.block([[M.real, -M.imag], [M.imag, M.real]])
+
+
+def solve_by_frequency(prob: LMIProblem, var: str, stability: Callable, theta: tuple[str, ...],
+                       *, residual: Callable[[SimpleNamespace], np.ndarray] | None = None,
+                       linear: dict[str, float] | None = None,
+                       lower: dict[str, float] | None = None,
+                       options: SolverOptions | None = None, skip: tuple[str, ...] = (),
+                       ) -> Solution | None:
+    """``prob`` solved by the frequency route, or ``None``: its variable ``var`` eliminated
+    (``frequency_cutting_plane`` on its LMI ``stability`` over the variables ``theta``, with
+    the objective ``‖residual‖² + linear``), then built from the Riccati equation of
+    ``stability`` at the values found (``LMIProblem.construct``), and every inequality of
+    ``prob`` but those named in ``skip`` re-checked at those values with the strictness of a
+    constructed certificate (certificate solver ``"kyp"``, its time the route's).
+
+    Parameters
+    ----------
+    prob : LMIProblem
+        The problem, stated in full (its SDP is what the caller solves on ``None``).
+    var : str
+        The name of the symmetric variable of (K.1) (``"X"``, ``"P"``).
+    stability : callable
+        ``(v, ops) -> F``, the problem's LMI (K.1) as registered on ``prob``.
+    theta : tuple of str
+        The variables other than ``var`` that ``stability`` reads.
+    residual, linear, lower : optional
+        The objective and bounds, as for ``frequency_cutting_plane`` (they must be the
+        problem's own: its objective with the skipped part eliminated).
+    options : SolverOptions, optional
+        Solver settings (default ``SolverOptions()``).
+    skip : tuple of str, optional
+        Inequalities of ``prob`` certified elsewhere (their variables get no value).
+
+    Returns
+    -------
+    Solution or None
+        The values of ``var`` and ``theta`` with their verified certificate; ``None`` when
+        the route fails anywhere (which proves nothing).
+
+    Raises
+    ------
+    InfeasibleStatusError
+        The frequency cuts are infeasible (``frequency_cutting_plane``): as the SDP's status
+        "infeasible", not a proof; its ``certify()`` is the Farkas certificate of ``prob``.
+    """
+    t0 = time.perf_counter()
+    options = SolverOptions() if options is None else options
+    n = getattr(prob.variables, var).shape[0]
+    shapes = {k: getattr(prob.variables, k).shape for k in theta}
+    try:
+        found = frequency_cutting_plane(stability, n, shapes, residual, linear=linear,
+                                        lower=lower, options=options, var=var)
+    except InfeasibleStatusError as exc:
+        raise InfeasibleStatusError(
+            f"{prob.name}: infeasible (frequency route, Clarabel status '{exc.status}')",
+            problem=prob.name,
+            solver=exc.solver, status=exc.status,
+            certify=lambda: prob.certify_infeasible(options)) from None
+    if found is None:
+        return None
+    fixed = vars(found.values)
+    px = LMIProblem(f"{prob.name}: {var} at the values of the frequency route")
+    px.symmetric(var, n)
+    px.add("stability LMI",
+           lambda v, o: stability(SimpleNamespace(**{var: getattr(v, var)}, **fixed), o))
+    sx = px.construct(options)
+    if sx is None:
+        return None
+    strict = SolverOptions(options.solver, options.constructed_delta, options.attempts,
+                           options.cache)
+    return prob.recheck(SimpleNamespace(**{var: getattr(sx.values, var)}, **fixed), strict,
+                        source="kyp", elapsed=time.perf_counter() - t0, skip=skip)
 
 
 #: how a design's problem is solved: ``"frequency"`` — X eliminated by the KYP lemma and the
@@ -450,28 +567,15 @@ def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
         From the SDP, as ``aw.core.loop.solve_on``.
     """
     if solve_by == "frequency":
-        t0 = time.perf_counter()
-        options_ = SolverOptions() if options is None else options
-        n = prob.variables.X.shape[0]
-        shapes = {k: getattr(prob.variables, k).shape for k in theta}
         c1, c2 = c
-        scalars = {k: c1 for k in theta if shapes[k] == ()}
-        found = frequency_cutting_plane(
-            stability, n, shapes,
-            lambda v: np.sqrt(c2) * h2_gramian_residual(h2_lure_of(v), Qn, Rn),
-            linear=scalars, lower={k: options_.delta for k in scalars}, options=options_)
-        if found is not None:
-            fixed = vars(found.values)
-            px = LMIProblem(f"{prob.name}: X at the values of the frequency route")
-            px.symmetric("X", n)
-            px.add("stability LMI", lambda v, o: stability(SimpleNamespace(X=v.X, **fixed), o))
-            sx = px.construct(options_)
-            if sx is not None:
-                strict = SolverOptions(options_.solver, options_.constructed_delta,
-                                       options_.attempts, options_.cache)
-                sol = prob.recheck(SimpleNamespace(X=sx.values.X, **fixed), strict,
-                                   source="kyp", elapsed=time.perf_counter() - t0,
-                                   skip=H2_GRAMIAN_INEQUALITIES)
-                if sol is not None:
-                    return sol
+        scalars = [k for k in theta if getattr(prob.variables, k).shape == ()]
+        sol = solve_by_frequency(
+            prob, "X", stability, theta,
+            residual=lambda v: np.sqrt(c2) * h2_gramian_residual(h2_lure_of(v), Qn, Rn),
+            linear={k: c1 for k in scalars},
+            lower={k: (SolverOptions() if options is None else options).delta
+                   for k in scalars},
+            options=options, skip=H2_GRAMIAN_INEQUALITIES)
+        if sol is not None:
+            return sol
     return solve_on(loop, prob, options)

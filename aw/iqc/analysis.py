@@ -22,6 +22,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from aw.core.kyp import design_route, solve_by_frequency
 from aw.core.linalg import balancing_transformation
 from aw.core.lmi.certificate import Certificate
 from aw.core.lmi.options import SolverOptions
@@ -34,6 +35,8 @@ from aw.iqc.multipliers import Multiplier
 
 __all__ = ["IQCResult", "iqc_analysis", "iqc_problem", "kyp_maps"]
 
+#: the name of the KYP LMI in ``iqc_problem`` (with performance)
+KYP_LMI = "KYP LMI of the IQC"
 #: least validity slack of the multiplier's constraints accepted (relative to its size)
 VALIDITY_TOLERANCE = 1e-9
 #: relative slack of the twin's gain over the LMI's bound
@@ -206,7 +209,7 @@ def iqc_problem(sys: LureLoop, mult: Multiplier, performance: bool = False,
             return F + Qz - v.g * Ef
         return F - v.s * np.eye(maps.nx + maps.nu)
 
-    prob.add("KYP LMI of the IQC" + ("" if performance else " − s I"), kyp)
+    prob.add(KYP_LMI if performance else f"{KYP_LMI} − s I", kyp)
     if mult.kind in ("sector", "popov"):
         prob.add("P > 0 (Lyapunov function)", lambda v, ops: v.P, ">0")
     if performance:
@@ -227,7 +230,8 @@ def iqc_problem(sys: LureLoop, mult: Multiplier, performance: bool = False,
 
 def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
                  performance: bool = False, options: SolverOptions | None = None,
-                 grid: np.ndarray | None = None, escalate: bool = True) -> IQCResult:
+                 grid: np.ndarray | None = None, escalate: bool = True,
+                 solve_by: str = "auto") -> IQCResult:
     """Certify stability (and, with ``performance``, bound the L2 gain f → z) of ``sys``
     under a multiplier class.
 
@@ -247,6 +251,14 @@ def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
     escalate : bool, default True
         Retry at larger strictness margins when the solve or its re-check fails
         (``LMIProblem.solve``); ``False``: one solve at the default margin.
+    solve_by : str, default "auto"
+        How the L2 bound of a sector or Popov multiplier is found: ``"frequency"``, P
+        eliminated by the KYP lemma and the multiplier and γ² found by cutting planes in
+        frequency, P then constructed from its Riccati equation and the LMI re-checked
+        (``aw.core.kyp.solve_by_frequency``; the SDP when that fails); ``"sdp"``; ``"auto"``:
+        the frequency route from ``aw.core.kyp.AUTO_STATES`` states of P on
+        (``aw.core.kyp.SOLVE_ROUTES``). Stability alone and the Zames–Falb class are solved
+        as SDPs.
 
     Returns
     -------
@@ -265,7 +277,17 @@ def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
         re-check failed (``CertificateError``).
     """
     mult = Multiplier(multiplier) if isinstance(multiplier, str) else multiplier
-    sol = iqc_problem(sys, mult, performance).solve(options, escalate=escalate)
+    prob = iqc_problem(sys, mult, performance)
+    sol = None
+    n = prob.variables.P.shape[0]
+    if (performance and mult.kind in ("sector", "popov")
+            and design_route(solve_by, "gramian", options, n) == "frequency"):
+        theta = ("t", "g") if mult.kind == "sector" else ("t", "lam", "g")
+        kyp = next(q.builder for q in prob.inequalities if q.name == KYP_LMI)
+        sol = solve_by_frequency(prob, "P", kyp, theta, linear={"g": 1.0},
+                                 lower={k: 0.0 for k in theta if k != "g"}, options=options)
+    if sol is None:
+        sol = prob.solve(options, escalate=escalate)
     vals = sol.values
     if not performance and not float(vals.s) < -sol.certificate.strictness:
         raise LMIInfeasibleError(

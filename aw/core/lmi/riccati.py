@@ -5,13 +5,15 @@ The analysis LMIs of the package with one fixed parameter (the circle criterion 
 fixed sector, (21) at a fixed γ) are affine in one symmetric X and have the *dual KYP*
 shape::
 
-    F(X) = [[A X + X Aᵀ,  B + X Cᵀ],
-            [Bᵀ + C X  ,  R       ]] ≺ 0,      R ≺ 0.                         (R.1)
+    F(X) = [[A X + X Aᵀ + Q,  B + X Cᵀ],
+            [Bᵀ + C X      ,  R       ]] ≺ 0,      R ≺ 0.                     (R.1)
 
-By a Schur complement on R, ``F(X) + εI ⪯ 0`` holds exactly when the Riccati inequality
-``A X + X Aᵀ − (X Cᵀ + B)(R + εI)⁻¹(C X + Bᵀ) + εI ⪯ 0`` does, and a solution of the Riccati
-*equation* (``scipy.linalg.solve_continuous_are`` with a = Aᵀ, b = Cᵀ, q = εI, r = R + εI,
-s = B) gives ``F(X) ⪯ −εI`` — the strictness ε in every direction, by construction. With A
+(Q = 0 for the designs' LMIs; an analysis with a performance term has Q ⪰ 0.) By a Schur
+complement on R, ``F(X) + εI ⪯ 0`` holds exactly when the Riccati inequality
+``A X + X Aᵀ + Q − (X Cᵀ + B)(R + εI)⁻¹(C X + Bᵀ) + εI ⪯ 0`` does, and a solution of the
+Riccati *equation* (``scipy.linalg.solve_continuous_are`` with a = Aᵀ, b = Cᵀ,
+q = Q + εI, r = R + εI, s = B) gives ``F(X) ⪯ −εI`` — the strictness ε in every direction,
+by construction. With A
 Hurwitz, ``A X + X Aᵀ ⪯ −εI`` makes X ≻ 0. The equation has a stabilising solution for every
 ε below the largest strictness any X attains (the feasible set of ``F(X) ⪯ −εI`` is convex
 and shrinks with ε), so ε is searched on a logarithmic scale; the stabilising and the
@@ -41,22 +43,26 @@ __all__ = ["DualKYP", "dual_kyp_form", "riccati_solution"]
 
 @dataclass(frozen=True)
 class DualKYP:
-    """The data of (R.1): ``F(X) = [[A X + X Aᵀ, B + X Cᵀ], [*, R]]``."""
+    """The data of (R.1): ``F(X) = [[A X + X Aᵀ + Q, B + X Cᵀ], [*, R]]`` (``Q`` ``None``:
+    zero)."""
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     R: np.ndarray
+    Q: np.ndarray | None = None
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         off = self.B + X @ self.C.T
-        return np.block([[self.A @ X + X @ self.A.T, off], [off.T, self.R]])
+        top = self.A @ X + X @ self.A.T
+        return np.block([[top if self.Q is None else top + self.Q, off], [off.T, self.R]])
 
 
 def dual_kyp_form(builder: Callable[[np.ndarray], np.ndarray], n: int,
                   seed: int = 0) -> DualKYP | None:
-    """(A, B, C, R) of an LMI ``builder(X)`` affine in the symmetric n × n X, or ``None`` when
-    it does not have the shape (R.1) (confirmed on a random symmetric X to 1e-10 relative).
+    """(A, B, C, R, Q) of an LMI ``builder(X)`` affine in the symmetric n × n X, or ``None``
+    when it does not have the shape (R.1) (confirmed on a random symmetric X to 1e-10
+    relative). Q is the (1, 1) block at X = 0, ``None`` when it is zero.
 
     ``A`` is read from the (1, 1) block at ``X = e_j e_jᵀ`` (column j of ``A X + X Aᵀ`` is
     ``a_j`` off the diagonal, ``2 a_jj`` on it), ``C`` from the (2, 1) block at X = I.
@@ -74,9 +80,9 @@ def dual_kyp_form(builder: Callable[[np.ndarray], np.ndarray], n: int,
     Returns
     -------
     DualKYP or None
-        The data (A n × n, B n × k, C k × n, R k × k) with ``F(X) = form(X)``; ``None``
-        when F has no block beyond X's, is not finite at 0, has a nonzero (1, 1) block at
-        X = 0, or does not match the form at the random X.
+        The data (A n × n, B n × k, C k × n, R k × k, Q n × n or ``None``) with
+        ``F(X) = form(X)``; ``None`` when F has no block beyond X's, is not finite at 0, or
+        does not match the form at the random X.
 
     Examples
     --------
@@ -87,24 +93,26 @@ def dual_kyp_form(builder: Callable[[np.ndarray], np.ndarray], n: int,
     >>> dual_kyp_form(lambda X: np.block([[X @ X, X], [X, -np.eye(1)]]), 1) is None
     True
     """
-    F0 = sym(np.asarray(builder(np.zeros((n, n))), dtype=float))
+    def F(X: np.ndarray) -> np.ndarray:  # the inequality is its symmetric part's
+        return sym(np.asarray(builder(X), dtype=float))
+
+    F0 = F(np.zeros((n, n)))
     if F0.shape[0] <= n or not np.all(np.isfinite(F0)):
         return None
     scale = max(1.0, float(np.abs(F0).max()))
-    if np.abs(F0[:n, :n]).max() > 1e-14 * scale:
-        return None
+    Q = F0[:n, :n] if np.abs(F0[:n, :n]).max() > 1e-14 * scale else None
     A = np.empty((n, n))
     for j in range(n):
         E = np.zeros((n, n))
         E[j, j] = 1.0
-        D = np.asarray(builder(E), dtype=float) - F0
+        D = F(E) - F0
         A[:, j] = D[:n, j]
         A[j, j] = 0.5 * D[j, j]
-    C = (np.asarray(builder(np.eye(n)), dtype=float) - F0)[n:, :n]
-    form = DualKYP(A, F0[:n, n:], C, F0[n:, n:])
+    C = (F(np.eye(n)) - F0)[n:, :n]
+    form = DualKYP(A, F0[:n, n:], C, F0[n:, n:], Q)
     rng = np.random.default_rng(seed)
     X = sym(rng.standard_normal((n, n)))
-    ref = sym(np.asarray(builder(X), dtype=float))
+    ref = F(X)
     if np.abs(ref - form(X)).max() > 1e-10 * max(1.0, float(np.abs(ref).max())):
         return None
     return form
@@ -119,8 +127,8 @@ def _stabilising(form: DualKYP, eps: float, sign: float) -> np.ndarray | None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            Y = sla.solve_continuous_are(sign * form.A.T, form.C.T, eps * np.eye(n), r,
-                                         s=sign * form.B)
+            q = eps * np.eye(n) if form.Q is None else form.Q + eps * np.eye(n)
+            Y = sla.solve_continuous_are(sign * form.A.T, form.C.T, q, r, s=sign * form.B)
         except (np.linalg.LinAlgError, ValueError):
             return None
     if not np.all(np.isfinite(Y)):
