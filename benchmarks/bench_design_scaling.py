@@ -6,7 +6,8 @@ For each N, each in its own process, one after the other (two cores, one BLAS th
 * **plain (14)**: the paper's LMIs (14) as printed — variables X, Y (the paper's K), Z, L and
   γ on the loop in its given coordinates, each LMI imposed ``⪯ −εI`` (ε = 1e-6, the package's
   strictness) — stated directly in cvxpy and solved once by Clarabel (default settings); the
-  wall time of compile and solve, and γ;
+  wall time of compile and solve, and γ (or the solver's failure); and the same with the H2
+  part in the controllability-Gramian form (variables X, W, L, γ²; one cone instead of three);
 * **``python -m aw design``**: the whole command on the loop's SYSTEM.json (interpreter start,
   imports, validation, balancing, the design, its analysis, DESIGN.json written), wall time
   and the H2 bound it writes; ``--robust`` likewise;
@@ -47,8 +48,10 @@ ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
        "MKL_NUM_THREADS": "1"}
 
 
-def plain_statement(N: int) -> dict:
-    """(14) as printed, in cvxpy, solved once by Clarabel: wall time and γ."""
+def plain_statement(N: int, form: str) -> dict:
+    """(14) as printed (``form="paper"``), or with its H2 part in the controllability-Gramian
+    form (``"gramian"``, one cone instead of three), in cvxpy, solved once by Clarabel: wall
+    time and γ, or the solver's failure."""
     import cvxpy as cp
 
     from aw.core.loop import assemble_loop
@@ -58,24 +61,34 @@ def plain_statement(N: int) -> dict:
     t0 = time.perf_counter()
     n, nc, m = loop.n, loop.n_controller, loop.m
     X = cp.Variable((n, n), symmetric=True)
-    Y = cp.Variable((n, n), symmetric=True)
-    Z = cp.Variable((m, m), symmetric=True)
     L = cp.Variable((nc, m))
-    g = cp.Variable()
     lp = loop.lure(L)
     K, A, B, C, Cz = lp.sector, lp.A, lp.B2, lp.C2, lp.Cz
     e = STRICTNESS
-    cons = [
-        cp.bmat([[X @ A.T + A @ X, B + X @ C.T @ K], [(B + X @ C.T @ K).T, -2 * np.eye(m)]])
-        << -e * np.eye(n + m),
-        cp.bmat([[A @ Y + Y @ A.T, Y @ Cz.T], [Cz @ Y, -g * np.eye(Cz.shape[0])]])
-        << -e * np.eye(n + Cz.shape[0]),
-        cp.bmat([[Y, -B], [-B.T, Z]]) >> e * np.eye(n + m),
-        cp.trace(Z) <= g - e,
-    ]
-    prob = cp.Problem(cp.Minimize(g), cons)
-    prob.solve(solver=cp.CLARABEL)
-    return {"seconds": time.perf_counter() - t0, "gamma": float(g.value), "status": prob.status}
+    circle = cp.bmat([[X @ A.T + A @ X, B + X @ C.T @ K], [(B + X @ C.T @ K).T, -2 * np.eye(m)]])
+    cons = [circle << -e * np.eye(n + m)]
+    if form == "paper":
+        Y = cp.Variable((n, n), symmetric=True)
+        Z = cp.Variable((m, m), symmetric=True)
+        g = cp.Variable()
+        cons += [cp.bmat([[A @ Y + Y @ A.T, Y @ Cz.T], [Cz @ Y, -g * np.eye(Cz.shape[0])]])
+                 << -e * np.eye(n + Cz.shape[0]),
+                 cp.bmat([[Y, -B], [-B.T, Z]]) >> e * np.eye(n + m),
+                 cp.trace(Z) <= g - e]
+        objective = g
+    else:
+        W = cp.Variable((n, n), symmetric=True)
+        g = cp.Variable()
+        cons += [cp.bmat([[A @ W + W @ A.T, B], [B.T, -np.eye(m)]]) << -e * np.eye(n + m),
+                 cp.trace(Cz @ W @ Cz.T) <= g]
+        objective = g
+    prob = cp.Problem(cp.Minimize(objective), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        return {"seconds": time.perf_counter() - t0, "failed": str(exc).splitlines()[0]}
+    value = float(g.value) if form == "paper" else float(np.sqrt(g.value))
+    return {"seconds": time.perf_counter() - t0, "gamma": value, "status": prob.status}
 
 
 def in_process(N: int, sdp_up_to: int) -> dict:
@@ -125,8 +138,8 @@ def command(N: int, robust: bool, workdir: Path) -> dict:
 
 def child(kind: str, N: int, extra: int) -> None:
     """Run one measurement and print its JSON (the parent's subprocess)."""
-    if kind == "plain":
-        print(json.dumps(plain_statement(N)))
+    if kind in ("paper", "gramian"):
+        print(json.dumps(plain_statement(N, kind)))
     else:
         print(json.dumps(in_process(N, extra)))
 
@@ -150,29 +163,48 @@ def _s(x: dict | None, key: str = "seconds") -> str:
     if "timeout" in x:
         return f"> {x['timeout']:.0f} s (stopped)"
     if "error" in x:
-        return "failed"
+        return "error"
+    if "failed" in x:
+        return f"solver failed after {x['seconds']:.1f} s"
     return f"{x[key]:.2f} s"
 
 
+def _g(x: dict, key: str) -> str:
+    return f"{x[key]:.6g}" if isinstance(x.get(key), float) else "—"
+
+
+def _ratio(plain: dict, command: dict) -> str:
+    if "gamma" in plain and "h2" in command:
+        r = plain["seconds"] / command["seconds"]
+        return f"{r:.1f}×" if r < 10 else f"{r:.0f}×"
+    if "timeout" in plain:
+        return f"> {plain['timeout'] / command['seconds']:.0f}×"
+    return "—"
+
+
 def table(rows: list[dict]) -> str:
-    head = ("| N | plain (14), Clarabel: time | its γ | `python -m aw design`: time | its bound"
-            " | ratio | `--robust`: time | `nominal_design` (frequency / SDP route) | "
-            "`robust_design` (frequency / SDP route) | bounds of the routes |\n"
-            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n")
+    head = ("| N | plain (14) as printed: time, γ | plain (14), Gramian H2 form: time, γ | "
+            "`python -m aw design`: time, bound | ratio to the plain statements | "
+            "`--robust`: time | `nominal_design`: frequency route / SDP | "
+            "`robust_design`: frequency route / SDP |\n"
+            "| ---: | --- | --- | --- | --- | ---: | --- | --- |\n")
     lines = []
     for r in rows:
-        p, c, cr, d = r["plain"], r["command"], r["command_robust"], r["calls"]
-        ratio = (f"{p['seconds'] / c['seconds']:.1f}×" if "gamma" in p and "h2" in c
-                 else (f"> {p['timeout'] / c['seconds']:.0f}×" if "timeout" in p else "—"))
+        p, pg, c, cr, d = (r["plain"], r["plain_gramian"], r["command"], r["command_robust"],
+                           r["calls"])
         nf, ns = d.get("nominal_frequency"), d.get("nominal_sdp")
         rf, rs = d.get("robust_frequency"), d.get("robust_sdp")
-        bounds = (f"(14): {nf['h2']:.6g} / {ns['h2']:.6g}; (22): {rf['h2']:.6g}, γ "
-                  f"{rf['gamma']:.5g} / {rs['h2']:.6g}, γ {rs['gamma']:.5g}" if ns and rs else
-                  f"(14): {nf['h2']:.6g}; (22): {rf['h2']:.6g}, γ {rf['gamma']:.5g}")
+
+        def call(f: dict, s: dict | None, gamma: bool) -> str:
+            def one(x: dict) -> str:
+                g = f", γ {x['gamma']:.5g}" if gamma else ""
+                return f"{x['seconds']:.2f} s ({x['h2']:.6g}{g})"
+            return one(f) + (" / " + one(s) if s else "")
+
         lines.append(
-            f"| {r['N']} | {_s(p)} | {p.get('gamma', float('nan')):.6g} | {_s(c)} | "
-            f"{c.get('h2', float('nan')):.6g} | {ratio} | {_s(cr)} | "
-            f"{nf['seconds']:.2f} / {_s(ns)} | {rf['seconds']:.2f} / {_s(rs)} | {bounds} |")
+            f"| {r['N']} | {_s(p)}, {_g(p, 'gamma')} | {_s(pg)}, {_g(pg, 'gamma')} | "
+            f"{_s(c)}, {_g(c, 'h2')} | {_ratio(p, c)} / {_ratio(pg, c)} | {_s(cr)} | "
+            f"{call(nf, ns, False)} | {call(rf, rs, True)} |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -195,7 +227,8 @@ def main(argv: list[str] | None = None) -> int:
             row["command"] = command(N, False, Path(tmp))
             row["command_robust"] = command(N, True, Path(tmp))
             row["calls"] = measure("calls", N, args.sdp_up_to, args.budget)
-            row["plain"] = measure("plain", N, 0, args.budget)
+            row["plain"] = measure("paper", N, 0, args.budget)
+            row["plain_gramian"] = measure("gramian", N, 0, args.budget)
             rows.append(row)
             print(json.dumps(row), flush=True)
     text = (f"Run {started:%Y-%m-%d %H:%M} UTC on {os.cpu_count()} cores "

@@ -475,11 +475,12 @@ def solve_by_frequency(prob: LMIProblem, var: str, stability: Callable, theta: t
 #: ``"auto"`` (the default): the frequency route for a loop of ``AUTO_STATES`` states or more
 SOLVE_ROUTES = ("auto", "frequency", "sdp")
 #: from this many states of X on, ``"auto"`` takes the frequency route. Measured on the
-#: random loops of ``benchmarks/bench_synthesis.py`` (``bench_design_scaling.py``): at 20
-#: states the robust design's SDP takes 0.16 s and the route 0.9 s (the nominal 0.2 and
-#: 0.09 s); at 40 the SDPs take 2.5 and 3.3 s, the route 0.5 and 0.8 s; the SDP's cost grows
-#: like n⁶ per iteration, the route's like n³. (Both are certified; at a flat optimum they
-#: return different gains of the same certified bound, to the solvers' accuracy.)
+#: random loops of ``benchmarks/bench_synthesis.py`` (``benchmarks/results_design_scaling.md``,
+#: 2026-12-22): at 20 states the robust design's SDP takes 0.22 s and the route 0.94 s (the
+#: nominal 0.16 and 0.10 s); at 40 the SDPs take 2.6 and 3.0 s, the route 0.23 and 0.94 s; at
+#: 80, 56 and 62 s against 1.4 and 3.1 s. The SDP's cost grows like n⁶ per iteration, the
+#: route's like n³. (Both are certified; at a flat optimum they return different gains of the
+#: same certified bound, to the solvers' accuracy.)
 AUTO_STATES = 40
 
 
