@@ -41,7 +41,7 @@ from scipy import sparse
 
 from aw.core.frequency import frequency_grid, frequency_response, sup_over_frequency
 from aw.core.linalg import sym
-from aw.core.lmi.h2 import H2_GRAMIAN_INEQUALITIES, h2_gramian_residual
+from aw.core.lmi.h2 import H2_GRAMIAN_INEQUALITIES, h2_observability_factor
 from aw.core.lmi.inequality import NUMPY_OPS
 from aw.core.lmi.options import SolverOptions
 from aw.core.lmi.problem import LMIProblem, Solution
@@ -49,7 +49,7 @@ from aw.core.lmi.riccati import dual_kyp_form
 from aw.core.loop import AWLoop, LureLoop, solve_on
 from aw.errors import AWInputError, InfeasibleStatusError
 
-__all__ = ["AUTO_STATES", "SOLVE_ROUTES", "KYPSolution", "design_route",
+__all__ = ["AUTO_STATES", "SOLVE_ROUTES", "KYPSolution", "choose_route",
            "frequency_cutting_plane", "solve_by_frequency", "solve_design"]
 
 #: frequencies of the first cuts: ω = 0 and this many log-spaced between the least and the
@@ -484,9 +484,10 @@ SOLVE_ROUTES = ("auto", "frequency", "sdp")
 AUTO_STATES = 40
 
 
-def design_route(solve_by: str, h2_form: str, options: SolverOptions | None, n: int) -> str:
-    """The route a design takes for a loop of ``n`` states: the frequency route needs the
-    Gramian form (its objective is the least Gramian's bound) and Clarabel
+def choose_route(solve_by: str, n: int, options: SolverOptions | None,
+                 applies: bool = True) -> str:
+    """The route a problem over an n × n X takes: the frequency route where it ``applies`` (the
+    caller's problem has the shape the route solves) and the solver is Clarabel
     (``SolverOptions("scs")`` asks for SCS's SDP); ``"auto"`` takes it from ``AUTO_STATES``
     states on.
 
@@ -494,12 +495,13 @@ def design_route(solve_by: str, h2_form: str, options: SolverOptions | None, n: 
     ----------
     solve_by : str
         The route asked for (``SOLVE_ROUTES``).
-    h2_form : str
-        The H2 form of the design (``"gramian"`` or ``"paper"``).
+    n : int
+        The size of X (the loop's states).
     options : SolverOptions or None
         The solver settings (``None``: the defaults, Clarabel).
-    n : int
-        The loop's states.
+    applies : bool, optional
+        Whether the route can solve the problem (default ``True``): a design in the Gramian
+        H2 form, an L2 analysis of a sector or Popov multiplier.
 
     Returns
     -------
@@ -517,7 +519,7 @@ def design_route(solve_by: str, h2_form: str, options: SolverOptions | None, n: 
     clarabel = options is None or options.solver == "clarabel"
     if solve_by == "auto":
         solve_by = "frequency" if n >= AUTO_STATES else "sdp"
-    return solve_by if h2_form == "gramian" and clarabel else "sdp"
+    return solve_by if applies and clarabel else "sdp"
 
 
 def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
@@ -528,7 +530,7 @@ def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
     ``c1 γ_Δ + c2 γ_p²`` (``c = (0, 1)``: γ_p² alone, no γ_Δ), in the Gramian form.
 
     The frequency route minimises that objective with W eliminated
-    (``h2_gramian_residual``) over the variables ``theta`` subject to the LMI ``stability``
+    (``h2_observability_factor``) over the variables ``theta`` subject to the LMI ``stability``
     with X eliminated (``aw.core.kyp.frequency_cutting_plane``), builds X from the Riccati
     equation of ``stability`` at the values found, and re-checks every inequality of
     ``prob`` but the H2 part's at them with the strictness of a constructed certificate
@@ -545,7 +547,7 @@ def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
     options : SolverOptions or None
         Solver settings (``None``: the defaults).
     solve_by : str
-        ``"frequency"`` or ``"sdp"`` (``design_route``).
+        ``"frequency"`` or ``"sdp"`` (``choose_route``).
     stability : callable
         ``(v, ops) -> F``, the problem's stability LMI (K.1) as registered on ``prob``.
     theta : tuple of str
@@ -569,10 +571,13 @@ def solve_design(loop: AWLoop, prob: LMIProblem, options: SolverOptions | None,
     """
     if solve_by == "frequency":
         c1, c2 = c
-        scalars = [k for k in theta if getattr(prob.variables, k).shape == ()]
+        shapes = {k: getattr(prob.variables, k).shape for k in theta}
+        scalars = [k for k, shape in shapes.items() if shape == ()]
+        # the observability Gramian's factor once: A and Cz do not depend on θ
+        F = np.sqrt(c2) * h2_observability_factor(
+            h2_lure_of(SimpleNamespace(**{k: np.zeros(s) for k, s in shapes.items()})), Qn)
         sol = solve_by_frequency(
-            prob, "X", stability, theta,
-            residual=lambda v: np.sqrt(c2) * h2_gramian_residual(h2_lure_of(v), Qn, Rn),
+            prob, "X", stability, theta, residual=lambda v: F @ h2_lure_of(v).B2 @ Rn,
             linear={k: c1 for k in scalars},
             lower={k: (SolverOptions() if options is None else options).delta
                    for k in scalars},

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aw.core.analysis import h2_bound
-from aw.core.kyp import design_route, solve_design
+from aw.core.kyp import choose_route, solve_design
 from aw.core.linalg import unit_scale
 from aw.core.lmi import Certificate, LMIProblem, SolverOptions
 from aw.core.lmi import conditions as lmis
@@ -293,7 +293,7 @@ def nominal_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | No
     Qc_m, Rc_m = loop.weights(Qc, Rc)
     mask = _feedthrough_mask(feedthrough, loop.m)
     what = "nominal (14)" + ("" if feedthrough is None else " with L̃")
-    route = design_route(solve_by, h2_form, options, loop.n)
+    route = choose_route(solve_by, loop.n, options, applies=h2_form == "gramian")
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, _ = h2_scaling(Qc_m, Rc_m, None, h2_form, np.sqrt(bal.omega))
@@ -463,7 +463,7 @@ def robust_design(loop: AWLoop, Qc: ArrayLike | None = None, Rc: ArrayLike | Non
     S = None if dscale is None else _dscale(dscale, loop.m)
     mask = _feedthrough_mask(feedthrough, loop.m)
     what = "robust (22)" + ("" if feedthrough is None else " with L̃")
-    route = design_route(solve_by, h2_form, options, loop.n)
+    route = choose_route(solve_by, loop.n, options, applies=h2_form == "gramian")
 
     def attempt(bal: BalancedLoop) -> Design:
         Qn, Rn, scale, (c1, c2) = h2_scaling(Qc_m, Rc_m, (a1, a2), h2_form,

@@ -22,7 +22,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from aw.core.kyp import design_route, solve_by_frequency
+from aw.core.kyp import choose_route, solve_by_frequency
 from aw.core.linalg import balancing_transformation
 from aw.core.lmi.certificate import Certificate
 from aw.core.lmi.options import SolverOptions
@@ -280,8 +280,8 @@ def iqc_analysis(sys: LureLoop, multiplier: Multiplier | str = "sector", *,
     prob = iqc_problem(sys, mult, performance)
     sol = None
     n = prob.variables.P.shape[0]
-    if (performance and mult.kind in ("sector", "popov")
-            and design_route(solve_by, "gramian", options, n) == "frequency"):
+    applies = performance and mult.kind in ("sector", "popov")
+    if choose_route(solve_by, n, options, applies) == "frequency":
         theta = ("t", "g") if mult.kind == "sector" else ("t", "lam", "g")
         kyp = next(q.builder for q in prob.inequalities if q.name == KYP_LMI)
         sol = solve_by_frequency(prob, "P", kyp, theta, linear={"g": 1.0},

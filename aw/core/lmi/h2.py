@@ -18,7 +18,8 @@ from aw.core.loop import LureLoop
 from aw.errors import AWInputError
 
 __all__ = ["H2_FORMS", "H2_GRAMIAN_INEQUALITIES", "add_h2_bound", "add_h2_gramian",
-           "check_h2_form", "h2_gramian_bound", "h2_gramian_residual"]
+           "check_h2_form", "h2_gramian_bound", "h2_gramian_residual",
+           "h2_observability_factor"]
 
 H2_FORMS = ("gramian", "paper")
 #: the names of the inequalities ``add_h2_gramian`` registers
@@ -153,17 +154,39 @@ def add_h2_gramian(prob: LMIProblem, lure_of: Callable[[SimpleNamespace], LureLo
     prob.add(positive, lambda v, o: v.W, ">0", imposed=False, strict=False)
 
 
-def h2_gramian_residual(lp: LureLoop, Qc: np.ndarray, Rc: np.ndarray):
-    """``F B2 Rc`` with ``FᵀF = Wo`` the observability Gramian of ``(A, Qc Cz)``: its squared
-    Frobenius norm is the least bound² of the Gramian form for the loop's B2, the H2 part of
-    (14) minimised over W alone.
+def h2_observability_factor(lp: LureLoop, Qc: np.ndarray) -> np.ndarray:
+    """F with ``FᵀF = Wo``, the observability Gramian of ``(A, Qc Cz)``: ``‖F B2 Rc‖_F²`` is the
+    least bound² of the Gramian form for the loop's B2, the H2 part of (14) minimised over W
+    alone.
 
     For fixed B2 the infimum over W of ``trace(Qc Cz W Czᵀ Qcᵀ)`` subject to
     ``h2_controllability_lmi`` is ``trace(Qc Cz Wc Czᵀ Qcᵀ)`` with Wc the controllability
     Gramian of ``(A, B2 Rc)``, which equals ``trace(Rcᵀ B2ᵀ Wo B2 Rc) = ‖F B2 Rc‖_F²`` (the
-    two Gramians' duality). A and Cz do not depend on the gain, so the residual is affine
-    in L: the objective of the frequency route of the designs (``aw.core.kyp``), whose bound
-    is certified afterwards by a constructed W.
+    two Gramians' duality). A and Cz do not depend on the gain, so F is computed once and
+    ``F B2 Rc`` is affine in L: the objective of the frequency route of the designs
+    (``aw.core.kyp``), whose bound is certified afterwards by a constructed W.
+
+    Parameters
+    ----------
+    lp : LureLoop
+        The loop (A and Cz numeric, A Hurwitz).
+    Qc : numpy.ndarray
+        The output weight of eq. (13).
+
+    Returns
+    -------
+    numpy.ndarray
+        F (n × n).
+    """
+    M = Qc @ lp.Cz
+    Wo = sla.solve_continuous_lyapunov(np.asarray(lp.A, dtype=float).T, -(M.T @ M))
+    lam, V = np.linalg.eigh(0.5 * (Wo + Wo.T))
+    return np.sqrt(np.clip(lam, 0.0, None))[:, None] * V.T
+
+
+def h2_gramian_residual(lp: LureLoop, Qc: np.ndarray, Rc: np.ndarray) -> np.ndarray:
+    """``F B2 Rc`` of ``h2_observability_factor``: its squared Frobenius norm is the least
+    bound² of the Gramian form for the loop's B2.
 
     Parameters
     ----------
@@ -179,8 +202,4 @@ def h2_gramian_residual(lp: LureLoop, Qc: np.ndarray, Rc: np.ndarray):
     numpy.ndarray
         ``F B2 Rc`` (n × r).
     """
-    M = Qc @ lp.Cz
-    Wo = sla.solve_continuous_lyapunov(np.asarray(lp.A, dtype=float).T, -(M.T @ M))
-    lam, V = np.linalg.eigh(0.5 * (Wo + Wo.T))
-    F = np.sqrt(np.clip(lam, 0.0, None))[:, None] * V.T
-    return F @ lp.B2 @ Rc
+    return h2_observability_factor(lp, Qc) @ lp.B2 @ Rc
